@@ -1,0 +1,374 @@
+//! Configuration files: serde structs with `deny_unknown_fields`, one loader for all of
+//! them, and validation that names the file, the key, the bad value and what is allowed.
+//!
+//! Units are in the key names (`_m`, `_kg`, `_nm`, `_rad_s`, `_hz`, `_deg`).
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+use crate::gait;
+use crate::kinematics::{FiveBar, Point2};
+
+/// One thing wrong with a configuration value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// Dotted key, e.g. `leg.l1_m`.
+    pub key: String,
+    /// The value found, as text.
+    pub value: String,
+    /// What would be accepted.
+    pub allowed: String,
+}
+
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "`{}` = {}: {}", self.key, self.value, self.allowed)
+    }
+}
+
+/// A configuration that could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read config file {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for this kind of config (syntax, unknown or missing
+    /// key, wrong type).
+    #[error("config file {}: {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message, which names the key and line.
+        message: String,
+    },
+    /// Values that parse but are not allowed.
+    #[error("config file {}: {}", path.display(), problems.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("; "))]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Everything wrong, in file order.
+        problems: Vec<Problem>,
+    },
+}
+
+impl ConfigError {
+    /// The problems of an `Invalid` error (empty for the other kinds).
+    pub fn problems(&self) -> &[Problem] {
+        match self {
+            Self::Invalid { problems, .. } => problems,
+            _ => &[],
+        }
+    }
+}
+
+/// Collects validation problems.
+#[derive(Debug, Default)]
+pub struct Checker {
+    problems: Vec<Problem>,
+}
+
+impl Checker {
+    /// Records a problem.
+    pub fn fail(&mut self, key: &str, value: impl fmt::Display, allowed: impl Into<String>) {
+        self.problems.push(Problem { key: key.to_string(), value: value.to_string(), allowed: allowed.into() });
+    }
+    /// `value` must be finite and > 0.
+    pub fn positive(&mut self, key: &str, value: f64) {
+        if !(value.is_finite() && value > 0.0) {
+            self.fail(key, value, "must be a positive finite number");
+        }
+    }
+    /// `value` must be finite and ≥ 0.
+    pub fn non_negative(&mut self, key: &str, value: f64) {
+        if !(value.is_finite() && value >= 0.0) {
+            self.fail(key, value, "must be a finite number ≥ 0");
+        }
+    }
+    /// `value` must be finite and in `[lo, hi]`.
+    pub fn within(&mut self, key: &str, value: f64, lo: f64, hi: f64) {
+        if !(value.is_finite() && (lo..=hi).contains(&value)) {
+            self.fail(key, value, format!("must be between {lo} and {hi}"));
+        }
+    }
+    /// True when nothing has failed so far.
+    pub fn is_clean(&self) -> bool {
+        self.problems.is_empty()
+    }
+    fn finish(self, path: &Path) -> Result<(), ConfigError> {
+        if self.problems.is_empty() {
+            Ok(())
+        } else {
+            Err(ConfigError::Invalid { path: path.to_path_buf(), problems: self.problems })
+        }
+    }
+}
+
+/// A configuration that can check its own values.
+pub trait Validate {
+    /// Records every problem in `check`.
+    fn validate(&self, check: &mut Checker);
+}
+
+/// Parses TOML text as config `T` and validates it; `path` names the source in errors.
+pub fn from_toml_str<T: DeserializeOwned + Validate>(text: &str, path: &Path) -> Result<T, ConfigError> {
+    let value: T =
+        toml::from_str(text).map_err(|e| ConfigError::Parse { path: path.to_path_buf(), message: e.to_string() })?;
+    let mut check = Checker::default();
+    value.validate(&mut check);
+    check.finish(path)?;
+    Ok(value)
+}
+
+/// Reads, parses and validates config file `path`.
+pub fn load<T: DeserializeOwned + Validate>(path: &Path) -> Result<T, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.to_path_buf(), source })?;
+    from_toml_str(&text, path)
+}
+
+/// The default robot description, `configs/robot.toml`, compiled into the binary.
+pub const DEFAULT_ROBOT_TOML: &str = include_str!("../configs/robot.toml");
+
+/// Spot Dog as data: body, legs, servos, standing pose and gait.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    /// The body (trunk with electronics and servos).
+    pub body: BodyConfig,
+    /// The five-bar legs (all four alike).
+    pub leg: LegConfig,
+    /// The hip position servos (eight alike).
+    pub servo: ServoConfig,
+    /// The standing pose.
+    pub stance: StanceConfig,
+    /// The trot generator and the bounds of the action.
+    pub gait: GaitConfig,
+}
+
+impl RobotConfig {
+    /// The built-in default robot.
+    pub fn default_robot() -> Self {
+        // The embedded file is tested to parse and validate (tests/config.rs).
+        from_toml_str(DEFAULT_ROBOT_TOML, Path::new("configs/robot.toml"))
+            .unwrap_or_else(|e| panic!("built-in configs/robot.toml is invalid: {e}"))
+    }
+
+    /// The leg's five-bar geometry.
+    pub fn five_bar(&self) -> Result<FiveBar, crate::kinematics::KinematicsError> {
+        FiveBar::new(self.leg.l_m, self.leg.l1_m, self.leg.l2_m, self.leg.l3_m)
+    }
+
+    /// The standing foot position in each leg's frame (m, relative to hip servo A).
+    pub fn stance_foot(&self) -> Point2 {
+        Point2::new(self.stance.foot_x_m, self.stance.foot_z_m)
+    }
+
+    /// Height of the body centre above flat ground when standing (m).
+    pub fn standing_height_m(&self) -> f64 {
+        -self.stance.foot_z_m + self.leg.foot_radius_m - self.body.hip_z_m
+    }
+}
+
+/// The trunk.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyConfig {
+    /// Length along x, forward (m).
+    pub length_m: f64,
+    /// Width along y, left (m).
+    pub width_m: f64,
+    /// Height along z, up (m).
+    pub height_m: f64,
+    /// Mass including servos and electronics (kg).
+    pub mass_kg: f64,
+    /// Forward offset of each front leg's hip servo A from the body centre (m); rear
+    /// legs sit at −hip_x_m.
+    pub hip_x_m: f64,
+    /// Lateral offset of each leg plane from the body centre (m); left legs at +hip_y_m.
+    pub hip_y_m: f64,
+    /// Vertical offset of the hip servo axes from the body centre (m, up positive).
+    pub hip_z_m: f64,
+}
+
+/// One five-bar leg (see `kinematics` for the drawing).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LegConfig {
+    /// Hip servo spacing AF (m); F sits l_m ahead of A.
+    pub l_m: f64,
+    /// Crank length AB = FE (m).
+    pub l1_m: f64,
+    /// Coupler length BC = CE (m).
+    pub l2_m: f64,
+    /// Foot extension CD of link BC beyond the knee (m).
+    pub l3_m: f64,
+    /// Mass of each crank, AB and FE (kg).
+    pub crank_mass_kg: f64,
+    /// Mass of the long link BD, coupler plus foot extension (kg).
+    pub lower_link_mass_kg: f64,
+    /// Mass of coupler EC (kg).
+    pub coupler_mass_kg: f64,
+    /// Radius of the spherical foot at D (m).
+    pub foot_radius_m: f64,
+}
+
+/// A hobby position servo.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoConfig {
+    /// Position gain (N·m/rad).
+    pub kp_nm_per_rad: f64,
+    /// Damping (N·m·s/rad).
+    pub kd_nms_per_rad: f64,
+    /// Stall torque limit (N·m).
+    pub max_torque_nm: f64,
+    /// No-load speed limit (rad/s).
+    pub max_speed_rad_s: f64,
+    /// Reflected rotor inertia (kg·m²) added to the driven joint.
+    pub armature_kgm2: f64,
+}
+
+/// The standing pose: the foot position in every leg's frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StanceConfig {
+    /// Foot x relative to hip servo A (m, forward); l/2 puts it under the hips' midpoint.
+    pub foot_x_m: f64,
+    /// Foot z relative to hip servo A (m, negative = below): the standing height.
+    pub foot_z_m: f64,
+}
+
+/// A bounded action component: raw policy output −1 maps to `min`, 0 to `nominal`, +1 to
+/// `max` (piecewise linear); outputs beyond ±1 are clipped.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActionRange {
+    /// Value at raw −1 and below (m).
+    pub min: f64,
+    /// Value at raw 0: the open-loop gait (m).
+    pub nominal: f64,
+    /// Value at raw +1 and above (m).
+    pub max: f64,
+}
+
+/// The trot generator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaitConfig {
+    /// Gait cycle frequency (Hz).
+    pub frequency_hz: f64,
+    /// Swing height: semi-minor axis of the ellipse (m).
+    pub clearance_m: f64,
+    /// Largest rate at which any trajectory parameter follows a new action (m/s), so foot
+    /// targets stay continuous when the action changes.
+    pub param_rate_mps: f64,
+    /// Smallest transmission angle allowed anywhere in the gait envelope (deg): the
+    /// workspace margin.
+    pub min_transmission_deg: f64,
+    /// Step length per leg, the ellipse's major axis (m).
+    pub step_length_m: ActionRange,
+    /// Forward shift of the ellipse centre (m).
+    pub x_shift_m: ActionRange,
+    /// Upward shift of the ellipse centre (m).
+    pub z_shift_m: ActionRange,
+}
+
+fn check_range(check: &mut Checker, key: &str, r: &ActionRange) {
+    let ok = [r.min, r.nominal, r.max].iter().all(|v| v.is_finite()) && r.min <= r.nominal && r.nominal <= r.max;
+    if !ok {
+        check.fail(
+            key,
+            format!("{{ min = {}, nominal = {}, max = {} }}", r.min, r.nominal, r.max),
+            "needs finite min ≤ nominal ≤ max",
+        );
+    }
+}
+
+impl Validate for RobotConfig {
+    fn validate(&self, check: &mut Checker) {
+        let b = &self.body;
+        check.positive("body.length_m", b.length_m);
+        check.positive("body.width_m", b.width_m);
+        check.positive("body.height_m", b.height_m);
+        check.positive("body.mass_kg", b.mass_kg);
+        check.positive("body.hip_x_m", b.hip_x_m);
+        check.positive("body.hip_y_m", b.hip_y_m);
+        check.within("body.hip_z_m", b.hip_z_m, -b.height_m.abs(), b.height_m.abs());
+        let l = &self.leg;
+        for (key, v) in [
+            ("leg.l_m", l.l_m),
+            ("leg.l1_m", l.l1_m),
+            ("leg.l2_m", l.l2_m),
+            ("leg.l3_m", l.l3_m),
+            ("leg.crank_mass_kg", l.crank_mass_kg),
+            ("leg.lower_link_mass_kg", l.lower_link_mass_kg),
+            ("leg.coupler_mass_kg", l.coupler_mass_kg),
+            ("leg.foot_radius_m", l.foot_radius_m),
+        ] {
+            check.positive(key, v);
+        }
+        let s = &self.servo;
+        check.positive("servo.kp_nm_per_rad", s.kp_nm_per_rad);
+        check.non_negative("servo.kd_nms_per_rad", s.kd_nms_per_rad);
+        check.positive("servo.max_torque_nm", s.max_torque_nm);
+        check.positive("servo.max_speed_rad_s", s.max_speed_rad_s);
+        check.non_negative("servo.armature_kgm2", s.armature_kgm2);
+        let g = &self.gait;
+        check.within("gait.frequency_hz", g.frequency_hz, 0.1, 10.0);
+        check.positive("gait.clearance_m", g.clearance_m);
+        check.positive("gait.param_rate_mps", g.param_rate_mps);
+        check.within("gait.min_transmission_deg", g.min_transmission_deg, 0.0, 60.0);
+        check_range(check, "gait.step_length_m", &g.step_length_m);
+        check_range(check, "gait.x_shift_m", &g.x_shift_m);
+        check_range(check, "gait.z_shift_m", &g.z_shift_m);
+        if g.step_length_m.min < 0.0 {
+            check.fail("gait.step_length_m.min", g.step_length_m.min, "a step length must be ≥ 0");
+        }
+        if !check.is_clean() {
+            return; // the geometry checks below need sane numbers
+        }
+        let leg = match self.five_bar() {
+            Ok(leg) => leg,
+            Err(e) => {
+                check.fail("leg.l_m", l.l_m, e.to_string());
+                return;
+            }
+        };
+        let min_sin = g.min_transmission_deg.to_radians().sin();
+        let stance = self.stance_foot();
+        match leg.inverse_pose(stance) {
+            Ok(pose) if pose.conditioning() >= min_sin => {}
+            Ok(pose) => check.fail(
+                "stance.foot_z_m",
+                stance.z_m,
+                format!(
+                    "the standing pose is too close to a singular configuration (transmission {:.1}° < gait.min_transmission_deg = {}°)",
+                    pose.conditioning().asin().to_degrees(),
+                    g.min_transmission_deg
+                ),
+            ),
+            Err(e) => check.fail(
+                "stance.foot_z_m",
+                format!("{} (with stance.foot_x_m = {})", stance.z_m, stance.x_m),
+                format!("the standing pose must be reachable: {e}"),
+            ),
+        }
+        if let Err(bad) = gait::check_envelope(&leg, stance, g) {
+            check.fail(
+                bad.key,
+                bad.value,
+                format!(
+                    "the gait envelope leaves the leg's workspace at foot (x {:.4} m, z {:.4} m): {}",
+                    bad.at.x_m, bad.at.z_m, bad.reason
+                ),
+            );
+        }
+    }
+}

@@ -1,0 +1,278 @@
+//! The trot generator: a phase clock, diagonal pairs half a cycle apart, and one
+//! semi-elliptical foot trajectory per leg shaped by the 12-D action (paper eq. 16).
+//!
+//! Per leg, with centre (c_x, c_z) = standing foot + (x shift, z shift), step length L
+//! and clearance h, and the leg's phase φ ∈ [0, 1):
+//!
+//! * swing, φ ∈ [0, ½): s = 2φ, foot = (c_x − (L/2)·cos πs, c_z + h·sin πs): the upper
+//!   half of the ellipse, from the back to the front;
+//! * stance, φ ∈ [½, 1): s = 2φ − 1, foot = (c_x + L/2 − L·s, c_z): the flat chord,
+//!   back at the constant speed 2fL, which pushes the body forward.
+//!
+//! FL and RR have phase offset 0, FR and RL offset ½. The trajectory parameters follow a
+//! new action at no more than `param_rate_mps`, so targets stay continuous.
+
+use crate::config::{ActionRange, GaitConfig};
+use crate::kinematics::{FiveBar, JointAngles, KinematicsError, Point2};
+
+/// Number of legs.
+pub const LEGS: usize = 4;
+/// Dimension of the action (paper eq. 16).
+pub const ACTION_DIM: usize = 12;
+/// Leg names, in the order used everywhere (action, servo targets, contacts).
+pub const LEG_NAMES: [&str; LEGS] = ["FL", "FR", "RL", "RR"];
+/// Phase offset of each leg (cycles): diagonal pairs FL+RR and FR+RL half a cycle apart.
+pub const PHASE_OFFSET: [f64; LEGS] = [0.0, 0.5, 0.5, 0.0];
+
+/// Names of the action components, in order.
+pub fn action_names() -> [String; ACTION_DIM] {
+    std::array::from_fn(|i| {
+        let kind = ["step_length", "x_shift", "z_shift"][i / LEGS];
+        format!("{kind}_{}", LEG_NAMES[i % LEGS])
+    })
+}
+
+/// The physical trajectory parameters of all four legs (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaitParams {
+    /// Step length, the ellipse's major axis, per leg (m).
+    pub step_length_m: [f64; LEGS],
+    /// Forward shift of the ellipse centre, per leg (m).
+    pub x_shift_m: [f64; LEGS],
+    /// Upward shift of the ellipse centre, per leg (m).
+    pub z_shift_m: [f64; LEGS],
+}
+
+impl GaitParams {
+    fn as_array(&self) -> [f64; ACTION_DIM] {
+        let mut out = [0.0; ACTION_DIM];
+        out[..4].copy_from_slice(&self.step_length_m);
+        out[4..8].copy_from_slice(&self.x_shift_m);
+        out[8..].copy_from_slice(&self.z_shift_m);
+        out
+    }
+    fn from_array(a: [f64; ACTION_DIM]) -> Self {
+        Self {
+            step_length_m: [a[0], a[1], a[2], a[3]],
+            x_shift_m: [a[4], a[5], a[6], a[7]],
+            z_shift_m: [a[8], a[9], a[10], a[11]],
+        }
+    }
+}
+
+/// A raw action that cannot be mapped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GaitError {
+    /// A component of the raw action is NaN.
+    #[error("action component {index} ({name}) is NaN")]
+    NaNAction {
+        /// Index in the 12-D action.
+        index: usize,
+        /// Its name.
+        name: String,
+    },
+    /// A foot target could not be reached (only possible with a config that was not
+    /// validated).
+    #[error("leg {leg}: {source}")]
+    Kinematics {
+        /// Leg name.
+        leg: &'static str,
+        /// The kinematic failure.
+        source: KinematicsError,
+    },
+}
+
+/// Maps raw policy outputs to physical trajectory parameters.
+///
+/// Component i uses the range of its kind: raw −1 → `min`, 0 → `nominal`, +1 → `max`,
+/// linear in between on each side; raw values beyond ±1 (including ±∞) are clipped to
+/// the bound. NaN is an error. So every raw action maps inside the validated envelope.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActionMap {
+    ranges: [ActionRange; 3],
+}
+
+impl ActionMap {
+    /// The map for a gait config.
+    pub fn new(gait: &GaitConfig) -> Self {
+        Self { ranges: [gait.step_length_m, gait.x_shift_m, gait.z_shift_m] }
+    }
+
+    /// The parameters of the zero action: the nominal (open-loop) gait.
+    pub fn nominal(&self) -> GaitParams {
+        GaitParams::from_array(std::array::from_fn(|i| self.ranges[i / LEGS].nominal))
+    }
+
+    /// Raw action → physical parameters (see the type's docs).
+    pub fn map(&self, raw: &[f64; ACTION_DIM]) -> Result<GaitParams, GaitError> {
+        let mut out = [0.0; ACTION_DIM];
+        for (i, (&a, o)) in raw.iter().zip(out.iter_mut()).enumerate() {
+            if a.is_nan() {
+                return Err(GaitError::NaNAction { index: i, name: action_names()[i].clone() });
+            }
+            let r = self.ranges[i / LEGS];
+            let a = a.clamp(-1.0, 1.0);
+            *o = if a >= 0.0 { r.nominal + a * (r.max - r.nominal) } else { r.nominal + a * (r.nominal - r.min) };
+        }
+        Ok(GaitParams::from_array(out))
+    }
+}
+
+/// The trot generator's state: phase clock and current (rate-limited) parameters.
+#[derive(Debug, Clone)]
+pub struct TrotGenerator {
+    frequency_hz: f64,
+    clearance_m: f64,
+    param_rate_mps: f64,
+    stance: Point2,
+    phase: f64,
+    current: [f64; ACTION_DIM],
+    target: [f64; ACTION_DIM],
+}
+
+impl TrotGenerator {
+    /// A generator at phase 0 running the nominal gait of `gait` about the standing foot
+    /// position `stance` (leg frame, m).
+    pub fn new(gait: &GaitConfig, stance: Point2) -> Self {
+        let nominal = ActionMap::new(gait).nominal().as_array();
+        Self {
+            frequency_hz: gait.frequency_hz,
+            clearance_m: gait.clearance_m,
+            param_rate_mps: gait.param_rate_mps,
+            stance,
+            phase: 0.0,
+            current: nominal,
+            target: nominal,
+        }
+    }
+
+    /// Gait phase of pair FL+RR (cycles, in [0, 1)).
+    pub fn phase(&self) -> f64 {
+        self.phase
+    }
+
+    /// The parameters the trajectory uses now (they lag a new action, rate-limited).
+    pub fn current_params(&self) -> GaitParams {
+        GaitParams::from_array(self.current)
+    }
+
+    /// Sets the parameters to move towards.
+    pub fn set_params(&mut self, params: GaitParams) {
+        self.target = params.as_array();
+    }
+
+    /// Advances the clock and the parameters by `dt_s` and returns the new foot targets.
+    pub fn advance(&mut self, dt_s: f64) -> [Point2; LEGS] {
+        self.phase += self.frequency_hz * dt_s;
+        self.phase -= self.phase.floor();
+        let max_step = self.param_rate_mps * dt_s;
+        for (c, t) in self.current.iter_mut().zip(self.target) {
+            *c += (t - *c).clamp(-max_step, max_step);
+        }
+        self.foot_targets()
+    }
+
+    /// The foot target of every leg at the current phase (leg frame, m).
+    pub fn foot_targets(&self) -> [Point2; LEGS] {
+        let p = GaitParams::from_array(self.current);
+        std::array::from_fn(|leg| {
+            let phase = (self.phase + PHASE_OFFSET[leg]).fract();
+            let centre = Point2::new(self.stance.x_m + p.x_shift_m[leg], self.stance.z_m + p.z_shift_m[leg]);
+            ellipse_point(centre, p.step_length_m[leg], self.clearance_m, phase)
+        })
+    }
+
+    /// The eight servo targets (per leg θ1, θ2) for the current foot targets.
+    pub fn servo_targets(&self, leg: &FiveBar) -> Result<[JointAngles; LEGS], GaitError> {
+        let feet = self.foot_targets();
+        let mut out = [JointAngles { theta1_rad: 0.0, theta2_rad: 0.0 }; LEGS];
+        for (i, foot) in feet.iter().enumerate() {
+            out[i] = leg.inverse(*foot).map_err(|source| GaitError::Kinematics { leg: LEG_NAMES[i], source })?;
+        }
+        Ok(out)
+    }
+
+    /// An upper bound on the speed of any foot target (m/s) for this config, over every
+    /// action sequence: the nominal swing and stance speeds at the largest step length
+    /// plus what the rate-limited parameters can add.
+    pub fn max_target_speed_mps(gait: &GaitConfig) -> f64 {
+        let l_max = gait.step_length_m.max.max(gait.step_length_m.min.abs());
+        let f = gait.frequency_hz;
+        let swing = 2.0 * std::f64::consts::PI * f * (0.5 * l_max).max(gait.clearance_m);
+        let stance = 2.0 * f * l_max;
+        // x moves by ½ of a step-length change plus all of an x-shift change; z by all of
+        // a z-shift change (the clearance is fixed).
+        let from_params = gait.param_rate_mps * (1.5f64.powi(2) + 1.0).sqrt();
+        swing.max(stance) + from_params
+    }
+}
+
+/// The point of the semi-elliptical trajectory at leg phase `phase` ∈ [0, 1).
+pub fn ellipse_point(centre: Point2, step_length_m: f64, clearance_m: f64, phase: f64) -> Point2 {
+    let half = 0.5 * step_length_m;
+    if phase < 0.5 {
+        let s = 2.0 * phase;
+        let a = std::f64::consts::PI * s;
+        Point2::new(centre.x_m - half * a.cos(), centre.z_m + clearance_m * a.sin())
+    } else {
+        let s = 2.0 * phase - 1.0;
+        Point2::new(centre.x_m + half - step_length_m * s, centre.z_m)
+    }
+}
+
+/// Where the gait envelope leaves the workspace.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvelopeViolation {
+    /// The config key most responsible.
+    pub key: &'static str,
+    /// Its value, as text.
+    pub value: String,
+    /// A foot position outside the workspace.
+    pub at: Point2,
+    /// Why it is outside.
+    pub reason: String,
+}
+
+/// Checks that every foot position the gait can command — the whole box from the
+/// furthest-back to the furthest-forward ellipse point and from the lowest chord to the
+/// highest swing, on a 1 mm grid — is reachable with every transmission angle at least
+/// `gait.min_transmission_deg` from singular.
+pub fn check_envelope(leg: &FiveBar, stance: Point2, gait: &GaitConfig) -> Result<(), EnvelopeViolation> {
+    let min_sin = gait.min_transmission_deg.to_radians().sin();
+    let half_l = 0.5 * gait.step_length_m.max;
+    let x0 = stance.x_m + gait.x_shift_m.min - half_l;
+    let x1 = stance.x_m + gait.x_shift_m.max + half_l;
+    let z0 = stance.z_m + gait.z_shift_m.min;
+    let z1 = stance.z_m + gait.z_shift_m.max + gait.clearance_m;
+    let steps = |lo: f64, hi: f64| ((hi - lo) / 1e-3).ceil().max(1.0) as usize;
+    let (nx, nz) = (steps(x0, x1), steps(z0, z1));
+    let half_nominal = 0.5 * gait.step_length_m.nominal;
+    let within_nominal_steps = |x: f64| {
+        (stance.x_m + gait.x_shift_m.min - half_nominal..=stance.x_m + gait.x_shift_m.max + half_nominal).contains(&x)
+    };
+    for iz in 0..=nz {
+        for ix in 0..=nx {
+            let p = Point2::new(x0 + (x1 - x0) * ix as f64 / nx as f64, z0 + (z1 - z0) * iz as f64 / nz as f64);
+            let reason = match leg.inverse_pose(p) {
+                Ok(pose) if pose.conditioning() >= min_sin => continue,
+                Ok(pose) => format!(
+                    "transmission angle {:.1}° is below gait.min_transmission_deg = {}°",
+                    pose.conditioning().asin().to_degrees(),
+                    gait.min_transmission_deg
+                ),
+                Err(e) => e.to_string(),
+            };
+            // Blame the bound of the band the point lies in: the swing band above the
+            // highest chord, the lowest chord, or the forward/backward reach.
+            let (key, value) = if p.z_m > stance.z_m + gait.z_shift_m.max + 1e-9 {
+                ("gait.clearance_m", format!("{} (with gait.z_shift_m.max = {})", gait.clearance_m, gait.z_shift_m.max))
+            } else if (p.z_m - z0).abs() < 1e-9 && gait.z_shift_m.min < 0.0 && within_nominal_steps(p.x_m) {
+                ("gait.z_shift_m.min", gait.z_shift_m.min.to_string())
+            } else {
+                ("gait.step_length_m.max", format!("{} (with the x shift range)", gait.step_length_m.max))
+            };
+            return Err(EnvelopeViolation { key, value, at: p, reason });
+        }
+    }
+    Ok(())
+}

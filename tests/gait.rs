@@ -1,0 +1,187 @@
+//! The trot generator: continuous targets, constant stance speed, the nominal gait at
+//! zero action, diagonal pairs, and safe mapping of any raw action.
+
+use proptest::prelude::*;
+use spotdog::config::RobotConfig;
+use spotdog::gait::{ACTION_DIM, ActionMap, GaitError, TrotGenerator};
+use spotdog::kinematics::Point2;
+
+const DT_S: f64 = 1.0 / 250.0;
+const SUBSTEPS: usize = 5;
+
+fn robot() -> RobotConfig {
+    RobotConfig::default_robot()
+}
+
+fn max_jump(a: &[Point2; 4], b: &[Point2; 4]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| p.dist(*q)).fold(0.0, f64::max)
+}
+
+#[test]
+fn targets_are_continuous_across_phase_boundaries() {
+    let r = robot();
+    let mut tg = TrotGenerator::new(&r.gait, r.stance_foot());
+    let nominal_l = r.gait.step_length_m.nominal;
+    // Peak swing speed of the nominal gait: 2πf·max(L/2, h).
+    let v_peak = 2.0 * std::f64::consts::PI * r.gait.frequency_hz * (0.5 * nominal_l).max(r.gait.clearance_m);
+    let mut prev = tg.foot_targets();
+    let mut worst = 0.0f64;
+    for _ in 0..(10.0 / DT_S) as usize {
+        let next = tg.advance(DT_S);
+        worst = worst.max(max_jump(&prev, &next));
+        prev = next;
+    }
+    assert!(worst <= v_peak * DT_S * 1.0001, "jump {worst} m > {} m", v_peak * DT_S);
+    assert!(worst > 0.5 * v_peak * DT_S, "the feet barely move: {worst} m per step");
+}
+
+#[test]
+fn targets_are_continuous_across_action_changes() {
+    let r = robot();
+    let map = ActionMap::new(&r.gait);
+    let mut tg = TrotGenerator::new(&r.gait, r.stance_foot());
+    let bound = TrotGenerator::max_target_speed_mps(&r.gait) * DT_S;
+    let mut prev = tg.foot_targets();
+    let mut worst = 0.0f64;
+    // Bang-bang actions: every control period a new extreme (±1 and beyond) per component.
+    let mut state = 12345u64;
+    for _ in 0..2_000 {
+        let raw: [f64; ACTION_DIM] = std::array::from_fn(|_| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            if (state >> 33) & 1 == 0 { -3.0 } else { 3.0 }
+        });
+        tg.set_params(map.map(&raw).unwrap());
+        for _ in 0..SUBSTEPS {
+            let next = tg.advance(DT_S);
+            worst = worst.max(max_jump(&prev, &next));
+            prev = next;
+        }
+    }
+    assert!(worst <= bound + 1e-12, "jump {worst} m exceeds the documented bound {bound} m per step");
+    // The bound is one physics step of motion: under 5 mm at 250 Hz for this robot.
+    assert!(bound < 5e-3, "bound {bound} m");
+}
+
+#[test]
+fn stance_moves_back_at_constant_speed() {
+    let r = robot();
+    let mut tg = TrotGenerator::new(&r.gait, r.stance_foot());
+    let l = r.gait.step_length_m.nominal;
+    let expected = 2.0 * r.gait.frequency_hz * l * DT_S;
+    let mut checked = 0;
+    let mut prev = tg.foot_targets();
+    let mut prev_phase = tg.phase();
+    for _ in 0..1_000 {
+        let next = tg.advance(DT_S);
+        let phase = tg.phase();
+        // FL (offset 0) is in stance for phase in [½, 1): compare steps wholly inside it.
+        if prev_phase >= 0.5 && phase > prev_phase {
+            let dx = prev[0].x_m - next[0].x_m;
+            assert!((dx - expected).abs() < 1e-12, "stance step {dx} m, expected {expected} m");
+            assert!((next[0].z_m - r.stance_foot().z_m).abs() < 1e-12, "stance leaves the chord");
+            checked += 1;
+        }
+        prev = next;
+        prev_phase = phase;
+    }
+    assert!(checked > 400, "only {checked} stance steps seen");
+}
+
+#[test]
+fn zero_action_gives_the_nominal_gait() {
+    let r = robot();
+    let map = ActionMap::new(&r.gait);
+    let p = map.map(&[0.0; ACTION_DIM]).unwrap();
+    assert_eq!(p, map.nominal());
+    assert_eq!(p.step_length_m, [r.gait.step_length_m.nominal; 4]);
+    assert_eq!(p.x_shift_m, [r.gait.x_shift_m.nominal; 4]);
+    assert_eq!(p.z_shift_m, [r.gait.z_shift_m.nominal; 4]);
+    // Commanding it changes nothing: the generator starts on the nominal gait.
+    let mut a = TrotGenerator::new(&r.gait, r.stance_foot());
+    let mut b = a.clone();
+    b.set_params(p);
+    for _ in 0..500 {
+        assert_eq!(a.advance(DT_S), b.advance(DT_S));
+    }
+}
+
+#[test]
+fn diagonal_pairs_move_together_half_a_cycle_apart() {
+    let r = robot();
+    let mut tg = TrotGenerator::new(&r.gait, r.stance_foot());
+    // A step that divides half a cycle exactly.
+    let dt_s = 0.5 / r.gait.frequency_hz / 125.0;
+    let half_cycle = 125;
+    let mut history = Vec::new();
+    for _ in 0..800 {
+        let t = tg.advance(dt_s);
+        assert_eq!(t[0], t[3], "FL and RR differ");
+        assert_eq!(t[1], t[2], "FR and RL differ");
+        history.push(t);
+    }
+    for k in half_cycle..history.len() {
+        assert!(history[k][1].dist(history[k - half_cycle][0]) < 1e-9, "FR is not FL half a cycle later");
+    }
+    // The swing really lifts the foot by the clearance.
+    let top = history.iter().map(|t| t[0].z_m).fold(f64::MIN, f64::max);
+    assert!((top - r.stance_foot().z_m - r.gait.clearance_m).abs() < 1e-4);
+}
+
+#[test]
+fn nan_action_is_a_named_error() {
+    let r = robot();
+    let mut raw = [0.0; ACTION_DIM];
+    raw[9] = f64::NAN;
+    let err = ActionMap::new(&r.gait).map(&raw).unwrap_err();
+    assert_eq!(err, GaitError::NaNAction { index: 9, name: "z_shift_FR".into() });
+    assert!(err.to_string().contains("z_shift_FR"));
+}
+
+fn raw_component() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        -2.0f64..2.0,
+        Just(1e6),
+        Just(-1e6),
+        Just(f64::INFINITY),
+        Just(f64::NEG_INFINITY),
+        Just(f64::NAN),
+        Just(f64::MAX),
+    ]
+}
+
+proptest! {
+    #[test]
+    fn any_action_gives_reachable_targets_or_a_clear_error(
+        raws in proptest::collection::vec(proptest::array::uniform12(raw_component()), 1..6)
+    ) {
+        let r = robot();
+        let leg = r.five_bar().unwrap();
+        let map = ActionMap::new(&r.gait);
+        let mut tg = TrotGenerator::new(&r.gait, r.stance_foot());
+        for raw in &raws {
+            match map.map(raw) {
+                Ok(p) => {
+                    for i in 0..4 {
+                        prop_assert!((r.gait.step_length_m.min..=r.gait.step_length_m.max).contains(&p.step_length_m[i]));
+                        prop_assert!((r.gait.x_shift_m.min..=r.gait.x_shift_m.max).contains(&p.x_shift_m[i]));
+                        prop_assert!((r.gait.z_shift_m.min..=r.gait.z_shift_m.max).contains(&p.z_shift_m[i]));
+                    }
+                    tg.set_params(p);
+                }
+                Err(e) => {
+                    prop_assert!(raw.iter().any(|a| a.is_nan()));
+                    let is_nan_error = matches!(e, GaitError::NaNAction { .. });
+                    prop_assert!(is_nan_error, "unexpected error {}", e);
+                }
+            }
+            for _ in 0..37 {
+                tg.advance(DT_S);
+                let q = tg.servo_targets(&leg);
+                prop_assert!(q.is_ok(), "servo targets failed: {:?}", q.clone().err());
+                for j in q.unwrap() {
+                    prop_assert!(j.theta1_rad.is_finite() && j.theta2_rad.is_finite());
+                }
+            }
+        }
+    }
+}
