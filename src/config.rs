@@ -186,10 +186,11 @@ pub struct BodyConfig {
     pub width_m: f64,
     /// Height along z, up (m).
     pub height_m: f64,
-    /// Mass including servos and electronics (kg).
+    /// Mass of the trunk: frame, battery and electronics, without the four hip blocks
+    /// that carry the servos (kg).
     pub mass_kg: f64,
-    /// Forward offset of each front leg's hip servo A from the body centre (m); rear
-    /// legs sit at −hip_x_m.
+    /// Forward offset of the midpoint of each front leg's two hip servos from the body
+    /// centre (m); rear legs sit at −hip_x_m.
     pub hip_x_m: f64,
     /// Lateral offset of each leg plane from the body centre (m); left legs at +hip_y_m.
     pub hip_y_m: f64,
@@ -201,6 +202,8 @@ pub struct BodyConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LegConfig {
+    /// Mass of the hip block with its two servos, rigidly fixed to the trunk (kg).
+    pub hip_mass_kg: f64,
     /// Hip servo spacing AF (m); F sits l_m ahead of A.
     pub l_m: f64,
     /// Crank length AB = FE (m).
@@ -266,6 +269,8 @@ pub struct GaitConfig {
     pub frequency_hz: f64,
     /// Swing height: semi-minor axis of the ellipse (m).
     pub clearance_m: f64,
+    /// Fraction of the cycle each foot spends in stance (0.5 = no double support).
+    pub duty_factor: f64,
     /// Largest rate at which any trajectory parameter follows a new action (m/s), so foot
     /// targets stay continuous when the action changes.
     pub param_rate_mps: f64,
@@ -307,6 +312,7 @@ impl Validate for RobotConfig {
             ("leg.l1_m", l.l1_m),
             ("leg.l2_m", l.l2_m),
             ("leg.l3_m", l.l3_m),
+            ("leg.hip_mass_kg", l.hip_mass_kg),
             ("leg.crank_mass_kg", l.crank_mass_kg),
             ("leg.lower_link_mass_kg", l.lower_link_mass_kg),
             ("leg.coupler_mass_kg", l.coupler_mass_kg),
@@ -323,6 +329,7 @@ impl Validate for RobotConfig {
         let g = &self.gait;
         check.within("gait.frequency_hz", g.frequency_hz, 0.1, 10.0);
         check.positive("gait.clearance_m", g.clearance_m);
+        check.within("gait.duty_factor", g.duty_factor, 0.5, 0.8);
         check.positive("gait.param_rate_mps", g.param_rate_mps);
         check.within("gait.min_transmission_deg", g.min_transmission_deg, 0.0, 60.0);
         check_range(check, "gait.step_length_m", &g.step_length_m);
@@ -370,5 +377,255 @@ impl Validate for RobotConfig {
                 ),
             );
         }
+    }
+}
+
+/// The default simulation settings, `configs/sim.toml`, compiled into the binary.
+pub const DEFAULT_SIM_TOML: &str = include_str!("../configs/sim.toml");
+
+/// The world and episode around the robot: physics, terrain, sensors, estimator,
+/// termination and reward.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimConfig {
+    /// Physics rates and solver settings.
+    pub physics: PhysicsConfig,
+    /// Ground contact and the ramp's shape.
+    pub terrain: TerrainConfig,
+    /// IMU and encoder noise.
+    pub sensors: SensorConfig,
+    /// Attitude filter and slope estimate.
+    pub estimator: EstimatorConfig,
+    /// Episode length and termination.
+    pub episode: EpisodeConfig,
+    /// Reward weights (paper eq. 17).
+    pub reward: RewardConfig,
+}
+
+impl SimConfig {
+    /// The built-in default simulation settings.
+    pub fn default_sim() -> Self {
+        // The embedded file is tested to parse and validate (tests/config.rs).
+        from_toml_str(DEFAULT_SIM_TOML, Path::new("configs/sim.toml"))
+            .unwrap_or_else(|e| panic!("built-in configs/sim.toml is invalid: {e}"))
+    }
+
+    /// Physics steps per control step.
+    pub fn substeps_per_control(&self) -> usize {
+        (self.physics.rate_hz / self.physics.control_hz).round() as usize
+    }
+
+    /// Physics step (s).
+    pub fn dt_s(&self) -> f64 {
+        1.0 / self.physics.rate_hz
+    }
+
+    /// Control period (s).
+    pub fn control_dt_s(&self) -> f64 {
+        1.0 / self.physics.control_hz
+    }
+}
+
+/// Physics rates and rapier solver settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsConfig {
+    /// Physics steps per second (Hz): at least 240 and a whole multiple of `control_hz`.
+    pub rate_hz: f64,
+    /// Policy and trajectory-parameter updates per second (Hz).
+    pub control_hz: f64,
+    /// Rapier substeps per physics step (`num_solver_iterations`).
+    pub substeps: usize,
+    /// Rapier PGS iterations per substep (`num_internal_pgs_iterations`).
+    pub pgs_iterations: usize,
+    /// Rapier stabilization iterations per substep (≥ 1, or a standing robot creeps).
+    pub stabilization_iterations: usize,
+    /// Gravitational acceleration (m/s²).
+    pub gravity_mps2: f64,
+    /// Viscous damping of the passive knee and elbow joints (N·m·s/rad).
+    pub passive_joint_damping_nms_per_rad: f64,
+}
+
+/// Ground contact and the ramp's geometry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainConfig {
+    /// Coulomb friction coefficient between foot and ground.
+    pub friction: f64,
+    /// Ramp: length of the flat run-up before the incline starts (m), measured from the
+    /// robot's start along the walking direction.
+    pub ramp_run_up_m: f64,
+    /// Ramp: horizontal length of the incline (m); the plateau follows the crest.
+    pub ramp_incline_m: f64,
+}
+
+/// IMU and encoder noise. Biases are drawn once per episode (normal, std as given).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorConfig {
+    /// Gyro white noise, std per sample (rad/s).
+    pub gyro_noise_rad_s: f64,
+    /// Gyro bias std per axis (rad/s).
+    pub gyro_bias_rad_s: f64,
+    /// Accelerometer white noise, std per sample (m/s²).
+    pub accel_noise_mps2: f64,
+    /// Accelerometer bias std per axis (m/s²).
+    pub accel_bias_mps2: f64,
+    /// Encoder quantisation step (rad); 0 = exact.
+    pub encoder_resolution_rad: f64,
+    /// A foot switch reports contact above this normal force (N).
+    pub foot_contact_threshold_n: f64,
+}
+
+/// Where the observation's attitude and slope come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorKind {
+    /// Mahony attitude filter on the noisy IMU, slope from the feet in contact.
+    Mahony,
+    /// The true attitude and true slope (for debugging and comparison only).
+    GroundTruth,
+}
+
+/// The attitude filter and support-plane slope estimate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorConfig {
+    /// Which estimator feeds the observation.
+    pub estimator: EstimatorKind,
+    /// Mahony proportional gain on the accelerometer error (1/s).
+    pub mahony_kp: f64,
+    /// Mahony integral gain (1/s²): learns the gyro bias.
+    pub mahony_ki: f64,
+    /// Accelerometer readings are trusted only within this fraction of g.
+    pub accel_trust_band: f64,
+    /// Time constant of the low-pass filter on the slope estimate (s).
+    pub slope_time_constant_s: f64,
+}
+
+/// Episode length and termination.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpisodeConfig {
+    /// Control steps per training episode (500 × 20 ms = 10 s).
+    pub steps: usize,
+    /// A fall: |body roll − slope roll| beyond this (deg).
+    pub max_roll_dev_deg: f64,
+    /// A fall: |body pitch − slope pitch| beyond this (deg).
+    pub max_pitch_dev_deg: f64,
+}
+
+/// Reward weights: r = Σ exp(−w e²) over roll, pitch, yaw, height errors + W·Δx.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RewardConfig {
+    /// Width of the roll kernel (1/rad²); error = body roll − support-plane roll.
+    pub w_roll: f64,
+    /// Width of the pitch kernel (1/rad²); error = body pitch − support-plane pitch.
+    pub w_pitch: f64,
+    /// Width of the yaw kernel (1/rad²); error = body yaw − the walking heading.
+    pub w_yaw: f64,
+    /// Width of the height kernel (1/m²); error = height above the surface − standing.
+    pub w_height: f64,
+    /// Weight of the progress along the walking direction per control step (1/m).
+    pub w_progress: f64,
+}
+
+impl Validate for SimConfig {
+    fn validate(&self, check: &mut Checker) {
+        let p = &self.physics;
+        check.within("physics.rate_hz", p.rate_hz, 240.0, 5000.0);
+        check.within("physics.control_hz", p.control_hz, 1.0, p.rate_hz.max(1.0));
+        if check.is_clean() {
+            let ratio = p.rate_hz / p.control_hz;
+            if (ratio - ratio.round()).abs() > 1e-9 {
+                check.fail(
+                    "physics.rate_hz",
+                    p.rate_hz,
+                    format!("must be a whole multiple of physics.control_hz = {} (e.g. 250 or 500)", p.control_hz),
+                );
+            }
+        }
+        if !(1..=64).contains(&p.substeps) {
+            check.fail("physics.substeps", p.substeps, "must be between 1 and 64");
+        }
+        if !(1..=200).contains(&p.pgs_iterations) {
+            check.fail("physics.pgs_iterations", p.pgs_iterations, "must be between 1 and 200");
+        }
+        if !(1..=50).contains(&p.stabilization_iterations) {
+            check.fail(
+                "physics.stabilization_iterations",
+                p.stabilization_iterations,
+                "must be between 1 and 50 (0 lets a standing robot creep)",
+            );
+        }
+        check.within("physics.gravity_mps2", p.gravity_mps2, 0.0, 100.0);
+        check.non_negative("physics.passive_joint_damping_nms_per_rad", p.passive_joint_damping_nms_per_rad);
+        let t = &self.terrain;
+        check.within("terrain.friction", t.friction, 0.0, 5.0);
+        check.non_negative("terrain.ramp_run_up_m", t.ramp_run_up_m);
+        check.positive("terrain.ramp_incline_m", t.ramp_incline_m);
+        let s = &self.sensors;
+        check.non_negative("sensors.gyro_noise_rad_s", s.gyro_noise_rad_s);
+        check.non_negative("sensors.gyro_bias_rad_s", s.gyro_bias_rad_s);
+        check.non_negative("sensors.accel_noise_mps2", s.accel_noise_mps2);
+        check.non_negative("sensors.accel_bias_mps2", s.accel_bias_mps2);
+        check.non_negative("sensors.encoder_resolution_rad", s.encoder_resolution_rad);
+        check.non_negative("sensors.foot_contact_threshold_n", s.foot_contact_threshold_n);
+        let e = &self.estimator;
+        check.non_negative("estimator.mahony_kp", e.mahony_kp);
+        check.non_negative("estimator.mahony_ki", e.mahony_ki);
+        check.within("estimator.accel_trust_band", e.accel_trust_band, 0.0, 1.0);
+        check.non_negative("estimator.slope_time_constant_s", e.slope_time_constant_s);
+        let ep = &self.episode;
+        if ep.steps == 0 {
+            check.fail("episode.steps", ep.steps, "must be at least 1");
+        }
+        check.within("episode.max_roll_dev_deg", ep.max_roll_dev_deg, 1.0, 90.0);
+        check.within("episode.max_pitch_dev_deg", ep.max_pitch_dev_deg, 1.0, 90.0);
+        let r = &self.reward;
+        check.non_negative("reward.w_roll", r.w_roll);
+        check.non_negative("reward.w_pitch", r.w_pitch);
+        check.non_negative("reward.w_yaw", r.w_yaw);
+        check.non_negative("reward.w_height", r.w_height);
+        check.non_negative("reward.w_progress", r.w_progress);
+    }
+}
+
+/// The top-level file a run is described by (`configs/train.toml`): which robot and
+/// which simulation settings, as paths relative to this file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunFile {
+    /// The robot description, relative to this file.
+    pub robot: PathBuf,
+    /// The simulation settings, relative to this file.
+    pub sim: PathBuf,
+}
+
+impl Validate for RunFile {
+    fn validate(&self, _check: &mut Checker) {}
+}
+
+/// A robot and simulation settings, loaded and validated together.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setup {
+    /// The robot.
+    pub robot: RobotConfig,
+    /// The simulation settings.
+    pub sim: SimConfig,
+}
+
+impl Setup {
+    /// The built-in defaults (`configs/robot.toml` and `configs/sim.toml`).
+    pub fn builtin() -> Self {
+        Self { robot: RobotConfig::default_robot(), sim: SimConfig::default_sim() }
+    }
+
+    /// Loads a run file and the robot and sim files it names (relative to it).
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let run: RunFile = load(path)?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        Ok(Self { robot: load(&base.join(&run.robot))?, sim: load(&base.join(&run.sim))? })
     }
 }

@@ -4,10 +4,13 @@
 //! Per leg, with centre (c_x, c_z) = standing foot + (x shift, z shift), step length L
 //! and clearance h, and the leg's phase φ ∈ [0, 1):
 //!
-//! * swing, φ ∈ [0, ½): s = 2φ, foot = (c_x − (L/2)·cos πs, c_z + h·sin πs): the upper
-//!   half of the ellipse, from the back to the front;
-//! * stance, φ ∈ [½, 1): s = 2φ − 1, foot = (c_x + L/2 − L·s, c_z): the flat chord,
-//!   back at the constant speed 2fL, which pushes the body forward.
+//! * swing, φ ∈ [0, 1 − β): s = φ/(1 − β), foot = (c_x − (L/2)·cos πs, c_z + h·sin πs):
+//!   the upper half of the ellipse, from the back to the front;
+//! * stance, φ ∈ [1 − β, 1): s = (φ − 1 + β)/β, foot = (c_x + L/2 − L·s, c_z): the flat
+//!   chord, back at the constant speed fL/β, which pushes the body forward.
+//!
+//! β is the duty factor (`gait.duty_factor`): 0.5 is the ideal trot with no double
+//! support; a little more gives both pairs a moment on the ground at each transfer.
 //!
 //! FL and RR have phase offset 0, FR and RL offset ½. The trajectory parameters follow a
 //! new action at no more than `param_rate_mps`, so targets stay continuous.
@@ -123,6 +126,7 @@ impl ActionMap {
 pub struct TrotGenerator {
     frequency_hz: f64,
     clearance_m: f64,
+    duty_factor: f64,
     param_rate_mps: f64,
     stance: Point2,
     phase: f64,
@@ -131,17 +135,22 @@ pub struct TrotGenerator {
 }
 
 impl TrotGenerator {
-    /// A generator at phase 0 running the nominal gait of `gait` about the standing foot
-    /// position `stance` (leg frame, m).
+    /// A generator at phase 0 about the standing foot position `stance` (leg frame, m),
+    /// heading for the nominal gait of `gait`. It starts from a zero step length, so the
+    /// first targets are the standing pose, and the step length grows at the parameter
+    /// rate limit: a soft start with no jump from standing.
     pub fn new(gait: &GaitConfig, stance: Point2) -> Self {
         let nominal = ActionMap::new(gait).nominal().as_array();
+        let mut standing = nominal;
+        standing[..LEGS].fill(0.0);
         Self {
             frequency_hz: gait.frequency_hz,
             clearance_m: gait.clearance_m,
+            duty_factor: gait.duty_factor,
             param_rate_mps: gait.param_rate_mps,
             stance,
             phase: 0.0,
-            current: nominal,
+            current: standing,
             target: nominal,
         }
     }
@@ -178,7 +187,7 @@ impl TrotGenerator {
         std::array::from_fn(|leg| {
             let phase = (self.phase + PHASE_OFFSET[leg]).fract();
             let centre = Point2::new(self.stance.x_m + p.x_shift_m[leg], self.stance.z_m + p.z_shift_m[leg]);
-            ellipse_point(centre, p.step_length_m[leg], self.clearance_m, phase)
+            ellipse_point(centre, p.step_length_m[leg], self.clearance_m, self.duty_factor, phase)
         })
     }
 
@@ -198,8 +207,9 @@ impl TrotGenerator {
     pub fn max_target_speed_mps(gait: &GaitConfig) -> f64 {
         let l_max = gait.step_length_m.max.max(gait.step_length_m.min.abs());
         let f = gait.frequency_hz;
-        let swing = 2.0 * std::f64::consts::PI * f * (0.5 * l_max).max(gait.clearance_m);
-        let stance = 2.0 * f * l_max;
+        let swing_s = (1.0 - gait.duty_factor) / f;
+        let swing = std::f64::consts::PI / swing_s * (0.5 * l_max).max(gait.clearance_m);
+        let stance = f * l_max / gait.duty_factor;
         // x moves by ½ of a step-length change plus all of an x-shift change; z by all of
         // a z-shift change (the clearance is fixed).
         let from_params = gait.param_rate_mps * (1.5f64.powi(2) + 1.0).sqrt();
@@ -207,15 +217,16 @@ impl TrotGenerator {
     }
 }
 
-/// The point of the semi-elliptical trajectory at leg phase `phase` ∈ [0, 1).
-pub fn ellipse_point(centre: Point2, step_length_m: f64, clearance_m: f64, phase: f64) -> Point2 {
+/// The point of the semi-elliptical trajectory at leg phase `phase` ∈ [0, 1) with duty
+/// factor `duty` (the stance fraction of the cycle).
+pub fn ellipse_point(centre: Point2, step_length_m: f64, clearance_m: f64, duty: f64, phase: f64) -> Point2 {
     let half = 0.5 * step_length_m;
-    if phase < 0.5 {
-        let s = 2.0 * phase;
-        let a = std::f64::consts::PI * s;
+    let swing = 1.0 - duty;
+    if phase < swing {
+        let a = std::f64::consts::PI * phase / swing;
         Point2::new(centre.x_m - half * a.cos(), centre.z_m + clearance_m * a.sin())
     } else {
-        let s = 2.0 * phase - 1.0;
+        let s = (phase - swing) / duty;
         Point2::new(centre.x_m + half - step_length_m * s, centre.z_m)
     }
 }

@@ -2,8 +2,15 @@
 //!
 //! The pieces, in data-flow order: [`config`] (the robot and every setting as TOML),
 //! [`kinematics`] (five-bar FK and IK), [`gait`] (trot phase and semi-elliptical foot
-//! trajectories shaped by the 12-D action).
+//! trajectories shaped by the 12-D action), [`sim`] (the rapier world: terrain, robot,
+//! servos, sensors), [`estimate`] (attitude filter and slope estimate), [`env`]
+//! (observation, reward, termination).
 
 pub mod config;
+pub mod env;
+pub mod estimate;
+pub mod eval;
 pub mod gait;
+pub mod io;
 pub mod kinematics;
+pub mod sim;

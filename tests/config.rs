@@ -40,7 +40,7 @@ fn unknown_key_is_refused_by_name() {
 
 #[test]
 fn wrong_type_is_refused() {
-    let msg = message(|t| t.replace("mass_kg = 1.3", "mass_kg = \"heavy\""));
+    let msg = message(|t| t.replace("mass_kg = 0.9", "mass_kg = \"heavy\""));
     assert!(msg.contains("mass_kg"), "{msg}");
 }
 
@@ -80,7 +80,7 @@ fn inverted_action_range_is_refused() {
 #[test]
 fn several_problems_are_all_reported() {
     let err = robot_with(|t| {
-        t.replace("mass_kg = 1.3", "mass_kg = 0.0").replace("max_torque_nm = 1.5", "max_torque_nm = nan")
+        t.replace("mass_kg = 0.9", "mass_kg = 0.0").replace("max_torque_nm = 1.5", "max_torque_nm = nan")
     })
     .unwrap_err();
     let keys: Vec<_> = err.problems().iter().map(|p| p.key.as_str()).collect();

@@ -22,8 +22,15 @@ fn targets_are_continuous_across_phase_boundaries() {
     let r = robot();
     let mut tg = TrotGenerator::new(&r.gait, r.stance_foot());
     let nominal_l = r.gait.step_length_m.nominal;
-    // Peak swing speed of the nominal gait: 2πf·max(L/2, h).
-    let v_peak = 2.0 * std::f64::consts::PI * r.gait.frequency_hz * (0.5 * nominal_l).max(r.gait.clearance_m);
+    // Peak swing speed of the nominal gait: π/T_swing·max(L/2, h), T_swing = (1 − β)/f.
+    let swing_s = (1.0 - r.gait.duty_factor) / r.gait.frequency_hz;
+    let v_peak = std::f64::consts::PI / swing_s * (0.5 * nominal_l).max(r.gait.clearance_m);
+    // The generator starts from standing and ramps the step length up (soft start):
+    // look at the steady gait, after one second.
+    for _ in 0..(1.0 / DT_S) as usize {
+        tg.advance(DT_S);
+    }
+    assert_eq!(tg.current_params().step_length_m, [nominal_l; 4], "the soft start did not finish in 1 s");
     let mut prev = tg.foot_targets();
     let mut worst = 0.0f64;
     for _ in 0..(10.0 / DT_S) as usize {
@@ -63,19 +70,35 @@ fn targets_are_continuous_across_action_changes() {
 }
 
 #[test]
+fn soft_start_begins_at_the_standing_pose() {
+    let r = robot();
+    let mut tg = TrotGenerator::new(&r.gait, r.stance_foot());
+    for foot in tg.foot_targets() {
+        assert!(foot.dist(r.stance_foot()) < 1e-12, "the first target is not the standing foot");
+    }
+    let first = tg.advance(DT_S);
+    for foot in first {
+        assert!(foot.dist(r.stance_foot()) < TrotGenerator::max_target_speed_mps(&r.gait) * DT_S);
+    }
+}
+
+#[test]
 fn stance_moves_back_at_constant_speed() {
     let r = robot();
     let mut tg = TrotGenerator::new(&r.gait, r.stance_foot());
+    for _ in 0..250 {
+        tg.advance(DT_S);
+    }
     let l = r.gait.step_length_m.nominal;
-    let expected = 2.0 * r.gait.frequency_hz * l * DT_S;
+    let expected = r.gait.frequency_hz * l / r.gait.duty_factor * DT_S;
     let mut checked = 0;
     let mut prev = tg.foot_targets();
     let mut prev_phase = tg.phase();
     for _ in 0..1_000 {
         let next = tg.advance(DT_S);
         let phase = tg.phase();
-        // FL (offset 0) is in stance for phase in [½, 1): compare steps wholly inside it.
-        if prev_phase >= 0.5 && phase > prev_phase {
+        // FL (offset 0) is in stance for phase in [1 − β, 1): compare steps wholly inside.
+        if prev_phase >= 1.0 - r.gait.duty_factor && phase > prev_phase {
             let dx = prev[0].x_m - next[0].x_m;
             assert!((dx - expected).abs() < 1e-12, "stance step {dx} m, expected {expected} m");
             assert!((next[0].z_m - r.stance_foot().z_m).abs() < 1e-12, "stance leaves the chord");
@@ -119,7 +142,8 @@ fn diagonal_pairs_move_together_half_a_cycle_apart() {
         assert_eq!(t[1], t[2], "FR and RL differ");
         history.push(t);
     }
-    for k in half_cycle..history.len() {
+    // After the soft start (the first second), FR repeats FL half a cycle later.
+    for k in (half_cycle + 250)..history.len() {
         assert!(history[k][1].dist(history[k - half_cycle][0]) < 1e-9, "FR is not FL half a cycle later");
     }
     // The swing really lifts the foot by the clearance.

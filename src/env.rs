@@ -1,0 +1,345 @@
+//! The environment: reset on a terrain, step with a 12-D action every 20 ms, observe the
+//! 11-D state (paper eq. 15), reward (eq. 17) and termination.
+
+use nalgebra::Vector3;
+
+use crate::config::{EstimatorKind, RobotConfig, SimConfig};
+use crate::estimate::{AttitudeFilter, SlopeEstimator};
+use crate::gait::{ACTION_DIM, ActionMap, GaitError, LEGS, TrotGenerator};
+use crate::kinematics::{JointAngles, KinematicsError};
+use crate::sim::robot::leg_point_in_body;
+use crate::sim::sensors::{Imu, ImuReading};
+use crate::sim::terrain::{Terrain, TerrainKind};
+use crate::sim::{BodyState, Euler, World};
+
+/// Dimension of the observation (paper eq. 15).
+pub const OBS_DIM: usize = 11;
+
+/// Names of the observation components, in order.
+pub const OBS_NAMES: [&str; OBS_DIM] = [
+    "roll_t-2",
+    "pitch_t-2",
+    "yaw_t-2",
+    "roll_t-1",
+    "pitch_t-1",
+    "yaw_t-1",
+    "roll_t",
+    "pitch_t",
+    "yaw_t",
+    "slope_roll_t",
+    "slope_pitch_t",
+];
+
+/// Why an episode ended early.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Termination {
+    /// Roll or pitch deviation from the slope beyond the configured limit.
+    Fell {
+        /// Roll deviation at the end (rad).
+        roll_dev_rad: f64,
+        /// Pitch deviation at the end (rad).
+        pitch_dev_rad: f64,
+    },
+    /// The trunk touched the ground.
+    BodyContact,
+    /// The physics produced NaN or infinity.
+    NonFiniteState,
+    /// The action had a NaN component.
+    NonFiniteAction,
+}
+
+impl Termination {
+    /// True for the endings that count as falling (not for bad numbers).
+    pub fn is_fall(&self) -> bool {
+        matches!(self, Self::Fell { .. } | Self::BodyContact)
+    }
+}
+
+/// What the environment measured in one control step (ground truth and estimates).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo {
+    /// Simulated time at the end of the step (s).
+    pub time_s: f64,
+    /// Ground truth of the trunk.
+    pub body: BodyState,
+    /// True body attitude.
+    pub true_euler: Euler,
+    /// True slope under the trunk in its heading frame (roll, pitch; rad).
+    pub true_slope_rad: (f64, f64),
+    /// Attitude from the IMU's accelerometer alone (roll, pitch; rad): the "raw IMU".
+    pub raw_imu_rad: (f64, f64),
+    /// Estimated attitude (what the observation uses).
+    pub est_euler: Euler,
+    /// Estimated slope (roll, pitch; rad).
+    pub est_slope_rad: (f64, f64),
+    /// Body roll minus slope roll (rad).
+    pub roll_dev_rad: f64,
+    /// Body pitch minus slope pitch (rad).
+    pub pitch_dev_rad: f64,
+    /// Height above the surface minus the standing height (m).
+    pub height_err_m: f64,
+    /// Progress along the walking direction in this step (m).
+    pub progress_m: f64,
+    /// The raw action applied.
+    pub action: [f64; ACTION_DIM],
+    /// Servo targets (rad) at the end of the step, per leg.
+    pub servo_targets: [JointAngles; LEGS],
+    /// Servo angles (rad, exact) at the end of the step.
+    pub servo_angles: [JointAngles; LEGS],
+    /// Foot contacts at the end of the step.
+    pub contacts: [bool; LEGS],
+    /// Largest loop-closure gap during the step (m).
+    pub max_loop_gap_m: f64,
+}
+
+/// The result of one control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// The observation after the step.
+    pub obs: [f64; OBS_DIM],
+    /// The reward of the step.
+    pub reward: f64,
+    /// True when the episode is over (time limit or termination).
+    pub done: bool,
+    /// Set when the episode ended early.
+    pub termination: Option<Termination>,
+    /// Measurements.
+    pub info: StepInfo,
+}
+
+/// Where to put the robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scenario {
+    /// Plane or ramp.
+    pub terrain: TerrainKind,
+    /// Slope (rad); negative is downhill.
+    pub slope_rad: f64,
+    /// Walking direction relative to the fall line (rad).
+    pub heading_rad: f64,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+}
+
+/// Settling time before the first control step: the robot stands while the filters
+/// converge (s).
+pub const SETTLE_S: f64 = 0.2;
+
+/// One robot on one terrain.
+pub struct Env {
+    world: World,
+    sim: SimConfig,
+    robot_cfg: RobotConfig,
+    gait: TrotGenerator,
+    map: ActionMap,
+    imu: Imu,
+    attitude: AttitudeFilter,
+    slope: SlopeEstimator,
+    last_imu: ImuReading,
+    history: [Euler; 3],
+    prev_position: Vector3<f64>,
+    control_steps: usize,
+    done: bool,
+    servo_targets: [JointAngles; LEGS],
+    max_loop_gap_m: f64,
+}
+
+impl Env {
+    /// Builds the world for `scenario`, stands the robot and lets it settle for
+    /// [`SETTLE_S`]; the trot starts with the first [`Env::step`].
+    pub fn new(robot_cfg: &RobotConfig, sim: &SimConfig, scenario: Scenario) -> Result<Self, KinematicsError> {
+        let terrain = Terrain::new(scenario.terrain, scenario.slope_rad, scenario.heading_rad, &sim.terrain);
+        let world = World::new(robot_cfg, sim, terrain)?;
+        let g = sim.physics.gravity_mps2;
+        let mut imu = Imu::new(&sim.sensors, g, scenario.seed);
+        let first = imu.read(&world.body_state(), world.dt_s());
+        let attitude = AttitudeFilter::new(&sim.estimator, g, &first.accel_mps2);
+        let stand = world.robot.stand_angles();
+        let mut env = Self {
+            prev_position: world.body_state().position_m,
+            world,
+            sim: sim.clone(),
+            robot_cfg: robot_cfg.clone(),
+            gait: TrotGenerator::new(&robot_cfg.gait, robot_cfg.stance_foot()),
+            map: ActionMap::new(&robot_cfg.gait),
+            imu,
+            attitude,
+            slope: SlopeEstimator::new(&sim.estimator),
+            last_imu: first,
+            history: [Euler::default(); 3],
+            control_steps: 0,
+            done: false,
+            servo_targets: [stand; LEGS],
+            max_loop_gap_m: 0.0,
+        };
+        let settle_steps = (SETTLE_S / env.world.dt_s()).round() as usize;
+        for _ in 0..settle_steps {
+            env.physics_step(&[stand; LEGS]);
+        }
+        let phi = env.observed_attitude();
+        env.history = [phi; 3];
+        env.prev_position = env.world.body_state().position_m;
+        Ok(env)
+    }
+
+    /// The world (ground truth).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Control steps taken.
+    pub fn control_steps(&self) -> usize {
+        self.control_steps
+    }
+
+    /// The current observation.
+    pub fn observation(&self) -> [f64; OBS_DIM] {
+        let [a, b, c] = self.history;
+        let (sr, sp) = self.observed_slope();
+        [
+            a.roll_rad,
+            a.pitch_rad,
+            a.yaw_rad,
+            b.roll_rad,
+            b.pitch_rad,
+            b.yaw_rad,
+            c.roll_rad,
+            c.pitch_rad,
+            c.yaw_rad,
+            sr,
+            sp,
+        ]
+    }
+
+    fn observed_attitude(&self) -> Euler {
+        match self.sim.estimator.estimator {
+            EstimatorKind::Mahony => self.attitude.euler(),
+            EstimatorKind::GroundTruth => self.world.body_state().euler(),
+        }
+    }
+
+    fn observed_slope(&self) -> (f64, f64) {
+        match self.sim.estimator.estimator {
+            EstimatorKind::Mahony => self.slope.slope(),
+            EstimatorKind::GroundTruth => {
+                let b = self.world.body_state();
+                self.world.true_slope(&b.position_m, b.euler().yaw_rad)
+            }
+        }
+    }
+
+    /// One physics step with servo targets, then the sensors and estimators.
+    fn physics_step(&mut self, targets: &[JointAngles; LEGS]) {
+        let dt = self.world.dt_s();
+        self.world.step(targets);
+        let state = self.world.body_state();
+        self.last_imu = self.imu.read(&state, dt);
+        self.attitude.update(&self.last_imu, dt);
+        let encoders = self.imu.encoders(&self.world.robot.joint_angles(&self.world.physics));
+        let leg = *self.world.robot.five_bar();
+        let mut feet = [Vector3::zeros(); LEGS];
+        for (i, q) in encoders.iter().enumerate() {
+            if let Ok(pose) = leg.forward(*q) {
+                feet[i] = leg_point_in_body(&self.robot_cfg, i, pose.d);
+            }
+        }
+        let contacts = self.world.foot_contacts(self.sim.sensors.foot_contact_threshold_n);
+        self.slope.update(&feet, &contacts, self.attitude.euler(), dt);
+        self.max_loop_gap_m = self.max_loop_gap_m.max(self.world.max_loop_gap_m());
+    }
+
+    /// Applies `action` for one control period (trot generator → IK → servos → physics
+    /// substeps) and returns the observation, reward and termination.
+    pub fn step(&mut self, action: &[f64; ACTION_DIM]) -> Step {
+        let mut termination = None;
+        match self.map.map(action) {
+            Ok(params) => self.gait.set_params(params),
+            Err(GaitError::NaNAction { .. }) | Err(GaitError::Kinematics { .. }) => {
+                termination = Some(Termination::NonFiniteAction)
+            }
+        }
+        self.max_loop_gap_m = 0.0;
+        if termination.is_none() && !self.done {
+            let dt = self.world.dt_s();
+            for _ in 0..self.sim.substeps_per_control() {
+                self.gait.advance(dt);
+                // A validated config keeps every target reachable; hold the last targets
+                // if IK ever refuses one.
+                if let Ok(t) = self.gait.servo_targets(self.world.robot.five_bar()) {
+                    self.servo_targets = t;
+                }
+                let targets = self.servo_targets;
+                self.physics_step(&targets);
+                if !self.world.body_state().is_finite() {
+                    termination = Some(Termination::NonFiniteState);
+                    break;
+                }
+            }
+        }
+        self.control_steps += 1;
+        let phi = self.observed_attitude();
+        self.history = [self.history[1], self.history[2], phi];
+
+        let body = self.world.body_state();
+        let true_euler = body.euler();
+        let true_slope = self.world.true_slope(&body.position_m, true_euler.yaw_rad);
+        let roll_dev = wrap_angle(true_euler.roll_rad - true_slope.0);
+        let pitch_dev = wrap_angle(true_euler.pitch_rad - true_slope.1);
+        let yaw_err = wrap_angle(true_euler.yaw_rad);
+        let stand_h = self.robot_cfg.standing_height_m();
+        let height_err = self.world.terrain.height_above(&body.position_m) - stand_h;
+        let walk = self.world.terrain.walking_direction_at(self.prev_position.x, self.prev_position.y);
+        let progress = (body.position_m - self.prev_position).dot(&walk);
+        self.prev_position = body.position_m;
+
+        let r = &self.sim.reward;
+        let g = |w: f64, e: f64| (-w * e * e).exp();
+        let mut reward = g(r.w_roll, roll_dev)
+            + g(r.w_pitch, pitch_dev)
+            + g(r.w_yaw, yaw_err)
+            + g(r.w_height, height_err)
+            + r.w_progress * progress;
+
+        let ep = &self.sim.episode;
+        if termination.is_none() {
+            if !body.is_finite() {
+                termination = Some(Termination::NonFiniteState);
+            } else if self.world.body_touches_ground() {
+                termination = Some(Termination::BodyContact);
+            } else if roll_dev.abs() > ep.max_roll_dev_deg.to_radians()
+                || pitch_dev.abs() > ep.max_pitch_dev_deg.to_radians()
+            {
+                termination = Some(Termination::Fell { roll_dev_rad: roll_dev, pitch_dev_rad: pitch_dev });
+            }
+        }
+        if !reward.is_finite() {
+            reward = 0.0;
+        }
+        self.done = self.done || termination.is_some() || self.control_steps >= ep.steps;
+        let a = self.last_imu.accel_mps2;
+        let info = StepInfo {
+            time_s: self.control_steps as f64 * self.sim.control_dt_s(),
+            body,
+            true_euler,
+            true_slope_rad: true_slope,
+            raw_imu_rad: (a.y.atan2(a.z), (-a.x).atan2((a.y * a.y + a.z * a.z).sqrt())),
+            est_euler: self.attitude.euler(),
+            est_slope_rad: self.slope.slope(),
+            roll_dev_rad: roll_dev,
+            pitch_dev_rad: pitch_dev,
+            height_err_m: height_err,
+            progress_m: progress,
+            action: *action,
+            servo_targets: self.servo_targets,
+            servo_angles: self.world.robot.joint_angles(&self.world.physics),
+            contacts: self.world.foot_contacts(self.sim.sensors.foot_contact_threshold_n),
+            max_loop_gap_m: self.max_loop_gap_m,
+        };
+        Step { obs: self.observation(), reward, done: self.done, termination, info }
+    }
+}
+
+/// An angle wrapped into (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let w = (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+    if w <= -std::f64::consts::PI { w + 2.0 * std::f64::consts::PI } else { w }
+}

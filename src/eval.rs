@@ -1,0 +1,377 @@
+//! Evaluation: walk a controller on a terrain for a while and measure what a user cares
+//! about (progress, straightness, attitude deviation from the slope, falls, loop gaps,
+//! estimator error, simulation speed); optionally keep a per-step trace.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::config::{RobotConfig, SimConfig};
+use crate::env::{Env, OBS_DIM, Scenario, StepInfo, Termination, wrap_angle};
+use crate::gait::{ACTION_DIM, LEG_NAMES, LEGS};
+use crate::kinematics::KinematicsError;
+
+/// Metrics are taken after this much walking (s), so the start-up transient is excluded.
+pub const WARMUP_S: f64 = 1.0;
+/// The slope estimate's error is averaged after this much walking (s).
+pub const ESTIMATOR_WARMUP_S: f64 = 2.0;
+
+/// Something that chooses the raw 12-D action from the 11-D observation.
+pub trait Controller {
+    /// Short name for reports (`open-loop`, `policy`, `pid`).
+    fn name(&self) -> &str;
+    /// The raw action for this control step.
+    fn act(&mut self, obs: &[f64; OBS_DIM]) -> [f64; ACTION_DIM];
+}
+
+/// The fixed trot: always the zero action, i.e. the nominal gait.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OpenLoop;
+
+impl Controller for OpenLoop {
+    fn name(&self) -> &str {
+        "open-loop"
+    }
+    fn act(&mut self, _obs: &[f64; OBS_DIM]) -> [f64; ACTION_DIM] {
+        [0.0; ACTION_DIM]
+    }
+}
+
+/// What one evaluation measured. Angles in degrees, lengths in metres (this is an edge).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Metrics {
+    /// Terrain kind.
+    pub terrain: String,
+    /// Slope (deg).
+    pub slope_deg: f64,
+    /// Walking direction relative to the fall line (deg).
+    pub heading_deg: f64,
+    /// Controller name.
+    pub controller: String,
+    /// Sensor-noise seed.
+    pub seed: u64,
+    /// Walk length asked for (s).
+    pub seconds: f64,
+    /// Progress along the walking direction after the first second (m).
+    pub distance_m: f64,
+    /// Mean forward speed after the first second (m/s).
+    pub speed_mps: f64,
+    /// Sideways displacement after the first second (m, positive = left).
+    pub lateral_drift_m: f64,
+    /// Change of heading after the first second (deg, positive = left).
+    pub yaw_drift_deg: f64,
+    /// Largest |body roll − slope roll| after the first second (deg).
+    pub max_roll_dev_deg: f64,
+    /// Largest |body pitch − slope pitch| after the first second (deg).
+    pub max_pitch_dev_deg: f64,
+    /// RMS roll deviation after the first second (deg).
+    pub rms_roll_dev_deg: f64,
+    /// RMS pitch deviation after the first second (deg).
+    pub rms_pitch_dev_deg: f64,
+    /// True when the robot fell (deviation past the limit, or the trunk hit the ground).
+    pub fell: bool,
+    /// When it fell (s), if it did.
+    pub fall_time_s: Option<f64>,
+    /// How the walk ended: `completed`, `fell`, `body-contact`, `non-finite-state` or
+    /// `non-finite-action`.
+    pub ending: String,
+    /// Largest loop-closure gap of any leg during the walk (mm).
+    pub max_loop_gap_mm: f64,
+    /// Mean |estimated − true slope roll| after two seconds (deg).
+    pub slope_roll_err_deg: f64,
+    /// Mean |estimated − true slope pitch| after two seconds (deg).
+    pub slope_pitch_err_deg: f64,
+    /// Sum of rewards over the walk.
+    pub total_reward: f64,
+    /// Control steps taken.
+    pub control_steps: usize,
+    /// Time walked, to the end or to the fall (s).
+    pub walked_s: f64,
+    /// Simulated seconds per wall-clock second.
+    pub realtime_factor: f64,
+    /// Physics steps per wall-clock second.
+    pub physics_steps_per_s: f64,
+}
+
+/// The result of one evaluation.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The metrics.
+    pub metrics: Metrics,
+    /// One row per control step (empty unless asked for).
+    pub trace: Vec<StepInfo>,
+}
+
+/// Walks `controller` for `seconds` on `scenario` and measures it.
+pub fn evaluate(
+    robot: &RobotConfig,
+    sim: &SimConfig,
+    scenario: Scenario,
+    seconds: f64,
+    controller: &mut dyn Controller,
+    keep_trace: bool,
+) -> Result<Outcome, KinematicsError> {
+    let mut sim = sim.clone();
+    let steps = (seconds * sim.physics.control_hz).round().max(1.0) as usize;
+    sim.episode.steps = steps;
+    let started = Instant::now();
+    let mut env = Env::new(robot, &sim, scenario)?;
+    let physics_before = env.world().steps();
+    let mut obs = env.observation();
+    let mut trace = Vec::new();
+    let mut acc = Accumulator::default();
+    let mut ending = "completed";
+    let mut fall_time_s = None;
+    let mut total_reward = 0.0;
+    for _ in 0..steps {
+        let action = controller.act(&obs);
+        let step = env.step(&action);
+        obs = step.obs;
+        total_reward += step.reward;
+        acc.add(&step.info);
+        if keep_trace {
+            trace.push(step.info);
+        }
+        if let Some(t) = step.termination {
+            ending = match t {
+                Termination::Fell { .. } => "fell",
+                Termination::BodyContact => "body-contact",
+                Termination::NonFiniteState => "non-finite-state",
+                Termination::NonFiniteAction => "non-finite-action",
+            };
+            if t.is_fall() {
+                fall_time_s = Some(step.info.time_s);
+            }
+        }
+        if step.done {
+            break;
+        }
+    }
+    let wall_s = started.elapsed().as_secs_f64().max(1e-9);
+    let physics_steps = env.world().steps() - physics_before;
+    let sim_s = physics_steps as f64 * env.world().dt_s();
+    let m = acc.finish();
+    let metrics = Metrics {
+        terrain: scenario.terrain.to_string(),
+        slope_deg: scenario.slope_rad.to_degrees(),
+        heading_deg: scenario.heading_rad.to_degrees(),
+        controller: controller.name().to_string(),
+        seed: scenario.seed,
+        seconds,
+        distance_m: m.distance_m,
+        speed_mps: m.speed_mps,
+        lateral_drift_m: m.lateral_drift_m,
+        yaw_drift_deg: m.yaw_drift_rad.to_degrees(),
+        max_roll_dev_deg: m.max_roll_dev_rad.to_degrees(),
+        max_pitch_dev_deg: m.max_pitch_dev_rad.to_degrees(),
+        rms_roll_dev_deg: m.rms_roll_dev_rad.to_degrees(),
+        rms_pitch_dev_deg: m.rms_pitch_dev_rad.to_degrees(),
+        fell: fall_time_s.is_some(),
+        fall_time_s,
+        ending: ending.to_string(),
+        max_loop_gap_mm: m.max_loop_gap_m * 1e3,
+        slope_roll_err_deg: m.slope_roll_err_rad.to_degrees(),
+        slope_pitch_err_deg: m.slope_pitch_err_rad.to_degrees(),
+        total_reward,
+        control_steps: env.control_steps(),
+        walked_s: env.control_steps() as f64 * sim.control_dt_s(),
+        realtime_factor: sim_s / wall_s,
+        physics_steps_per_s: physics_steps as f64 / wall_s,
+    };
+    Ok(Outcome { metrics, trace })
+}
+
+/// Running sums of the metrics.
+#[derive(Debug, Default)]
+struct Accumulator {
+    start: Option<StepInfo>,
+    last: Option<StepInfo>,
+    distance_m: f64,
+    n: usize,
+    sum_roll2: f64,
+    sum_pitch2: f64,
+    max_roll: f64,
+    max_pitch: f64,
+    max_gap: f64,
+    est_n: usize,
+    est_roll: f64,
+    est_pitch: f64,
+}
+
+/// Finished metrics in SI units.
+struct Summary {
+    distance_m: f64,
+    speed_mps: f64,
+    lateral_drift_m: f64,
+    yaw_drift_rad: f64,
+    max_roll_dev_rad: f64,
+    max_pitch_dev_rad: f64,
+    rms_roll_dev_rad: f64,
+    rms_pitch_dev_rad: f64,
+    max_loop_gap_m: f64,
+    slope_roll_err_rad: f64,
+    slope_pitch_err_rad: f64,
+}
+
+impl Accumulator {
+    fn add(&mut self, s: &StepInfo) {
+        self.max_gap = self.max_gap.max(s.max_loop_gap_m);
+        if s.time_s >= ESTIMATOR_WARMUP_S {
+            self.est_n += 1;
+            self.est_roll += wrap_angle(s.est_slope_rad.0 - s.true_slope_rad.0).abs();
+            self.est_pitch += wrap_angle(s.est_slope_rad.1 - s.true_slope_rad.1).abs();
+        }
+        if s.time_s < WARMUP_S {
+            return;
+        }
+        if self.start.is_none() {
+            self.start = Some(*s);
+        } else {
+            self.distance_m += s.progress_m;
+        }
+        self.last = Some(*s);
+        self.n += 1;
+        self.sum_roll2 += s.roll_dev_rad * s.roll_dev_rad;
+        self.sum_pitch2 += s.pitch_dev_rad * s.pitch_dev_rad;
+        self.max_roll = self.max_roll.max(s.roll_dev_rad.abs());
+        self.max_pitch = self.max_pitch.max(s.pitch_dev_rad.abs());
+    }
+
+    fn finish(&self) -> Summary {
+        let (lateral, yaw, duration) = match (self.start, self.last) {
+            (Some(a), Some(b)) => (
+                b.body.position_m.y - a.body.position_m.y,
+                wrap_angle(b.true_euler.yaw_rad - a.true_euler.yaw_rad),
+                b.time_s - a.time_s,
+            ),
+            _ => (0.0, 0.0, 0.0),
+        };
+        let n = self.n.max(1) as f64;
+        let en = self.est_n.max(1) as f64;
+        Summary {
+            distance_m: self.distance_m,
+            speed_mps: if duration > 0.0 { self.distance_m / duration } else { 0.0 },
+            lateral_drift_m: lateral,
+            yaw_drift_rad: yaw,
+            max_roll_dev_rad: self.max_roll,
+            max_pitch_dev_rad: self.max_pitch,
+            rms_roll_dev_rad: (self.sum_roll2 / n).sqrt(),
+            rms_pitch_dev_rad: (self.sum_pitch2 / n).sqrt(),
+            max_loop_gap_m: self.max_gap,
+            slope_roll_err_rad: self.est_roll / en,
+            slope_pitch_err_rad: self.est_pitch / en,
+        }
+    }
+}
+
+/// The trace as CSV (angles in degrees, lengths in metres).
+pub fn trace_csv(trace: &[StepInfo]) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = [
+        "time_s",
+        "x_m",
+        "y_m",
+        "z_m",
+        "roll_deg",
+        "pitch_deg",
+        "yaw_deg",
+        "slope_roll_deg",
+        "slope_pitch_deg",
+        "imu_roll_deg",
+        "imu_pitch_deg",
+        "est_roll_deg",
+        "est_pitch_deg",
+        "est_yaw_deg",
+        "est_slope_roll_deg",
+        "est_slope_pitch_deg",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    header.extend(crate::gait::action_names().iter().map(|n| format!("action_{n}")));
+    for kind in ["target", "angle"] {
+        for leg in LEG_NAMES {
+            header.push(format!("servo_{kind}_{leg}_theta1_deg"));
+            header.push(format!("servo_{kind}_{leg}_theta2_deg"));
+        }
+    }
+    header.extend(LEG_NAMES.iter().map(|l| format!("contact_{l}")));
+    w.write_record(&header)?;
+    for s in trace {
+        let d = f64::to_degrees;
+        let p = s.body.position_m;
+        let mut row = vec![
+            s.time_s,
+            p.x,
+            p.y,
+            p.z,
+            d(s.true_euler.roll_rad),
+            d(s.true_euler.pitch_rad),
+            d(s.true_euler.yaw_rad),
+            d(s.true_slope_rad.0),
+            d(s.true_slope_rad.1),
+            d(s.raw_imu_rad.0),
+            d(s.raw_imu_rad.1),
+            d(s.est_euler.roll_rad),
+            d(s.est_euler.pitch_rad),
+            d(s.est_euler.yaw_rad),
+            d(s.est_slope_rad.0),
+            d(s.est_slope_rad.1),
+        ];
+        row.extend(s.action);
+        for angles in [&s.servo_targets, &s.servo_angles] {
+            for a in angles.iter() {
+                row.push(d(a.theta1_rad));
+                row.push(d(a.theta2_rad));
+            }
+        }
+        let mut rec: Vec<String> = row.iter().map(|v| format!("{v:.6}")).collect();
+        rec.extend((0..LEGS).map(|i| u8::from(s.contacts[i]).to_string()));
+        w.write_record(&rec)?;
+    }
+    w.into_inner().map_err(|e| csv::Error::from(e.into_error()))
+}
+
+/// A short, readable summary of the metrics.
+pub fn summary(m: &Metrics) -> String {
+    let fell = match m.fall_time_s {
+        Some(t) => format!("yes, at {t:.2} s ({})", m.ending),
+        None if m.ending == "completed" => "no".to_string(),
+        None => format!("no, but the walk ended early ({})", m.ending),
+    };
+    let walked_s = m.walked_s - WARMUP_S;
+    format!(
+        "spotdog eval: {} {:.1}° heading {:.1}°, {}, {:.1} s, seed {}\n\
+         \x20 walked        {:.3} m forward after the first second ({:.3} m/s); lateral drift {:+.3} m, yaw drift {:+.1}°\n\
+         \x20 vs the slope  roll max {:.2}° rms {:.2}°, pitch max {:.2}° rms {:.2}°  (over {:.1} s)\n\
+         \x20 fell          {}\n\
+         \x20 loops         largest closure gap {:.3} mm\n\
+         \x20 slope est.    mean error roll {:.2}°, pitch {:.2}° (after {:.0} s)\n\
+         \x20 reward        {:.1} over {} control steps\n\
+         \x20 simulation    {:.0} physics steps/s, {:.0}× real time",
+        m.terrain,
+        m.slope_deg,
+        m.heading_deg,
+        m.controller,
+        m.seconds,
+        m.seed,
+        m.distance_m,
+        m.speed_mps,
+        m.lateral_drift_m,
+        m.yaw_drift_deg,
+        m.max_roll_dev_deg,
+        m.rms_roll_dev_deg,
+        m.max_pitch_dev_deg,
+        m.rms_pitch_dev_deg,
+        walked_s.max(0.0),
+        fell,
+        m.max_loop_gap_mm,
+        m.slope_roll_err_deg,
+        m.slope_pitch_err_deg,
+        ESTIMATOR_WARMUP_S,
+        m.total_reward,
+        m.control_steps,
+        m.physics_steps_per_s,
+        m.realtime_factor,
+    )
+}
