@@ -501,6 +501,10 @@ pub struct EstimatorConfig {
     pub accel_trust_band: f64,
     /// Time constant of the low-pass filter on the slope estimate (s).
     pub slope_time_constant_s: f64,
+    /// Take the trunk's own acceleration, from leg odometry, off the accelerometer.
+    pub leg_odometry: bool,
+    /// Time constant of the low-pass filter on the leg-odometry velocity (s).
+    pub odometry_time_constant_s: f64,
 }
 
 /// Episode length and termination.
@@ -577,6 +581,7 @@ impl Validate for SimConfig {
         check.non_negative("estimator.mahony_ki", e.mahony_ki);
         check.within("estimator.accel_trust_band", e.accel_trust_band, 0.0, 1.0);
         check.non_negative("estimator.slope_time_constant_s", e.slope_time_constant_s);
+        check.non_negative("estimator.odometry_time_constant_s", e.odometry_time_constant_s);
         let ep = &self.episode;
         if ep.steps == 0 {
             check.fail("episode.steps", ep.steps, "must be at least 1");

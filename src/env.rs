@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 
 use crate::config::{EstimatorKind, RobotConfig, SimConfig};
-use crate::estimate::{AttitudeFilter, SlopeEstimator};
+use crate::estimate::{AttitudeFilter, LegOdometry, SlopeEstimator};
 use crate::gait::{ACTION_DIM, ActionMap, GaitError, LEGS, TrotGenerator};
 use crate::kinematics::{JointAngles, KinematicsError};
 use crate::sim::robot::leg_point_in_body;
@@ -134,6 +134,7 @@ pub struct Env {
     imu: Imu,
     attitude: AttitudeFilter,
     slope: SlopeEstimator,
+    odometry: LegOdometry,
     last_imu: ImuReading,
     history: [Euler; 3],
     prev_position: Vector3<f64>,
@@ -164,6 +165,7 @@ impl Env {
             imu,
             attitude,
             slope: SlopeEstimator::new(&sim.estimator),
+            odometry: LegOdometry::new(sim.estimator.odometry_time_constant_s),
             last_imu: first,
             history: [Euler::default(); 3],
             control_steps: 0,
@@ -233,7 +235,6 @@ impl Env {
         self.world.step(targets);
         let state = self.world.body_state();
         self.last_imu = self.imu.read(&state, dt);
-        self.attitude.update(&self.last_imu, dt);
         let encoders = self.imu.encoders(&self.world.robot.joint_angles(&self.world.physics));
         let leg = *self.world.robot.five_bar();
         let mut feet = [Vector3::zeros(); LEGS];
@@ -243,6 +244,12 @@ impl Env {
             }
         }
         let contacts = self.world.foot_contacts(self.sim.sensors.foot_contact_threshold_n);
+        let motion = if self.sim.estimator.leg_odometry {
+            self.odometry.update(&feet, &contacts, &self.last_imu.gyro_rad_s, dt)
+        } else {
+            Vector3::zeros()
+        };
+        self.attitude.update(&self.last_imu, &motion, dt);
         self.slope.update(&feet, &contacts, self.attitude.euler(), dt);
         self.max_loop_gap_m = self.max_loop_gap_m.max(self.world.max_loop_gap_m());
     }

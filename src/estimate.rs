@@ -43,10 +43,12 @@ impl AttitudeFilter {
         }
     }
 
-    /// One update with an IMU sample over `dt_s`.
-    pub fn update(&mut self, imu: &ImuReading, dt_s: f64) {
+    /// One update with an IMU sample over `dt_s`. `motion_accel_mps2` is the trunk's own
+    /// acceleration in the trunk frame as far as it is known (from leg odometry; zero if
+    /// not): it is taken off the specific force so that what remains is gravity.
+    pub fn update(&mut self, imu: &ImuReading, motion_accel_mps2: &Vector3<f64>, dt_s: f64) {
         let mut omega = imu.gyro_rad_s;
-        let a = imu.accel_mps2;
+        let a = imu.accel_mps2 - motion_accel_mps2;
         let norm = a.norm();
         if (norm - self.gravity_mps2).abs() <= self.band * self.gravity_mps2 && norm > 0.0 {
             let measured_up = a / self.gravity_mps2;
@@ -68,6 +70,62 @@ impl AttitudeFilter {
     /// The estimated roll, pitch and yaw.
     pub fn euler(&self) -> Euler {
         Euler::from_quaternion(&self.q)
+    }
+}
+
+/// Leg odometry: the trunk's velocity from the feet in stance, which do not move on the
+/// ground, so in the trunk frame v = −(ṗ + ω × p) for each stance foot at p. Its rate of
+/// change (plus ω × v) is the trunk's own acceleration, which the attitude filter takes
+/// off the accelerometer.
+#[derive(Debug, Clone)]
+pub struct LegOdometry {
+    prev_feet: Option<[Vector3<f64>; LEGS]>,
+    prev_contacts: [bool; LEGS],
+    velocity: Vector3<f64>,
+    time_constant_s: f64,
+}
+
+impl LegOdometry {
+    /// Odometry whose velocity estimate is low-pass filtered with `time_constant_s`.
+    pub fn new(time_constant_s: f64) -> Self {
+        Self { prev_feet: None, prev_contacts: [false; LEGS], velocity: Vector3::zeros(), time_constant_s }
+    }
+
+    /// One update over `dt_s` with the feet in the trunk frame (from the encoders), the
+    /// contact flags and the gyro; returns the trunk's acceleration in its own frame
+    /// (m/s²).
+    pub fn update(
+        &mut self,
+        feet_body_m: &[Vector3<f64>; LEGS],
+        contacts: &[bool; LEGS],
+        gyro_rad_s: &Vector3<f64>,
+        dt_s: f64,
+    ) -> Vector3<f64> {
+        let before = self.velocity;
+        if let Some(prev) = self.prev_feet {
+            let mut sum = Vector3::zeros();
+            let mut n = 0;
+            for i in 0..LEGS {
+                if contacts[i] && self.prev_contacts[i] {
+                    let foot_vel = (feet_body_m[i] - prev[i]) / dt_s;
+                    sum -= foot_vel + gyro_rad_s.cross(&feet_body_m[i]);
+                    n += 1;
+                }
+            }
+            if n > 0 {
+                let measured = sum / n as f64;
+                let k = dt_s / (self.time_constant_s + dt_s);
+                self.velocity += k * (measured - self.velocity);
+            }
+        }
+        self.prev_feet = Some(*feet_body_m);
+        self.prev_contacts = *contacts;
+        (self.velocity - before) / dt_s + gyro_rad_s.cross(&self.velocity)
+    }
+
+    /// The trunk's estimated velocity in its own frame (m/s).
+    pub fn velocity(&self) -> Vector3<f64> {
+        self.velocity
     }
 }
 
@@ -150,7 +208,7 @@ mod tests {
         let mut f = AttitudeFilter::new(&cfg, g, &Vector3::new(0.0, 0.0, g));
         // 80 s: many time constants of the (slow, 1/kp) correction.
         for _ in 0..20_000 {
-            f.update(&ImuReading { gyro_rad_s: Vector3::zeros(), accel_mps2: accel }, 0.004);
+            f.update(&ImuReading { gyro_rad_s: Vector3::zeros(), accel_mps2: accel }, &Vector3::zeros(), 0.004);
         }
         let e = f.euler();
         assert!((e.pitch_rad + 10f64.to_radians()).abs() < 1e-3, "pitch {}", e.pitch_rad);

@@ -81,6 +81,8 @@ pub struct Metrics {
     pub slope_roll_err_deg: f64,
     /// Mean |estimated − true slope pitch| after two seconds (deg).
     pub slope_pitch_err_deg: f64,
+    /// Largest |estimated − true slope| of roll or pitch after two seconds (deg).
+    pub slope_max_err_deg: f64,
     /// Sum of rewards over the walk.
     pub total_reward: f64,
     /// Control steps taken.
@@ -172,6 +174,7 @@ pub fn evaluate(
         max_loop_gap_mm: m.max_loop_gap_m * 1e3,
         slope_roll_err_deg: m.slope_roll_err_rad.to_degrees(),
         slope_pitch_err_deg: m.slope_pitch_err_rad.to_degrees(),
+        slope_max_err_deg: m.slope_max_err_rad.to_degrees(),
         total_reward,
         control_steps: env.control_steps(),
         walked_s: env.control_steps() as f64 * sim.control_dt_s(),
@@ -196,6 +199,7 @@ struct Accumulator {
     est_n: usize,
     est_roll: f64,
     est_pitch: f64,
+    est_max: f64,
 }
 
 /// Finished metrics in SI units.
@@ -211,6 +215,7 @@ struct Summary {
     max_loop_gap_m: f64,
     slope_roll_err_rad: f64,
     slope_pitch_err_rad: f64,
+    slope_max_err_rad: f64,
 }
 
 impl Accumulator {
@@ -218,8 +223,11 @@ impl Accumulator {
         self.max_gap = self.max_gap.max(s.max_loop_gap_m);
         if s.time_s >= ESTIMATOR_WARMUP_S {
             self.est_n += 1;
-            self.est_roll += wrap_angle(s.est_slope_rad.0 - s.true_slope_rad.0).abs();
-            self.est_pitch += wrap_angle(s.est_slope_rad.1 - s.true_slope_rad.1).abs();
+            let er = wrap_angle(s.est_slope_rad.0 - s.true_slope_rad.0).abs();
+            let ep = wrap_angle(s.est_slope_rad.1 - s.true_slope_rad.1).abs();
+            self.est_roll += er;
+            self.est_pitch += ep;
+            self.est_max = self.est_max.max(er).max(ep);
         }
         if s.time_s < WARMUP_S {
             return;
@@ -260,6 +268,7 @@ impl Accumulator {
             max_loop_gap_m: self.max_gap,
             slope_roll_err_rad: self.est_roll / en,
             slope_pitch_err_rad: self.est_pitch / en,
+            slope_max_err_rad: self.est_max,
         }
     }
 }
@@ -346,7 +355,7 @@ pub fn summary(m: &Metrics) -> String {
          \x20 vs the slope  roll max {:.2}° rms {:.2}°, pitch max {:.2}° rms {:.2}°  (over {:.1} s)\n\
          \x20 fell          {}\n\
          \x20 loops         largest closure gap {:.3} mm\n\
-         \x20 slope est.    mean error roll {:.2}°, pitch {:.2}° (after {:.0} s)\n\
+         \x20 slope est.    mean error roll {:.2}°, pitch {:.2}°, largest {:.2}° (after {:.0} s)\n\
          \x20 reward        {:.1} over {} control steps\n\
          \x20 simulation    {:.0} physics steps/s, {:.0}× real time",
         m.terrain,
@@ -368,6 +377,7 @@ pub fn summary(m: &Metrics) -> String {
         m.max_loop_gap_mm,
         m.slope_roll_err_deg,
         m.slope_pitch_err_deg,
+        m.slope_max_err_deg,
         ESTIMATOR_WARMUP_S,
         m.total_reward,
         m.control_steps,

@@ -50,7 +50,7 @@ struct EvalArgs {
     #[arg(long, value_enum, default_value_t = TerrainArg::Plane)]
     terrain: TerrainArg,
     /// How long to walk (seconds, more than 0 and at most 3600).
-    #[arg(long, default_value_t = 10.0, value_parser = parse_seconds)]
+    #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
     seconds: f64,
     /// What chooses the actions.
     #[arg(long, value_enum, default_value_t = ControllerArg::OpenLoop)]

@@ -1,0 +1,115 @@
+//! The command line as a user meets it: `--help`, `eval` with its summary, `--json`,
+//! `--trace`, and bad flags refused with a message that says what is allowed.
+
+use std::process::Command;
+
+fn spotdog(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_spotdog")).args(args).output().expect("run spotdog");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn help_and_version() {
+    let (ok, out, _) = spotdog(&["--help"]);
+    assert!(ok && out.contains("eval"), "{out}");
+    let (ok, out, _) = spotdog(&["--version"]);
+    assert!(ok && out.starts_with("spotdog "), "{out}");
+}
+
+#[test]
+fn eval_json_is_one_object_with_the_metrics() {
+    let (ok, out, err) = spotdog(&["eval", "--slope", "0", "--seconds", "3", "--json"]);
+    assert!(ok, "{err}");
+    assert_eq!(out.trim().lines().count(), 1, "{out}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    for key in [
+        "distance_m",
+        "speed_mps",
+        "lateral_drift_m",
+        "yaw_drift_deg",
+        "max_roll_dev_deg",
+        "max_pitch_dev_deg",
+        "rms_roll_dev_deg",
+        "rms_pitch_dev_deg",
+        "fell",
+        "fall_time_s",
+        "max_loop_gap_mm",
+        "realtime_factor",
+        "physics_steps_per_s",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key} in {out}");
+    }
+    assert_eq!(v["fell"], false);
+    assert!(v["distance_m"].as_f64().unwrap() > 0.1);
+    assert!(v["physics_steps_per_s"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn eval_summary_is_readable() {
+    let (ok, out, err) = spotdog(&["eval", "--slope", "-5", "--heading", "45", "--seconds", "2"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("-5.0°") && out.contains("heading 45.0°") && out.contains("fell"), "{out}");
+}
+
+#[test]
+fn eval_trace_writes_one_row_per_control_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("walk.csv");
+    let (ok, _, err) =
+        spotdog(&["eval", "--terrain", "ramp", "--slope", "11", "--seconds", "2", "--trace", path.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1 + 100, "header plus 2 s × 50 Hz rows");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    for col in [
+        "time_s",
+        "roll_deg",
+        "slope_pitch_deg",
+        "imu_pitch_deg",
+        "est_slope_pitch_deg",
+        "action_step_length_FL",
+        "servo_target_RR_theta2_deg",
+        "servo_angle_FL_theta1_deg",
+        "contact_RL",
+    ] {
+        assert!(header.contains(&col), "no column {col}");
+    }
+    assert!(lines[1..].iter().all(|l| l.split(',').count() == header.len()));
+}
+
+#[test]
+fn bad_flags_are_refused_with_a_message() {
+    for (args, needle) in [
+        (vec!["eval", "--slope", "90"], "too steep"),
+        (vec!["eval", "--slope", "NaN"], "not a finite number"),
+        (vec!["eval", "--slope", "steep"], "not a number"),
+        (vec!["eval", "--seconds", "-3"], "more than 0"),
+        (vec!["eval", "--seconds", "inf"], "not a finite number"),
+        (vec!["eval", "--heading", "north"], "not a number"),
+        (vec!["eval", "--terrain", "stairs"], "stairs"),
+        (vec!["eval", "--config", "no/such/train.toml"], "no/such/train.toml"),
+    ] {
+        let (ok, out, err) = spotdog(&args);
+        assert!(!ok, "{args:?} was accepted: {out}");
+        assert!(err.contains(needle), "{args:?}: message lacks `{needle}`: {err}");
+        assert!(out.is_empty(), "{args:?} printed to stdout: {out}");
+    }
+}
+
+#[test]
+fn a_bad_config_file_names_the_file_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = std::fs::read_to_string("configs/robot.toml").unwrap().replace("l2_m = 0.10", "l2_m = 0.0");
+    std::fs::write(dir.path().join("robot.toml"), robot).unwrap();
+    std::fs::copy("configs/sim.toml", dir.path().join("sim.toml")).unwrap();
+    std::fs::write(dir.path().join("run.toml"), "robot = \"robot.toml\"\nsim = \"sim.toml\"\n").unwrap();
+    let run = dir.path().join("run.toml");
+    let (ok, _, err) = spotdog(&["eval", "--config", run.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(err.contains("robot.toml") && err.contains("leg.l2_m") && err.contains("positive"), "{err}");
+}

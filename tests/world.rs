@@ -1,0 +1,190 @@
+//! The physics world and environment: the robot stands, the open-loop trot walks, it does
+//! not fall on 11°, the slope estimate is right, episodes replay bit for bit, and bad
+//! numbers end an episode instead of crashing it.
+
+use spotdog::config::{EstimatorKind, RobotConfig, SimConfig};
+use spotdog::env::{Env, Scenario, Termination};
+use spotdog::eval::{self, OpenLoop};
+use spotdog::sim::World;
+use spotdog::sim::terrain::{Terrain, TerrainKind};
+
+fn plane(slope_deg: f64) -> Scenario {
+    Scenario { terrain: TerrainKind::Plane, slope_rad: slope_deg.to_radians(), heading_rad: 0.0, seed: 1 }
+}
+
+fn defaults() -> (RobotConfig, SimConfig) {
+    (RobotConfig::default_robot(), SimConfig::default_sim())
+}
+
+/// Stands the robot for 5 s on `slope_deg` and returns (body drift, worst foot slip,
+/// worst loop gap), all in metres, measured after a 0.2 s settle.
+fn stand(slope_deg: f64) -> (f64, f64, f64) {
+    let (robot, sim) = defaults();
+    let terrain = Terrain::new(TerrainKind::Plane, slope_deg.to_radians(), 0.0, &sim.terrain);
+    let mut world = World::new(&robot, &sim, terrain).unwrap();
+    let stand = [world.robot.stand_angles(); 4];
+    for _ in 0..50 {
+        world.step(&stand);
+    }
+    let body0 = world.body_state().position_m;
+    let feet0 = world.robot.foot_positions(&world.physics);
+    let mut gap: f64 = 0.0;
+    for _ in 0..(5.0 / world.dt_s()) as usize {
+        world.step(&stand);
+        gap = gap.max(world.max_loop_gap_m());
+    }
+    let drift = (world.body_state().position_m - body0).norm();
+    let feet1 = world.robot.foot_positions(&world.physics);
+    let slip = (0..4).map(|i| (feet1[i] - feet0[i]).norm()).fold(0.0, f64::max);
+    (drift, slip, gap)
+}
+
+#[test]
+fn robot_stands_still_on_flat_ground() {
+    let (drift, slip, gap) = stand(0.0);
+    assert!(drift < 5e-3, "body drifted {drift} m in 5 s");
+    assert!(slip < 2e-3, "a foot slipped {slip} m");
+    assert!(gap < 1e-3, "loop gap {gap} m");
+}
+
+#[test]
+fn robot_stands_still_on_eleven_degrees() {
+    let (drift, slip, gap) = stand(11.0);
+    assert!(drift < 5e-3, "body drifted {drift} m in 5 s");
+    assert!(slip < 2e-3, "a foot slipped {slip} m");
+    assert!(gap < 1e-3, "loop gap {gap} m");
+}
+
+#[test]
+fn standing_pose_is_the_kinematic_standing_pose() {
+    let (robot, sim) = defaults();
+    let world = World::new(&robot, &sim, Terrain::new(TerrainKind::Plane, 0.0, 0.0, &sim.terrain)).unwrap();
+    let q = world.robot.joint_angles(&world.physics);
+    let stand = robot.five_bar().unwrap().inverse(robot.stance_foot()).unwrap();
+    for j in q {
+        assert!((j.theta1_rad - stand.theta1_rad).abs() < 1e-5 && (j.theta2_rad - stand.theta2_rad).abs() < 1e-5);
+    }
+    // The feet rest on the ground: their lowest points are at the surface.
+    for p in world.robot.foot_positions(&world.physics) {
+        assert!((p.z - robot.leg.foot_radius_m).abs() < 1e-5, "foot centre at {} m", p.z);
+    }
+}
+
+#[test]
+fn open_loop_trot_walks_forward_and_straight_on_flat_ground() {
+    let (robot, sim) = defaults();
+    let m = eval::evaluate(&robot, &sim, plane(0.0), 10.0, &mut OpenLoop, false).unwrap().metrics;
+    assert!(!m.fell, "fell: {m:?}");
+    assert!(m.speed_mps >= 0.1, "speed {} m/s", m.speed_mps);
+    assert!(m.distance_m >= 0.9, "distance {} m", m.distance_m);
+    assert!(m.yaw_drift_deg.abs() < 10.0, "yaw drift {}°", m.yaw_drift_deg);
+    assert!(m.lateral_drift_m.abs() < 0.2, "lateral drift {} m", m.lateral_drift_m);
+    assert!(m.max_loop_gap_mm < 1.0, "loop gap {} mm", m.max_loop_gap_mm);
+}
+
+#[test]
+fn open_loop_trot_climbs_eleven_degrees_without_falling() {
+    let (robot, sim) = defaults();
+    let m = eval::evaluate(&robot, &sim, plane(11.0), 10.0, &mut OpenLoop, false).unwrap().metrics;
+    assert!(!m.fell, "fell: {m:?}");
+    assert_eq!(m.ending, "completed");
+    assert!(m.distance_m > 0.2, "it should still make progress uphill: {} m", m.distance_m);
+    assert!(m.max_loop_gap_mm < 1.0, "loop gap {} mm", m.max_loop_gap_mm);
+}
+
+#[test]
+fn slope_estimate_is_within_one_degree_after_two_seconds() {
+    let (robot, sim) = defaults();
+    for slope in [0.0, 5.0, 11.0] {
+        let out = eval::evaluate(&robot, &sim, plane(slope), 6.0, &mut OpenLoop, true).unwrap();
+        assert!(
+            out.metrics.slope_max_err_deg < 1.0,
+            "{slope}°: largest slope error {}°",
+            out.metrics.slope_max_err_deg
+        );
+        // And it really estimates the slope (this is not a zero that happens to fit 0°).
+        let last = out.trace.last().unwrap();
+        assert!((last.est_slope_rad.1 + slope.to_radians()).abs() < 1f64.to_radians(), "{slope}°: {last:?}");
+    }
+}
+
+#[test]
+fn observation_comes_from_sensors_unless_ground_truth_is_asked_for() {
+    let (robot, mut sim) = defaults();
+    let mut env = Env::new(&robot, &sim, plane(5.0)).unwrap();
+    let s = env.step(&[0.0; 12]);
+    let truth = s.info.true_euler;
+    // With sensor noise and a filter, the observed attitude is not the truth to the bit.
+    assert_ne!(s.obs[7], truth.pitch_rad);
+    assert!((s.obs[7] - truth.pitch_rad).abs() < 2f64.to_radians());
+    sim.estimator.estimator = EstimatorKind::GroundTruth;
+    let mut env = Env::new(&robot, &sim, plane(5.0)).unwrap();
+    let s = env.step(&[0.0; 12]);
+    assert_eq!(s.obs[7], s.info.true_euler.pitch_rad);
+    assert_eq!((s.obs[9], s.obs[10]), s.info.true_slope_rad);
+}
+
+#[test]
+fn same_seed_and_actions_replay_bit_for_bit() {
+    let (robot, sim) = defaults();
+    let run = |seed| {
+        let mut env = Env::new(&robot, &sim, Scenario { seed, ..plane(7.0) }).unwrap();
+        let mut out = Vec::new();
+        for k in 0..150 {
+            let a = [0.3 * ((k as f64) * 0.1).sin(); 12];
+            let s = env.step(&a);
+            out.push((s.obs, s.reward, s.info.body.position_m));
+        }
+        out
+    };
+    let a = run(3);
+    let b = run(3);
+    assert!(
+        a.iter().zip(&b).all(|(x, y)| x.0.map(f64::to_bits) == y.0.map(f64::to_bits)
+            && x.1.to_bits() == y.1.to_bits()
+            && x.2 == y.2)
+    );
+    // A different seed changes the sensor noise, hence the observations.
+    let c = run(4);
+    assert_ne!(a[10].0, c[10].0);
+}
+
+#[test]
+fn nan_action_ends_the_episode_with_a_flag() {
+    let (robot, sim) = defaults();
+    let mut env = Env::new(&robot, &sim, plane(0.0)).unwrap();
+    let mut a = [0.0; 12];
+    a[3] = f64::NAN;
+    let s = env.step(&a);
+    assert!(s.done);
+    assert_eq!(s.termination, Some(Termination::NonFiniteAction));
+    assert!(s.reward.is_finite() && s.obs.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn huge_actions_never_produce_nan() {
+    let (robot, sim) = defaults();
+    let mut env = Env::new(&robot, &sim, plane(11.0)).unwrap();
+    for k in 0..100 {
+        let sign = if k % 2 == 0 { 1e6 } else { -f64::INFINITY };
+        let s = env.step(&[sign; 12]);
+        assert!(s.obs.iter().all(|v| v.is_finite()) && s.reward.is_finite());
+        assert_ne!(s.termination, Some(Termination::NonFiniteState));
+        if s.done {
+            break;
+        }
+    }
+}
+
+#[test]
+fn ramp_walk_starts_flat_and_meets_the_incline() {
+    let (robot, sim) = defaults();
+    let scenario = Scenario { terrain: TerrainKind::Ramp, ..plane(11.0) };
+    let out = eval::evaluate(&robot, &sim, scenario, 10.0, &mut OpenLoop, true).unwrap();
+    let first = out.trace.first().unwrap();
+    assert!(first.true_slope_rad.1.abs() < 1e-9, "the run-up is flat");
+    let steepest = out.trace.iter().map(|s| -s.true_slope_rad.1).fold(f64::MIN, f64::max);
+    assert!(steepest > 10f64.to_radians(), "the robot never reached the incline");
+    let heights: Vec<f64> = out.trace.iter().map(|s| s.body.position_m.z).collect();
+    assert!(heights.last().unwrap() - heights[0] > 0.02, "it did not climb");
+}
