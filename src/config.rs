@@ -597,40 +597,284 @@ impl Validate for SimConfig {
     }
 }
 
-/// The top-level file a run is described by (`configs/train.toml`): which robot and
-/// which simulation settings, as paths relative to this file.
+/// Which ARS variant (Mania et al. 2018).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Algorithm {
+    /// V1-t: plain parameters, top-b directions.
+    #[serde(rename = "v1-t")]
+    V1t,
+    /// V2-t: V1-t on states normalised by their running mean and std.
+    #[serde(rename = "v2-t")]
+    V2t,
+}
+
+impl std::fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::V1t => "v1-t",
+            Self::V2t => "v2-t",
+        })
+    }
+}
+
+/// Augmented Random Search settings (paper §III-E, §IV).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct RunFile {
+pub struct ArsConfig {
+    /// `v1-t` (the paper's) or `v2-t`.
+    pub algorithm: Algorithm,
+    /// Step size α.
+    pub step_size: f64,
+    /// Exploration noise ν (std of the parameter perturbation).
+    pub noise: f64,
+    /// Directions N sampled per iteration (2N rollouts).
+    pub directions: usize,
+    /// Top directions b used in the update (b ≤ N).
+    pub top_directions: usize,
+    /// Control steps per training rollout (500 × 20 ms = 10 s).
+    pub episode_steps: usize,
+    /// Standard deviation of the random initial W (Algorithm 1, line 1); 0 starts from
+    /// W = 0, the open-loop gait.
+    pub init_std: f64,
+}
+
+/// Evaluation of the current policy after every iteration (no exploration noise).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainEvalConfig {
+    /// Slopes evaluated (deg).
+    pub slopes_deg: Vec<f64>,
+    /// Heading of the evaluation walks (deg).
+    pub heading_deg: f64,
+    /// Control steps per evaluation walk.
+    pub episode_steps: usize,
+    /// Sensor-noise seed of the evaluation walks (the same every iteration).
+    pub seed: u64,
+}
+
+/// One stage of the curriculum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageConfig {
+    /// Name for logs.
+    pub name: String,
+    /// ARS iterations in this stage.
+    pub iterations: usize,
+    /// Slopes a rollout is drawn from (deg; one per direction, uniformly).
+    pub slopes_deg: Vec<f64>,
+    /// Headings a rollout is drawn from (deg).
+    pub headings_deg: Vec<f64>,
+}
+
+/// The training settings of a run (everything but the robot and the sim).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainSettings {
+    /// Seed of everything random in training.
+    pub seed: u64,
+    /// ARS.
+    pub ars: ArsConfig,
+    /// Per-iteration evaluation.
+    pub eval: TrainEvalConfig,
+    /// The curriculum, in order.
+    pub stage: Vec<StageConfig>,
+}
+
+impl TrainSettings {
+    /// Total iterations of the curriculum.
+    pub fn total_iterations(&self) -> usize {
+        self.stage.iter().map(|s| s.iterations).sum()
+    }
+
+    /// The stage (index) that iteration `it` (0-based) belongs to; iterations past the
+    /// curriculum stay in the last stage.
+    pub fn stage_of(&self, it: usize) -> usize {
+        let mut end = 0;
+        for (i, s) in self.stage.iter().enumerate() {
+            end += s.iterations;
+            if it < end {
+                return i;
+            }
+        }
+        self.stage.len().saturating_sub(1)
+    }
+
+    /// Sets the total number of iterations: the last stages are shortened (or the last
+    /// stage lengthened) so the curriculum sums to `total`.
+    pub fn set_total_iterations(&mut self, total: usize) {
+        let mut left = total;
+        for s in &mut self.stage {
+            s.iterations = s.iterations.min(left);
+            left -= s.iterations;
+        }
+        if let Some(last) = self.stage.last_mut() {
+            last.iterations += left;
+        }
+    }
+}
+
+fn check_slopes(check: &mut Checker, key: &str, slopes: &[f64]) {
+    if slopes.is_empty() {
+        check.fail(key, "[]", "needs at least one slope");
+    }
+    for v in slopes {
+        check.within(key, *v, -45.0, 45.0);
+    }
+}
+
+impl Validate for TrainSettings {
+    fn validate(&self, check: &mut Checker) {
+        let a = &self.ars;
+        check.positive("ars.step_size", a.step_size);
+        check.positive("ars.noise", a.noise);
+        if a.directions == 0 {
+            check.fail("ars.directions", a.directions, "needs at least 1 direction");
+        }
+        if a.top_directions == 0 || a.top_directions > a.directions {
+            check.fail(
+                "ars.top_directions",
+                a.top_directions,
+                format!("must be between 1 and ars.directions = {}", a.directions),
+            );
+        }
+        if a.episode_steps == 0 {
+            check.fail("ars.episode_steps", a.episode_steps, "must be at least 1");
+        }
+        check.within("ars.init_std", a.init_std, 0.0, 10.0);
+        check_slopes(check, "eval.slopes_deg", &self.eval.slopes_deg);
+        check.within("eval.heading_deg", self.eval.heading_deg, -360.0, 360.0);
+        if self.eval.episode_steps == 0 {
+            check.fail("eval.episode_steps", self.eval.episode_steps, "must be at least 1");
+        }
+        if self.stage.is_empty() {
+            check.fail("stage", "[]", "the curriculum needs at least one [[stage]]");
+        }
+        for (i, s) in self.stage.iter().enumerate() {
+            if s.iterations == 0 {
+                check.fail(&format!("stage[{i}].iterations"), s.iterations, "must be at least 1");
+            }
+            check_slopes(check, &format!("stage[{i}].slopes_deg"), &s.slopes_deg);
+            if s.headings_deg.is_empty() {
+                check.fail(&format!("stage[{i}].headings_deg"), "[]", "needs at least one heading (e.g. [0.0])");
+            }
+            for h in &s.headings_deg {
+                check.within(&format!("stage[{i}].headings_deg"), *h, -360.0, 360.0);
+            }
+        }
+    }
+}
+
+/// The top-level file a run is described by (`configs/train.toml`): which robot and
+/// which simulation settings (paths relative to this file), and the training settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainFile {
     /// The robot description, relative to this file.
     pub robot: PathBuf,
     /// The simulation settings, relative to this file.
     pub sim: PathBuf,
+    /// Seed of everything random in training.
+    pub seed: u64,
+    /// ARS.
+    pub ars: ArsConfig,
+    /// Per-iteration evaluation.
+    pub eval: TrainEvalConfig,
+    /// The curriculum.
+    pub stage: Vec<StageConfig>,
 }
 
-impl Validate for RunFile {
-    fn validate(&self, _check: &mut Checker) {}
+impl Validate for TrainFile {
+    fn validate(&self, check: &mut Checker) {
+        self.settings().validate(check);
+    }
 }
 
-/// A robot and simulation settings, loaded and validated together.
-#[derive(Debug, Clone, PartialEq)]
+impl TrainFile {
+    fn settings(&self) -> TrainSettings {
+        TrainSettings { seed: self.seed, ars: self.ars.clone(), eval: self.eval.clone(), stage: self.stage.clone() }
+    }
+}
+
+/// Everything a run needs, resolved: what a run directory's `config.toml` holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Setup {
+    /// Seed of everything random in training.
+    pub seed: u64,
+    /// ARS.
+    pub ars: ArsConfig,
+    /// Per-iteration evaluation.
+    pub eval: TrainEvalConfig,
+    /// The curriculum.
+    pub stage: Vec<StageConfig>,
     /// The robot.
     pub robot: RobotConfig,
     /// The simulation settings.
     pub sim: SimConfig,
 }
 
+impl Validate for Setup {
+    fn validate(&self, check: &mut Checker) {
+        self.settings().validate(check);
+        self.robot.validate(check);
+        self.sim.validate(check);
+    }
+}
+
+/// The built-in default run file, `configs/train.toml`.
+pub const DEFAULT_TRAIN_TOML: &str = include_str!("../configs/train.toml");
+
 impl Setup {
-    /// The built-in defaults (`configs/robot.toml` and `configs/sim.toml`).
+    /// The built-in defaults (`configs/train.toml` with `configs/robot.toml` and
+    /// `configs/sim.toml`).
     pub fn builtin() -> Self {
-        Self { robot: RobotConfig::default_robot(), sim: SimConfig::default_sim() }
+        // The embedded files are tested to parse and validate (tests/config.rs).
+        let file: TrainFile = from_toml_str(DEFAULT_TRAIN_TOML, Path::new("configs/train.toml"))
+            .unwrap_or_else(|e| panic!("built-in configs/train.toml is invalid: {e}"));
+        Self::from_parts(file.settings(), RobotConfig::default_robot(), SimConfig::default_sim())
+    }
+
+    fn from_parts(t: TrainSettings, robot: RobotConfig, sim: SimConfig) -> Self {
+        Self { seed: t.seed, ars: t.ars, eval: t.eval, stage: t.stage, robot, sim }
+    }
+
+    /// The training settings alone.
+    pub fn settings(&self) -> TrainSettings {
+        TrainSettings { seed: self.seed, ars: self.ars.clone(), eval: self.eval.clone(), stage: self.stage.clone() }
+    }
+
+    /// Replaces the training settings.
+    pub fn set_settings(&mut self, t: TrainSettings) {
+        self.seed = t.seed;
+        self.ars = t.ars;
+        self.eval = t.eval;
+        self.stage = t.stage;
     }
 
     /// Loads a run file and the robot and sim files it names (relative to it).
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let run: RunFile = load(path)?;
+        let run: TrainFile = load(path)?;
         let base = path.parent().unwrap_or(Path::new("."));
-        Ok(Self { robot: load(&base.join(&run.robot))?, sim: load(&base.join(&run.sim))? })
+        Ok(Self::from_parts(run.settings(), load(&base.join(&run.robot))?, load(&base.join(&run.sim))?))
+    }
+
+    /// Loads a resolved config (a run directory's `config.toml`).
+    pub fn load_resolved(path: &Path) -> Result<Self, ConfigError> {
+        load(path)
+    }
+
+    /// The resolved config as TOML text.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# could not serialise the config: {e}\n"))
+    }
+
+    /// A stable 64-bit FNV-1a hash of the resolved config, as hex.
+    pub fn hash(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in self.to_toml().bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        format!("{h:016x}")
     }
 }

@@ -4,8 +4,11 @@
 //! [`kinematics`] (five-bar FK and IK), [`gait`] (trot phase and semi-elliptical foot
 //! trajectories shaped by the 12-D action), [`sim`] (the rapier world: terrain, robot,
 //! servos, sensors), [`estimate`] (attitude filter and slope estimate), [`env`]
-//! (observation, reward, termination).
+//! (observation, reward, termination), [`policy`] (the linear policy and its file),
+//! [`ars`] (Augmented Random Search), [`train`] (curriculum, checkpoints, logs) and
+//! [`eval`] (metrics and controllers).
 
+pub mod ars;
 pub mod config;
 pub mod env;
 pub mod estimate;
@@ -13,4 +16,6 @@ pub mod eval;
 pub mod gait;
 pub mod io;
 pub mod kinematics;
+pub mod policy;
 pub mod sim;
+pub mod train;

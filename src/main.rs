@@ -1,13 +1,18 @@
 //! The `spotdog` command line: parse, load, call the library, print.
 
-use std::path::PathBuf;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand, ValueEnum};
 use spotdog::config::Setup;
 use spotdog::env::Scenario;
-use spotdog::eval::{self, OpenLoop};
+use spotdog::eval::{self, Controller, OpenLoop};
+use spotdog::policy::{self, PolicyController};
 use spotdog::sim::terrain::{MAX_SLOPE_DEG, TerrainKind};
+use spotdog::train::{self, LogRow, TrainSummaryView};
 
 /// Train and evaluate a slope-adaptive trot gait for the Spot Dog quadruped.
 #[derive(Debug, Parser)]
@@ -19,14 +24,41 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Train a policy with ARS over the staged curriculum of a run file.
+    Train(TrainArgs),
     /// Walk the robot on a slope for a while and report how it went.
     Eval(EvalArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct TrainArgs {
+    /// The run file (robot, sim, ARS and curriculum).
+    #[arg(long, default_value = "configs/train.toml", conflicts_with = "resume")]
+    config: PathBuf,
+    /// The run directory to create (default: runs/<timestamp>).
+    #[arg(long, conflicts_with = "resume")]
+    out: Option<PathBuf>,
+    /// Continue the run in this directory; it ends bit-identical to an uninterrupted run.
+    #[arg(long, value_name = "DIR")]
+    resume: Option<PathBuf>,
+    /// Override the seed of the run file.
+    #[arg(long, conflicts_with = "resume")]
+    seed: Option<u64>,
+    /// Worker threads for the rollouts (default: all cores). Does not change the result.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    threads: Option<u64>,
+    /// Override the total number of iterations (the curriculum is cut or its last stage
+    /// extended).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    iterations: Option<u64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ControllerArg {
     /// The fixed nominal trot (zero action).
     OpenLoop,
+    /// A trained linear policy (`--policy FILE`).
+    Policy,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -52,9 +84,13 @@ struct EvalArgs {
     /// How long to walk (seconds, more than 0 and at most 3600).
     #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
     seconds: f64,
-    /// What chooses the actions.
-    #[arg(long, value_enum, default_value_t = ControllerArg::OpenLoop)]
-    controller: ControllerArg,
+    /// What chooses the actions (default: `policy` when --policy is given, else
+    /// `open-loop`).
+    #[arg(long, value_enum)]
+    controller: Option<ControllerArg>,
+    /// A trained policy file (policy_best.toml of a run).
+    #[arg(long, value_name = "FILE")]
+    policy: Option<PathBuf>,
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -113,11 +149,18 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
         heading_rad: args.heading.to_radians(),
         seed: args.seed,
     };
-    let mut controller = match args.controller {
-        ControllerArg::OpenLoop => OpenLoop,
+    let kind =
+        args.controller.unwrap_or(if args.policy.is_some() { ControllerArg::Policy } else { ControllerArg::OpenLoop });
+    let mut controller: Box<dyn Controller> = match kind {
+        ControllerArg::OpenLoop => Box::new(OpenLoop),
+        ControllerArg::Policy => {
+            let path = args.policy.as_ref().ok_or("--controller policy needs --policy FILE")?;
+            let (policy, _) = policy::load(path).map_err(|e| e.to_string())?;
+            Box::new(PolicyController { policy })
+        }
     };
     let outcome =
-        eval::evaluate(&setup.robot, &setup.sim, scenario, args.seconds, &mut controller, args.trace.is_some())
+        eval::evaluate(&setup.robot, &setup.sim, scenario, args.seconds, controller.as_mut(), args.trace.is_some())
             .map_err(|e| format!("cannot build the robot: {e}"))?;
     if let Some(path) = &args.trace {
         let bytes = eval::trace_csv(&outcome.trace).map_err(|e| format!("cannot format the trace: {e}"))?;
@@ -135,9 +178,148 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
     Ok(())
 }
 
+fn timestamp_dir() -> PathBuf {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm), UTC.
+    let days = (secs / 86_400) as i64;
+    let (z, rem) = (days + 719_468, secs % 86_400);
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    PathBuf::from(format!("runs/{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60))
+}
+
+fn run_train(args: &TrainArgs) -> Result<(), String> {
+    let (setup, dir) = match &args.resume {
+        Some(dir) => {
+            let mut setup =
+                spotdog::config::Setup::load_resolved(&dir.join("config.toml")).map_err(|e| e.to_string())?;
+            if let Some(n) = args.iterations {
+                let mut t = setup.settings();
+                t.set_total_iterations(n as usize);
+                // The curriculum is part of the resolved config: extending a run is a new run.
+                if t != setup.settings() {
+                    return Err(format!(
+                        "--iterations {n} changes the curriculum of {}; a resumed run keeps its config (it has {} iterations)",
+                        dir.display(),
+                        setup.settings().total_iterations()
+                    ));
+                }
+                setup.set_settings(t);
+            }
+            (setup, dir.clone())
+        }
+        None => {
+            let mut setup = Setup::load(&args.config).map_err(|e| e.to_string())?;
+            let mut t = setup.settings();
+            if let Some(seed) = args.seed {
+                t.seed = seed;
+            }
+            if let Some(n) = args.iterations {
+                t.set_total_iterations(n as usize);
+            }
+            setup.set_settings(t);
+            let dir = args.out.clone().unwrap_or_else(timestamp_dir);
+            train::start(&setup, &dir).map_err(|e| e.to_string())?;
+            (setup, dir)
+        }
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = Arc::clone(&stop);
+        // A second Ctrl-C after the first is the default handler's job: ignore errors
+        // installing ours (e.g. in a test harness that already has one).
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!("\nspotdog: stopping after this iteration's checkpoint (Ctrl-C again to quit now)");
+        });
+    }
+    let threads = args
+        .threads
+        .map(|t| t as usize)
+        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
+    let total = setup.settings().total_iterations();
+    println!(
+        "spotdog train: {} -> {} ({} iterations, N = {}, b = {}, {} steps, {} threads, seed {})",
+        args.resume.as_deref().unwrap_or(&args.config).display(),
+        dir.display(),
+        total,
+        setup.ars.directions,
+        setup.ars.top_directions,
+        setup.ars.episode_steps,
+        threads,
+        setup.seed
+    );
+    let bar = std::io::stdout().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(total as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} it  {elapsed_precise} ETA {eta_precise}  {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let mut on_row = |r: &LogRow, v: &TrainSummaryView| {
+        let msg = format!(
+            "eval {:.1} (best {:.1} @ {}), {} falls, {:.2} m",
+            r.eval_mean, v.best_eval, v.best_iteration, r.eval_falls, r.eval_distance_m
+        );
+        match &bar {
+            Some(b) => {
+                b.set_position(r.iteration as u64);
+                b.set_message(msg);
+            }
+            None => println!(
+                "iteration {:>4}/{} [{}] rollouts {:.1}  {msg}  {:.0} s",
+                r.iteration, v.total, r.stage, r.rollout_mean, r.elapsed_s
+            ),
+        }
+    };
+    let summary = pool.install(|| train::run(&setup, &dir, &stop, &mut on_row)).map_err(|e| e.to_string())?;
+    if let Some(b) = &bar {
+        b.finish();
+    }
+    print_train_summary(&summary, &dir);
+    Ok(())
+}
+
+fn print_train_summary(s: &train::TrainSummary, dir: &Path) {
+    let first = s.log.first();
+    let best = s.log.iter().find(|r| r.iteration == s.best_iteration);
+    let last = s.log.last();
+    if let (Some(f), Some(b), Some(l)) = (first, best, last) {
+        let gain = if f.eval_mean.abs() > 0.0 { 100.0 * (b.eval_mean - f.eval_mean) / f.eval_mean.abs() } else { 0.0 };
+        println!(
+            "{} after {} iterations in {:.0} s: eval reward first {:.1}, best {:.1} (iteration {}, {:+.0}%), last {:.1}",
+            if s.interrupted { "stopped" } else { "done" },
+            l.iteration,
+            l.elapsed_s,
+            f.eval_mean,
+            b.eval_mean,
+            b.iteration,
+            gain,
+            l.eval_mean
+        );
+    }
+    println!("run directory: {} (policy_best.toml, policy_latest.toml, log.csv, config.toml)", dir.display());
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Train(args) => run_train(args),
         Command::Eval(args) => run_eval(args),
     };
     match result {

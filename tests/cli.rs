@@ -107,7 +107,7 @@ fn a_bad_config_file_names_the_file_and_key() {
     let robot = std::fs::read_to_string("configs/robot.toml").unwrap().replace("l2_m = 0.10", "l2_m = 0.0");
     std::fs::write(dir.path().join("robot.toml"), robot).unwrap();
     std::fs::copy("configs/sim.toml", dir.path().join("sim.toml")).unwrap();
-    std::fs::write(dir.path().join("run.toml"), "robot = \"robot.toml\"\nsim = \"sim.toml\"\n").unwrap();
+    std::fs::copy("configs/train.toml", dir.path().join("run.toml")).unwrap();
     let run = dir.path().join("run.toml");
     let (ok, _, err) = spotdog(&["eval", "--config", run.to_str().unwrap()]);
     assert!(!ok);

@@ -1,0 +1,261 @@
+//! The linear policy a = W·s (paper eq. 18), W ∈ R^{12×11}, with an optional running
+//! mean/std state normaliser (ARS V2-t), and its human-readable TOML file.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::env::{OBS_DIM, OBS_NAMES};
+use crate::eval::Controller;
+use crate::gait::{ACTION_DIM, action_names};
+
+/// The file format tag written into every policy file.
+pub const FORMAT: &str = "spotdog-policy-1";
+
+/// Running mean and variance of the observations (Welford), for V2-t.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Normalizer {
+    /// Number of states seen.
+    pub count: u64,
+    /// Running mean of each observation component.
+    pub mean: Vec<f64>,
+    /// Running sum of squared deviations (Welford's M2) of each component.
+    pub m2: Vec<f64>,
+}
+
+impl Normalizer {
+    /// A normaliser that has seen nothing (identity transform).
+    pub fn new() -> Self {
+        Self { count: 0, mean: vec![0.0; OBS_DIM], m2: vec![0.0; OBS_DIM] }
+    }
+
+    /// Adds one state.
+    pub fn push(&mut self, s: &[f64; OBS_DIM]) {
+        self.count += 1;
+        let n = self.count as f64;
+        for ((x, mean), m2) in s.iter().zip(&mut self.mean).zip(&mut self.m2) {
+            let d = x - *mean;
+            *mean += d / n;
+            *m2 += d * (x - *mean);
+        }
+    }
+
+    /// Standard deviation of component `i`, floored so a constant component is not
+    /// blown up (1 until two states have been seen).
+    pub fn std(&self, i: usize) -> f64 {
+        if self.count < 2 {
+            return 1.0;
+        }
+        (self.m2[i] / (self.count - 1) as f64).sqrt().max(1e-2)
+    }
+
+    /// (s − mean) / std.
+    pub fn apply(&self, s: &[f64; OBS_DIM]) -> [f64; OBS_DIM] {
+        std::array::from_fn(|i| (s[i] - self.mean[i]) / self.std(i))
+    }
+}
+
+impl Default for Normalizer {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The policy parameters: W and, for V2-t, the normaliser.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearPolicy {
+    /// W, row-major: `w[a][s]` maps observation component s to action component a.
+    pub w: [[f64; OBS_DIM]; ACTION_DIM],
+    /// The state normaliser (V2-t); `None` for V1-t.
+    pub normalizer: Option<Normalizer>,
+}
+
+impl LinearPolicy {
+    /// W = 0: the open-loop gait.
+    pub fn zeros(normalized: bool) -> Self {
+        Self { w: [[0.0; OBS_DIM]; ACTION_DIM], normalizer: normalized.then(Normalizer::new) }
+    }
+
+    /// The parameters as one flat vector (row-major).
+    pub fn flat(&self) -> Vec<f64> {
+        self.w.iter().flatten().copied().collect()
+    }
+
+    /// W from a flat row-major vector of length 12·11.
+    pub fn set_flat(&mut self, theta: &[f64]) {
+        for (k, v) in theta.iter().enumerate().take(ACTION_DIM * OBS_DIM) {
+            self.w[k / OBS_DIM][k % OBS_DIM] = *v;
+        }
+    }
+
+    /// a = W · normalise(s).
+    pub fn act(&self, s: &[f64; OBS_DIM]) -> [f64; ACTION_DIM] {
+        let s = match &self.normalizer {
+            Some(n) => n.apply(s),
+            None => *s,
+        };
+        std::array::from_fn(|a| self.w[a].iter().zip(&s).map(|(w, x)| w * x).sum())
+    }
+}
+
+/// A policy as a controller for evaluation.
+#[derive(Debug, Clone)]
+pub struct PolicyController {
+    /// The policy.
+    pub policy: LinearPolicy,
+}
+
+impl Controller for PolicyController {
+    fn name(&self) -> &str {
+        "policy"
+    }
+    fn act(&mut self, obs: &[f64; OBS_DIM]) -> [f64; ACTION_DIM] {
+        self.policy.act(obs)
+    }
+}
+
+/// Where a policy came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Provenance {
+    /// The training seed.
+    pub seed: u64,
+    /// The ARS iteration after which it was saved (0 = untrained).
+    pub iteration: usize,
+    /// Its evaluation reward (mean over the evaluation slopes), if evaluated.
+    pub eval_reward: Option<f64>,
+    /// Hash of the resolved configuration that trained it.
+    pub config_hash: String,
+    /// The spotdog version that wrote it.
+    pub spotdog_version: String,
+    /// `v1-t` or `v2-t`.
+    pub algorithm: String,
+}
+
+/// The policy file (TOML).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PolicyFile {
+    format: String,
+    provenance: Provenance,
+    /// Observation component names, in order (the columns of W).
+    observation: Vec<String>,
+    /// Action component names, in order (the rows of W).
+    action: Vec<String>,
+    /// W, one row per action component.
+    w: Vec<Vec<f64>>,
+    /// Normaliser; absent for V1-t.
+    normalizer: Option<Normalizer>,
+}
+
+/// A policy file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum PolicyError {
+    /// Unreadable.
+    #[error("cannot read policy file {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Not valid TOML or not a policy file.
+    #[error("policy file {path}: {message}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Serialises a policy with its provenance as TOML text.
+pub fn to_toml(policy: &LinearPolicy, provenance: &Provenance) -> String {
+    let file = PolicyFile {
+        format: FORMAT.to_string(),
+        provenance: provenance.clone(),
+        observation: OBS_NAMES.iter().map(|s| s.to_string()).collect(),
+        action: action_names().to_vec(),
+        w: policy.w.iter().map(|r| r.to_vec()).collect(),
+        normalizer: policy.normalizer.clone(),
+    };
+    // Written by hand so W reads as a matrix, one commented row per action component.
+    let list = |v: &[String]| v.iter().map(|s| format!("{s:?}")).collect::<Vec<_>>().join(", ");
+    let mut out = String::from(
+        "# spotdog linear policy: a = W * s (paper eq. 18). Rows of w are the action\n\
+         # components, columns the observation components, both named below.\n",
+    );
+    out += &format!("format = {:?}\n", file.format);
+    out += &format!("observation = [{}]\n", list(&file.observation));
+    out += &format!("action = [{}]\n", list(&file.action));
+    out += "w = [\n";
+    for (row, name) in file.w.iter().zip(&file.action) {
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:?}")).collect();
+        out += &format!("    [{}],  # {name}\n", cells.join(", "));
+    }
+    out += "]\n\n";
+    let prov = toml::to_string(&file.provenance).unwrap_or_default();
+    out += &format!("[provenance]\n{prov}");
+    if let Some(n) = &file.normalizer {
+        let norm = toml::to_string(n).unwrap_or_default();
+        out += &format!(
+            "\n# running state normaliser (V2-t): s' = (s - mean) / std, std from m2 / (count - 1)\n[normalizer]\n{norm}"
+        );
+    }
+    out
+}
+
+/// Parses policy TOML text; `path` names the source in errors.
+pub fn from_toml(text: &str, path: &str) -> Result<(LinearPolicy, Provenance), PolicyError> {
+    let bad = |message: String| PolicyError::Invalid { path: path.to_string(), message };
+    let file: PolicyFile = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
+    if file.format != FORMAT {
+        return Err(bad(format!("`format` = {:?}: expected {FORMAT:?}", file.format)));
+    }
+    let names: Vec<String> = OBS_NAMES.iter().map(|s| s.to_string()).collect();
+    if file.observation != names {
+        return Err(bad(format!("`observation` = {:?}: expected the layout {:?}", file.observation, names)));
+    }
+    if file.action != action_names().to_vec() {
+        return Err(bad(format!("`action` = {:?}: expected the layout {:?}", file.action, action_names())));
+    }
+    if file.w.len() != ACTION_DIM {
+        return Err(bad(format!("`w` has {} rows: expected {ACTION_DIM} (one per action component)", file.w.len())));
+    }
+    let mut w = [[0.0; OBS_DIM]; ACTION_DIM];
+    for (r, row) in file.w.iter().enumerate() {
+        if row.len() != OBS_DIM {
+            return Err(bad(format!("`w` row {r} ({}) has {} entries: expected {OBS_DIM}", file.action[r], row.len())));
+        }
+        for (c, v) in row.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(bad(format!("`w[{r}][{c}]` = {v}: every weight must be finite")));
+            }
+            w[r][c] = *v;
+        }
+    }
+    if let Some(n) = &file.normalizer {
+        if n.mean.len() != OBS_DIM || n.m2.len() != OBS_DIM {
+            return Err(bad(format!(
+                "`normalizer` has {} means and {} m2 values: expected {OBS_DIM} of each",
+                n.mean.len(),
+                n.m2.len()
+            )));
+        }
+        if let Some(v) = n.mean.iter().chain(&n.m2).find(|v| !v.is_finite()) {
+            return Err(bad(format!("`normalizer` holds {v}: every value must be finite")));
+        }
+        if n.m2.iter().any(|v| *v < 0.0) {
+            return Err(bad("`normalizer.m2` has a negative entry: it is a sum of squares".into()));
+        }
+    }
+    Ok((LinearPolicy { w, normalizer: file.normalizer }, file.provenance))
+}
+
+/// Reads a policy file.
+pub fn load(path: &Path) -> Result<(LinearPolicy, Provenance), PolicyError> {
+    let p = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| PolicyError::Io { path: p.clone(), source })?;
+    from_toml(&text, &p)
+}

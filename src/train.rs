@@ -1,0 +1,450 @@
+//! Training: the staged curriculum around ARS, the evaluation after every iteration,
+//! and the run directory (resolved config, log, latest and best policies), written
+//! atomically every iteration so a run can be resumed bit for bit or stopped at any time.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::ars;
+use crate::config::{Algorithm, ConfigError, Setup};
+use crate::env::{Env, OBS_DIM, Scenario};
+use crate::eval::{self, Metrics};
+use crate::io::write_atomic;
+use crate::policy::{self, LinearPolicy, PolicyController, PolicyError, Provenance};
+use crate::sim::terrain::TerrainKind;
+
+/// Salts of the keyed draws of a direction's scenario.
+const SALT_SLOPE: u64 = 1;
+const SALT_HEADING: u64 = 2;
+const SALT_SENSOR: u64 = 3;
+
+/// A training run that could not go on.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// A config problem.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A policy file problem.
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
+    /// A file could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
+    /// The run directory is not usable.
+    #[error("{0}")]
+    RunDir(String),
+    /// The robot could not be built.
+    #[error("cannot build the robot: {0}")]
+    Robot(#[from] crate::kinematics::KinematicsError),
+}
+
+/// One row of `log.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogRow {
+    /// Iteration (0 = the initial policy, before any update).
+    pub iteration: usize,
+    /// Curriculum stage name.
+    pub stage: String,
+    /// Mean of the iteration's 2N rollout returns.
+    pub rollout_mean: f64,
+    /// Largest rollout return.
+    pub rollout_max: f64,
+    /// Smallest rollout return.
+    pub rollout_min: f64,
+    /// σ_R of the update.
+    pub sigma_r: f64,
+    /// ‖Δθ‖ of the update.
+    pub update_norm: f64,
+    /// Mean evaluation return over the evaluation slopes.
+    pub eval_mean: f64,
+    /// Evaluation return per slope, in the order of `eval.slopes_deg`.
+    pub eval_per_slope: Vec<f64>,
+    /// Mean distance walked in the evaluation walks (m).
+    pub eval_distance_m: f64,
+    /// Evaluation walks that fell.
+    pub eval_falls: usize,
+    /// Control steps simulated so far (rollouts and evaluations).
+    pub env_steps: u64,
+    /// Wall time so far (s).
+    pub elapsed_s: f64,
+}
+
+fn log_header(setup: &Setup) -> String {
+    let mut h =
+        vec!["iteration", "stage", "rollout_mean", "rollout_max", "rollout_min", "sigma_r", "update_norm", "eval_mean"]
+            .into_iter()
+            .map(String::from)
+            .collect::<Vec<_>>();
+    h.extend(setup.eval.slopes_deg.iter().map(|s| format!("eval_{s}deg")));
+    h.extend(["eval_distance_m", "eval_falls", "env_steps", "elapsed_s"].map(String::from));
+    h.join(",")
+}
+
+fn log_line(r: &LogRow) -> String {
+    let mut v = vec![
+        r.iteration.to_string(),
+        r.stage.clone(),
+        format!("{}", r.rollout_mean),
+        format!("{}", r.rollout_max),
+        format!("{}", r.rollout_min),
+        format!("{}", r.sigma_r),
+        format!("{}", r.update_norm),
+        format!("{}", r.eval_mean),
+    ];
+    v.extend(r.eval_per_slope.iter().map(|x| format!("{x}")));
+    v.extend([
+        format!("{}", r.eval_distance_m),
+        r.eval_falls.to_string(),
+        r.env_steps.to_string(),
+        format!("{:.3}", r.elapsed_s),
+    ]);
+    v.join(",")
+}
+
+fn parse_log_line(line: &str, n_slopes: usize) -> Option<LogRow> {
+    let f: Vec<&str> = line.split(',').collect();
+    if f.len() != 12 + n_slopes {
+        return None;
+    }
+    let num = |i: usize| f[i].parse::<f64>().ok();
+    Some(LogRow {
+        iteration: f[0].parse().ok()?,
+        stage: f[1].to_string(),
+        rollout_mean: num(2)?,
+        rollout_max: num(3)?,
+        rollout_min: num(4)?,
+        sigma_r: num(5)?,
+        update_norm: num(6)?,
+        eval_mean: num(7)?,
+        eval_per_slope: (0..n_slopes).map(|i| num(8 + i)).collect::<Option<Vec<_>>>()?,
+        eval_distance_m: num(8 + n_slopes)?,
+        eval_falls: f[9 + n_slopes].parse().ok()?,
+        env_steps: f[10 + n_slopes].parse().ok()?,
+        elapsed_s: num(11 + n_slopes)?,
+    })
+}
+
+/// Where training stands: what a checkpoint restores.
+#[derive(Debug, Clone)]
+struct State {
+    policy: LinearPolicy,
+    iteration: usize,
+    best_eval: f64,
+    best_policy: LinearPolicy,
+    best_iteration: usize,
+    log: Vec<LogRow>,
+    env_steps: u64,
+    elapsed_before_s: f64,
+}
+
+/// What a run returns when it stops.
+#[derive(Debug, Clone)]
+pub struct TrainSummary {
+    /// The run directory.
+    pub run_dir: PathBuf,
+    /// Every log row, from iteration 0.
+    pub log: Vec<LogRow>,
+    /// The iteration of the best evaluation.
+    pub best_iteration: usize,
+    /// True when stopped early (Ctrl-C) after a consistent checkpoint.
+    pub interrupted: bool,
+}
+
+/// The evaluation of a policy on the configured slopes (no exploration noise).
+fn evaluate_policy(setup: &Setup, policy: &LinearPolicy) -> Result<Vec<Metrics>, TrainError> {
+    let seconds = setup.eval.episode_steps as f64 / setup.sim.physics.control_hz;
+    setup
+        .eval
+        .slopes_deg
+        .par_iter()
+        .map(|&slope| {
+            let scenario = Scenario {
+                terrain: TerrainKind::Plane,
+                slope_rad: slope.to_radians(),
+                heading_rad: setup.eval.heading_deg.to_radians(),
+                seed: setup.eval.seed,
+            };
+            let mut c = PolicyController { policy: policy.clone() };
+            Ok(eval::evaluate(&setup.robot, &setup.sim, scenario, seconds, &mut c, false)?.metrics)
+        })
+        .collect()
+}
+
+/// One training rollout: the sum of rewards of `policy` over one episode of `scenario`;
+/// with `states`, every observation it saw is appended (for V2-t).
+fn rollout(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    scenario: Scenario,
+    states: Option<&mut Vec<[f64; OBS_DIM]>>,
+) -> Result<(f64, u64), TrainError> {
+    let mut sim = setup.sim.clone();
+    sim.episode.steps = setup.ars.episode_steps;
+    let mut env = Env::new(&setup.robot, &sim, scenario)?;
+    let mut obs = env.observation();
+    let mut total = 0.0;
+    let mut seen = states;
+    loop {
+        if let Some(s) = seen.as_deref_mut() {
+            s.push(obs);
+        }
+        let step = env.step(&policy.act(&obs));
+        total += step.reward;
+        obs = step.obs;
+        if step.done {
+            break;
+        }
+    }
+    Ok((total, env.control_steps() as u64))
+}
+
+/// The scenario of direction `k` at iteration `it` (both signs share it).
+fn direction_scenario(setup: &Setup, it: usize, k: usize) -> Scenario {
+    let stage = &setup.stage[setup.settings().stage_of(it)];
+    let (s, i, k) = (setup.seed, it as u64, k as u64);
+    Scenario {
+        terrain: TerrainKind::Plane,
+        slope_rad: stage.slopes_deg[ars::keyed_index(s, i, k, SALT_SLOPE, stage.slopes_deg.len())].to_radians(),
+        heading_rad: stage.headings_deg[ars::keyed_index(s, i, k, SALT_HEADING, stage.headings_deg.len())].to_radians(),
+        seed: ars::keyed_u64(s, i, k, SALT_SENSOR),
+    }
+}
+
+fn provenance(setup: &Setup, iteration: usize, eval_reward: Option<f64>) -> Provenance {
+    Provenance {
+        seed: setup.seed,
+        iteration,
+        eval_reward,
+        config_hash: setup.hash(),
+        spotdog_version: env!("CARGO_PKG_VERSION").to_string(),
+        algorithm: setup.ars.algorithm.to_string(),
+    }
+}
+
+/// (mean return, return per slope, mean distance, falls) of an evaluation.
+fn eval_row(metrics: &[Metrics]) -> (f64, Vec<f64>, f64, usize) {
+    let per: Vec<f64> = metrics.iter().map(|m| m.total_reward).collect();
+    let n = per.len().max(1) as f64;
+    let mean = per.iter().sum::<f64>() / n;
+    let dist = metrics.iter().map(|m| m.distance_m).sum::<f64>() / n;
+    let falls = metrics.iter().filter(|m| m.fell).count();
+    (mean, per, dist, falls)
+}
+
+fn write_checkpoint(dir: &Path, setup: &Setup, st: &State) -> Result<(), TrainError> {
+    let mut log = log_header(setup);
+    log.push('\n');
+    for r in &st.log {
+        log.push_str(&log_line(r));
+        log.push('\n');
+    }
+    write_atomic(&dir.join("log.csv"), log.as_bytes())?;
+    let best = policy::to_toml(&st.best_policy, &provenance(setup, st.best_iteration, Some(st.best_eval)));
+    write_atomic(&dir.join("policy_best.toml"), best.as_bytes())?;
+    // The latest policy is written last: it is the commit point of the checkpoint.
+    let eval = st.log.last().map(|r| r.eval_mean);
+    let latest = policy::to_toml(&st.policy, &provenance(setup, st.iteration, eval));
+    write_atomic(&dir.join("policy_latest.toml"), latest.as_bytes())?;
+    Ok(())
+}
+
+/// Starts a new run in `dir` (which must not hold a run already).
+pub fn start(setup: &Setup, dir: &Path) -> Result<(), TrainError> {
+    if dir.join("config.toml").exists() {
+        return Err(TrainError::RunDir(format!(
+            "{} already holds a run (config.toml exists): resume it with --resume {}, or choose another --out",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| TrainError::RunDir(format!("cannot create {}: {e}", dir.display())))?;
+    write_atomic(&dir.join("config.toml"), setup.to_toml().as_bytes())?;
+    Ok(())
+}
+
+/// Loads the state of the run in `dir`.
+fn load_state(setup: &Setup, dir: &Path) -> Result<Option<State>, TrainError> {
+    let latest = dir.join("policy_latest.toml");
+    if !latest.exists() {
+        return Ok(None);
+    }
+    let (policy, prov) = policy::load(&latest)?;
+    if prov.config_hash != setup.hash() {
+        return Err(TrainError::RunDir(format!(
+            "{}: its config hash {} does not match {}/config.toml ({}): the run directory was edited",
+            latest.display(),
+            prov.config_hash,
+            dir.display(),
+            setup.hash()
+        )));
+    }
+    let (best_policy, best_prov) = policy::load(&dir.join("policy_best.toml"))?;
+    let log_path = dir.join("log.csv");
+    let text = std::fs::read_to_string(&log_path)
+        .map_err(|e| TrainError::RunDir(format!("cannot read {}: {e}", log_path.display())))?;
+    let n = setup.eval.slopes_deg.len();
+    let mut log = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let row = parse_log_line(line, n).ok_or_else(|| {
+            TrainError::RunDir(format!("{} line {}: not a log row: {line}", log_path.display(), i + 1))
+        })?;
+        if row.iteration <= prov.iteration {
+            log.push(row);
+        }
+    }
+    let last = log.last().cloned().ok_or_else(|| TrainError::RunDir(format!("{} has no rows", log_path.display())))?;
+    Ok(Some(State {
+        policy,
+        iteration: prov.iteration,
+        best_eval: best_prov.eval_reward.unwrap_or(f64::NEG_INFINITY),
+        best_policy,
+        best_iteration: best_prov.iteration,
+        env_steps: last.env_steps,
+        elapsed_before_s: last.elapsed_s,
+        log,
+    }))
+}
+
+/// Runs (or continues) the run in `dir` until the curriculum is done or `stop` is set;
+/// `on_row` sees every log row as it is written.
+pub fn run(
+    setup: &Setup,
+    dir: &Path,
+    stop: &AtomicBool,
+    on_row: &mut dyn FnMut(&LogRow, &TrainSummaryView),
+) -> Result<TrainSummary, TrainError> {
+    let started = Instant::now();
+    let total = setup.settings().total_iterations();
+    let normalized = setup.ars.algorithm == Algorithm::V2t;
+    let mut st = match load_state(setup, dir)? {
+        Some(s) => s,
+        None => {
+            let mut policy = LinearPolicy::zeros(normalized);
+            let init: Vec<f64> = ars::perturbation(setup.seed, u64::MAX, 0, policy.flat().len())
+                .into_iter()
+                .map(|d| d * setup.ars.init_std)
+                .collect();
+            policy.set_flat(&init);
+            let metrics = evaluate_policy(setup, &policy)?;
+            let (eval_mean, eval_per_slope, eval_distance_m, eval_falls) = eval_row(&metrics);
+            let env_steps = metrics.iter().map(|m| m.control_steps as u64).sum();
+            let row = LogRow {
+                iteration: 0,
+                stage: setup.stage[0].name.clone(),
+                rollout_mean: f64::NAN,
+                rollout_max: f64::NAN,
+                rollout_min: f64::NAN,
+                sigma_r: f64::NAN,
+                update_norm: 0.0,
+                eval_mean,
+                eval_per_slope,
+                eval_distance_m,
+                eval_falls,
+                env_steps,
+                elapsed_s: started.elapsed().as_secs_f64(),
+            };
+            let st = State {
+                best_policy: policy.clone(),
+                policy,
+                iteration: 0,
+                best_eval: eval_mean,
+                best_iteration: 0,
+                log: vec![row],
+                env_steps,
+                elapsed_before_s: 0.0,
+            };
+            write_checkpoint(dir, setup, &st)?;
+            if let Some(r) = st.log.last() {
+                on_row(r, &TrainSummaryView { total, best_eval: st.best_eval, best_iteration: 0 });
+            }
+            st
+        }
+    };
+    let base_elapsed = st.elapsed_before_s;
+    let mut interrupted = false;
+    while st.iteration < total {
+        if stop.load(Ordering::SeqCst) {
+            interrupted = true;
+            break;
+        }
+        let it = st.iteration; // 0-based index of the update being made
+        let stage = &setup.stage[setup.settings().stage_of(it)];
+        let mut theta = st.policy.flat();
+        let deltas: Vec<Vec<f64>> = (0..setup.ars.directions)
+            .map(|k| ars::perturbation(setup.seed, it as u64, k as u64, theta.len()))
+            .collect();
+        let results = ars::run_directions(setup.ars.directions, |k, sign| {
+            let mut p = st.policy.clone();
+            let perturbed: Vec<f64> =
+                theta.iter().zip(&deltas[k]).map(|(t, d)| t + sign * setup.ars.noise * d).collect();
+            p.set_flat(&perturbed);
+            let mut states = normalized.then(Vec::new);
+            let r = rollout(setup, &p, direction_scenario(setup, it, k), states.as_mut());
+            r.map(|(ret, steps)| (ret, steps, states.unwrap_or_default()))
+        });
+        let mut r_plus = Vec::new();
+        let mut r_minus = Vec::new();
+        let mut steps = 0;
+        let mut all_states = Vec::new();
+        for (p, m) in results {
+            let (p, m) = (p?, m?);
+            r_plus.push(p.0);
+            r_minus.push(m.0);
+            steps += p.1 + m.1;
+            all_states.push(p.2);
+            all_states.push(m.2);
+        }
+        let (sigma_r, update_norm) =
+            ars::update(&mut theta, &deltas, &r_plus, &r_minus, setup.ars.step_size, setup.ars.top_directions);
+        st.policy.set_flat(&theta);
+        if let Some(n) = st.policy.normalizer.as_mut() {
+            for s in all_states.iter().flatten() {
+                n.push(s);
+            }
+        }
+        let stats = ars::stats(r_plus, r_minus, sigma_r, update_norm);
+        st.iteration += 1;
+        let metrics = evaluate_policy(setup, &st.policy)?;
+        let (eval_mean, eval_per_slope, eval_distance_m, eval_falls) = eval_row(&metrics);
+        st.env_steps += steps + metrics.iter().map(|m| m.control_steps as u64).sum::<u64>();
+        if eval_mean > st.best_eval {
+            st.best_eval = eval_mean;
+            st.best_policy = st.policy.clone();
+            st.best_iteration = st.iteration;
+        }
+        st.log.push(LogRow {
+            iteration: st.iteration,
+            stage: stage.name.clone(),
+            rollout_mean: stats.mean,
+            rollout_max: stats.max,
+            rollout_min: stats.min,
+            sigma_r,
+            update_norm,
+            eval_mean,
+            eval_per_slope,
+            eval_distance_m,
+            eval_falls,
+            env_steps: st.env_steps,
+            elapsed_s: base_elapsed + started.elapsed().as_secs_f64(),
+        });
+        write_checkpoint(dir, setup, &st)?;
+        if let Some(r) = st.log.last() {
+            on_row(r, &TrainSummaryView { total, best_eval: st.best_eval, best_iteration: st.best_iteration });
+        }
+    }
+    Ok(TrainSummary { run_dir: dir.to_path_buf(), log: st.log, best_iteration: st.best_iteration, interrupted })
+}
+
+/// What a progress display needs besides the row.
+#[derive(Debug, Clone, Copy)]
+pub struct TrainSummaryView {
+    /// Iterations in the whole run.
+    pub total: usize,
+    /// Best evaluation mean so far.
+    pub best_eval: f64,
+    /// Its iteration.
+    pub best_iteration: usize,
+}

@@ -1,0 +1,222 @@
+//! The trainer: ARS finds a known optimum, runs are bit-identical whatever the thread
+//! count, a resumed run equals an uninterrupted one, bad configs and policy files are
+//! refused by name, and the run directory holds what it should.
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use spotdog::ars;
+use spotdog::config::{self, Algorithm, ConfigError, Setup};
+use spotdog::policy;
+use spotdog::train::{self, LogRow, TrainSummaryView};
+
+fn smoke() -> Setup {
+    Setup::load(Path::new("configs/smoke.toml")).unwrap()
+}
+
+fn train_in(setup: &Setup, dir: &Path, threads: usize, stop_after: Option<usize>) -> train::TrainSummary {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let stop = AtomicBool::new(false);
+    let mut on_row = |r: &LogRow, _: &TrainSummaryView| {
+        if Some(r.iteration) == stop_after {
+            stop.store(true, Ordering::SeqCst);
+        }
+    };
+    if !dir.join("config.toml").exists() {
+        train::start(setup, dir).unwrap();
+    }
+    pool.install(|| train::run(setup, dir, &stop, &mut on_row)).unwrap()
+}
+
+fn read(dir: &Path, name: &str) -> String {
+    std::fs::read_to_string(dir.join(name)).unwrap()
+}
+
+/// The log without its wall-clock column.
+fn log_without_time(dir: &Path) -> Vec<String> {
+    read(dir, "log.csv").lines().map(|l| l.rsplit_once(',').map(|(a, _)| a.to_string()).unwrap_or_default()).collect()
+}
+
+#[test]
+fn ars_converges_on_a_quadratic_with_a_known_optimum() {
+    let optimum: Vec<f64> = (0..20).map(|i| (i as f64 * 0.37).sin()).collect();
+    let reward = |theta: &[f64]| -theta.iter().zip(&optimum).map(|(t, o)| (t - o).powi(2)).sum::<f64>();
+    let mut theta = vec![0.0; 20];
+    let start = -reward(&theta);
+    for it in 0..300 {
+        ars::iterate(&mut theta, 5, it, 8, 4, 0.05, 0.05, |p, _| reward(p));
+    }
+    let end = -reward(&theta);
+    assert!(end < 0.01 * start, "squared distance to the optimum went from {start} to {end}");
+}
+
+#[test]
+fn the_same_seed_gives_bit_identical_runs_with_one_and_two_threads() {
+    let setup = smoke();
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    train_in(&setup, a.path(), 1, None);
+    train_in(&setup, b.path(), 2, None);
+    for f in ["policy_best.toml", "policy_latest.toml", "config.toml"] {
+        assert_eq!(read(a.path(), f), read(b.path(), f), "{f} differs");
+    }
+    assert_eq!(log_without_time(a.path()), log_without_time(b.path()));
+    // A different seed is a different run.
+    let mut other = setup.clone();
+    other.seed = 2;
+    let c = tempfile::tempdir().unwrap();
+    train_in(&other, c.path(), 2, None);
+    assert_ne!(read(a.path(), "policy_latest.toml"), read(c.path(), "policy_latest.toml"));
+}
+
+#[test]
+fn a_resumed_run_ends_bit_identical_to_an_uninterrupted_one() {
+    let setup = smoke();
+    let (whole, parts) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    train_in(&setup, whole.path(), 2, None);
+    let first = train_in(&setup, parts.path(), 2, Some(1));
+    assert!(first.interrupted && first.log.last().unwrap().iteration == 1);
+    let resumed_setup = Setup::load_resolved(&parts.path().join("config.toml")).unwrap();
+    assert_eq!(resumed_setup, setup);
+    let second = train_in(&resumed_setup, parts.path(), 1, None);
+    assert!(!second.interrupted);
+    for f in ["policy_best.toml", "policy_latest.toml"] {
+        assert_eq!(read(whole.path(), f), read(parts.path(), f), "{f} differs after resume");
+    }
+    assert_eq!(log_without_time(whole.path()), log_without_time(parts.path()));
+}
+
+#[test]
+fn the_run_directory_holds_config_log_and_policies() {
+    let setup = smoke();
+    let dir = tempfile::tempdir().unwrap();
+    let summary = train_in(&setup, dir.path(), 2, None);
+    let total = setup.settings().total_iterations();
+    assert_eq!(summary.log.len(), total + 1, "iteration 0 plus one row per iteration");
+    let log = read(dir.path(), "log.csv");
+    let header = log.lines().next().unwrap();
+    for col in [
+        "iteration",
+        "stage",
+        "rollout_mean",
+        "sigma_r",
+        "update_norm",
+        "eval_mean",
+        "eval_5deg",
+        "eval_11deg",
+        "eval_distance_m",
+        "env_steps",
+        "elapsed_s",
+    ] {
+        assert!(header.split(',').any(|c| c == col), "no column {col}");
+    }
+    let stages: Vec<&str> = log.lines().skip(1).map(|l| l.split(',').nth(1).unwrap()).collect();
+    assert_eq!(stages, ["gentle", "gentle", "steep", "steep"]);
+    let (best, prov) = policy::load(&dir.path().join("policy_best.toml")).unwrap();
+    assert_eq!(prov.iteration, summary.best_iteration);
+    assert_eq!(prov.config_hash, setup.hash());
+    let best_row = &summary.log[summary.best_iteration];
+    assert_eq!(prov.eval_reward, Some(best_row.eval_mean));
+    assert!(summary.log.iter().all(|r| r.eval_mean <= best_row.eval_mean));
+    assert!(best.w.iter().flatten().all(|v| v.is_finite()));
+    // A second start in the same directory is refused, and the run is untouched.
+    let before = read(dir.path(), "policy_latest.toml");
+    let err = train::start(&setup, dir.path()).unwrap_err().to_string();
+    assert!(err.contains("already holds a run") && err.contains("--resume"), "{err}");
+    assert_eq!(before, read(dir.path(), "policy_latest.toml"));
+}
+
+#[test]
+fn v2t_saves_and_restores_its_normaliser() {
+    let mut setup = smoke();
+    setup.ars.algorithm = Algorithm::V2t;
+    let dir = tempfile::tempdir().unwrap();
+    train_in(&setup, dir.path(), 2, None);
+    let (p, prov) = policy::load(&dir.path().join("policy_latest.toml")).unwrap();
+    assert_eq!(prov.algorithm, "v2-t");
+    let n = p.normalizer.clone().expect("a V2-t policy carries its normaliser");
+    assert!(n.count > 100);
+    assert!(n.mean[10] < -0.05, "slope pitch mean {} on 5–11° uphill", n.mean[10]);
+    // The normaliser changes what the policy does: it is part of the policy.
+    let obs = [0.01; 11];
+    let mut plain = p.clone();
+    plain.normalizer = None;
+    assert_ne!(p.act(&obs), plain.act(&obs));
+}
+
+fn setup_with(edit: impl Fn(&str) -> String) -> Result<Setup, ConfigError> {
+    let dir = tempfile::tempdir().unwrap();
+    for f in ["robot.toml", "sim.toml"] {
+        std::fs::copy(Path::new("configs").join(f), dir.path().join(f)).unwrap();
+    }
+    let text = edit(&std::fs::read_to_string("configs/train.toml").unwrap());
+    std::fs::write(dir.path().join("train.toml"), text).unwrap();
+    Setup::load(&dir.path().join("train.toml"))
+}
+
+fn refused(edit: impl Fn(&str) -> String, needles: &[&str]) {
+    let err = setup_with(edit).expect_err("the edited config was accepted").to_string();
+    for n in needles {
+        assert!(err.contains(n), "message lacks `{n}`: {err}");
+    }
+}
+
+#[test]
+fn bad_training_configs_are_refused_by_name() {
+    refused(|t| t.replace("noise = 0.03", "noise = 0.03\nlearning = 1"), &["train.toml", "learning"]);
+    refused(
+        |t| t.replace("top_directions = 8", "top_directions = 17"),
+        &["ars.top_directions", "17", "ars.directions = 16"],
+    );
+    refused(|t| t.replace("step_size = 0.02", "step_size = 0.0"), &["ars.step_size", "positive"]);
+    refused(|t| t.replace("step_size = 0.02", "step_size = -0.1"), &["ars.step_size", "-0.1"]);
+    refused(
+        |t| t.replacen("slopes_deg = [5.0, 6.0, 7.0]", "slopes_deg = []", 1),
+        &["stage[0].slopes_deg", "at least one slope"],
+    );
+    refused(|t| t.replace("robot = \"robot.toml\"", "robot = \"nowhere.toml\""), &["nowhere.toml"]);
+    refused(|t| t.replace("algorithm = \"v1-t\"", "algorithm = \"v3\""), &["algorithm", "v3"]);
+    let err = Setup::load(Path::new("configs/missing.toml")).unwrap_err().to_string();
+    assert!(err.contains("configs/missing.toml"), "{err}");
+    // The defaults themselves are fine, and the built-in copy matches the files.
+    let on_disk = setup_with(|t| t.to_string()).unwrap();
+    assert_eq!(on_disk, Setup::builtin());
+    assert_eq!(on_disk.settings().total_iterations(), 200);
+    let _: config::TrainSettings = on_disk.settings();
+}
+
+#[test]
+fn bad_policy_files_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let setup = smoke();
+    train_in(&setup, dir.path(), 2, None);
+    let good = read(dir.path(), "policy_best.toml");
+    let check = |text: String, needles: &[&str]| {
+        let err = policy::from_toml(&text, "bad.toml").expect_err("accepted").to_string();
+        for n in needles {
+            assert!(err.contains(n), "message lacks `{n}`: {err}");
+        }
+    };
+    // One row short.
+    let mut lines: Vec<&str> = good.lines().collect();
+    let row = lines.iter().position(|l| l.contains("# z_shift_RR")).unwrap();
+    lines.remove(row);
+    check(lines.join("\n"), &["bad.toml", "`w` has 11 rows", "expected 12"]);
+    // A weight that is not finite.
+    let nan = good.replacen("    [", "    [nan, ", 1);
+    check(nan, &["bad.toml", "row 0", "12 entries"]);
+    let inf = {
+        let line = good.lines().find(|l| l.contains("# step_length_FL")).unwrap();
+        let first = line.trim_start().trim_start_matches('[').split(',').next().unwrap();
+        good.replacen(first, "inf", 1)
+    };
+    check(inf, &["w[0][0]", "finite"]);
+    // Another layout of the observation.
+    check(good.replace("\"roll_t-2\", \"pitch_t-2\"", "\"pitch_t-2\", \"roll_t-2\""), &["observation", "layout"]);
+    check(good.replace("spotdog-policy-1", "spotdog-policy-9"), &["format", "spotdog-policy-9"]);
+    check("w = 3".to_string(), &["bad.toml"]);
+    let err = policy::load(Path::new("no/such/policy.toml")).unwrap_err().to_string();
+    assert!(err.contains("no/such/policy.toml"), "{err}");
+    // And the good file round-trips exactly.
+    let (p, prov) = policy::from_toml(&good, "good.toml").unwrap();
+    assert_eq!(policy::to_toml(&p, &prov), good);
+}
