@@ -699,8 +699,8 @@ impl TrainSettings {
         self.stage.len().saturating_sub(1)
     }
 
-    /// Sets the total number of iterations: the last stages are shortened (or the last
-    /// stage lengthened) so the curriculum sums to `total`.
+    /// Sets the total number of iterations: the curriculum is cut after `total` (stages
+    /// that would get no iterations are dropped) or its last stage is lengthened.
     pub fn set_total_iterations(&mut self, total: usize) {
         let mut left = total;
         for s in &mut self.stage {
@@ -709,6 +709,13 @@ impl TrainSettings {
         }
         if let Some(last) = self.stage.last_mut() {
             last.iterations += left;
+        }
+        let keep_first = self.stage.first().cloned();
+        self.stage.retain(|s| s.iterations > 0);
+        if self.stage.is_empty()
+            && let Some(first) = keep_first
+        {
+            self.stage.push(first); // total = 0: keep a stage so the curriculum stays valid
         }
     }
 }

@@ -194,7 +194,8 @@ fn timestamp_dir() -> PathBuf {
     PathBuf::from(format!("runs/{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60))
 }
 
-fn run_train(args: &TrainArgs) -> Result<(), String> {
+/// Trains; the exit code is 130 when Ctrl-C stopped the run early (after a checkpoint).
+fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
     let (setup, dir) = match &args.resume {
         Some(dir) => {
             let mut setup =
@@ -289,10 +290,10 @@ fn run_train(args: &TrainArgs) -> Result<(), String> {
     };
     let summary = pool.install(|| train::run(&setup, &dir, &stop, &mut on_row)).map_err(|e| e.to_string())?;
     if let Some(b) = &bar {
-        b.finish();
+        if summary.interrupted { b.abandon() } else { b.finish() }
     }
     print_train_summary(&summary, &dir);
-    Ok(())
+    Ok(if summary.interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS })
 }
 
 fn print_train_summary(s: &train::TrainSummary, dir: &Path) {
@@ -320,10 +321,10 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Train(args) => run_train(args),
-        Command::Eval(args) => run_eval(args),
+        Command::Eval(args) => run_eval(args).map(|()| ExitCode::SUCCESS),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("spotdog: {e}");
             ExitCode::from(2)

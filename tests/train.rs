@@ -220,3 +220,19 @@ fn bad_policy_files_are_refused_by_name() {
     let (p, prov) = policy::from_toml(&good, "good.toml").unwrap();
     assert_eq!(policy::to_toml(&p, &prov), good);
 }
+
+#[test]
+fn cutting_the_curriculum_keeps_a_valid_resolved_config() {
+    let mut setup = Setup::builtin();
+    let mut t = setup.settings();
+    t.set_total_iterations(5);
+    assert_eq!(t.stage.len(), 1, "the steep stage gets no iterations and is dropped");
+    assert_eq!(t.total_iterations(), 5);
+    setup.set_settings(t);
+    let dir = tempfile::tempdir().unwrap();
+    train::start(&setup, dir.path()).unwrap();
+    assert_eq!(Setup::load_resolved(&dir.path().join("config.toml")).unwrap(), setup);
+    let mut longer = Setup::builtin().settings();
+    longer.set_total_iterations(250);
+    assert_eq!(longer.stage.iter().map(|s| s.iterations).collect::<Vec<_>>(), [40, 210]);
+}
