@@ -16,6 +16,7 @@ pub mod eval;
 pub mod gait;
 pub mod io;
 pub mod kinematics;
+pub mod pid;
 pub mod policy;
 pub mod sim;
 pub mod train;

@@ -59,6 +59,8 @@ enum ControllerArg {
     OpenLoop,
     /// A trained linear policy (`--policy FILE`).
     Policy,
+    /// The PID posture baseline (gains in configs/pid.toml, or `--pid FILE`).
+    Pid,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -91,6 +93,9 @@ struct EvalArgs {
     /// A trained policy file (policy_best.toml of a run).
     #[arg(long, value_name = "FILE")]
     policy: Option<PathBuf>,
+    /// PID gains for `--controller pid` (default: the built-in configs/pid.toml).
+    #[arg(long, value_name = "FILE")]
+    pid: Option<PathBuf>,
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -157,6 +162,13 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
             let path = args.policy.as_ref().ok_or("--controller policy needs --policy FILE")?;
             let (policy, _) = policy::load(path).map_err(|e| e.to_string())?;
             Box::new(PolicyController { policy })
+        }
+        ControllerArg::Pid => {
+            let cfg = match &args.pid {
+                Some(path) => spotdog::pid::PidConfig::load(path).map_err(|e| e.to_string())?,
+                None => spotdog::pid::PidConfig::builtin(),
+            };
+            Box::new(spotdog::pid::Pid::new(cfg))
         }
     };
     let outcome =
