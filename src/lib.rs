@@ -14,6 +14,7 @@ pub mod env;
 pub mod estimate;
 pub mod eval;
 pub mod gait;
+pub mod grid;
 pub mod io;
 pub mod kinematics;
 pub mod pid;

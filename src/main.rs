@@ -108,6 +108,20 @@ struct EvalArgs {
     /// Write one CSV row per control step to this file.
     #[arg(long, value_name = "FILE.csv")]
     trace: Option<PathBuf>,
+    /// Walk a grid of slopes × headings with the policy (if --policy), PID and open loop,
+    /// in parallel; print a table and write grid.csv and grid.json to --out.
+    #[arg(long, conflicts_with_all = ["trace", "controller"])]
+    grid: bool,
+    /// Slopes of the grid (degrees, comma-separated, e.g. `--grid-slopes=-11,0,11`;
+    /// default -15 to 15 by 2).
+    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_slope, value_delimiter = ',', allow_negative_numbers = true, requires = "grid")]
+    grid_slopes: Vec<f64>,
+    /// Headings of the grid (degrees, comma-separated; default 0,45,90,180).
+    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_heading, value_delimiter = ',', allow_negative_numbers = true, requires = "grid")]
+    grid_headings: Vec<f64>,
+    /// Folder for the grid's CSV and JSON.
+    #[arg(long, value_name = "DIR", default_value = "grid", requires = "grid")]
+    out: PathBuf,
 }
 
 fn finite(s: &str, what: &str) -> Result<f64, String> {
@@ -140,11 +154,55 @@ fn parse_seconds(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
+fn load_pid(args: &EvalArgs) -> Result<spotdog::pid::PidConfig, String> {
+    match &args.pid {
+        Some(path) => spotdog::pid::PidConfig::load(path).map_err(|e| e.to_string()),
+        None => Ok(spotdog::pid::PidConfig::builtin()),
+    }
+}
+
+fn run_grid(args: &EvalArgs, setup: &Setup) -> Result<(), String> {
+    use spotdog::grid::{self, ControllerFactory};
+    let slopes = if args.grid_slopes.is_empty() { grid::default_slopes_deg() } else { args.grid_slopes.clone() };
+    let headings =
+        if args.grid_headings.is_empty() { grid::default_headings_deg() } else { args.grid_headings.clone() };
+    let mut controllers: Vec<(String, ControllerFactory)> = Vec::new();
+    if let Some(path) = &args.policy {
+        let (policy, _) = policy::load(path).map_err(|e| e.to_string())?;
+        controllers.push(("policy".into(), Box::new(move || Box::new(PolicyController { policy: policy.clone() }))));
+    }
+    let pid = load_pid(args)?;
+    controllers.push(("pid".into(), Box::new(move || Box::new(spotdog::pid::Pid::new(pid.clone())))));
+    controllers.push(("open-loop".into(), Box::new(|| Box::new(OpenLoop))));
+    let started = std::time::Instant::now();
+    let cells = grid::run(&setup.robot, &setup.sim, &controllers, &slopes, &headings, args.seconds, args.seed)
+        .map_err(|e| format!("cannot build the robot: {e}"))?;
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    let csv = grid::csv(&cells).map_err(|e| format!("cannot format the grid: {e}"))?;
+    spotdog::io::write_atomic(&args.out.join("grid.csv"), &csv).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&cells).map_err(|e| format!("cannot format the grid: {e}"))?;
+    spotdog::io::write_atomic(&args.out.join("grid.json"), json.as_bytes()).map_err(|e| e.to_string())?;
+    let table = grid::text_table(&cells, &slopes, &headings);
+    spotdog::io::write_atomic(&args.out.join("grid.txt"), table.as_bytes()).map_err(|e| e.to_string())?;
+    print!("{table}");
+    println!(
+        "{} walks of {:.0} s in {:.1} s; written {}/grid.txt, grid.csv, grid.json",
+        cells.len(),
+        args.seconds,
+        started.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    Ok(())
+}
+
 fn run_eval(args: &EvalArgs) -> Result<(), String> {
     let setup = match &args.config {
         Some(path) => Setup::load(path).map_err(|e| e.to_string())?,
         None => Setup::builtin(),
     };
+    if args.grid {
+        return run_grid(args, &setup);
+    }
     let scenario = Scenario {
         terrain: match args.terrain {
             TerrainArg::Plane => TerrainKind::Plane,
@@ -163,13 +221,7 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
             let (policy, _) = policy::load(path).map_err(|e| e.to_string())?;
             Box::new(PolicyController { policy })
         }
-        ControllerArg::Pid => {
-            let cfg = match &args.pid {
-                Some(path) => spotdog::pid::PidConfig::load(path).map_err(|e| e.to_string())?,
-                None => spotdog::pid::PidConfig::builtin(),
-            };
-            Box::new(spotdog::pid::Pid::new(cfg))
-        }
+        ControllerArg::Pid => Box::new(spotdog::pid::Pid::new(load_pid(args)?)),
     };
     let outcome =
         eval::evaluate(&setup.robot, &setup.sim, scenario, args.seconds, controller.as_mut(), args.trace.is_some())

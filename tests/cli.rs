@@ -113,3 +113,32 @@ fn a_bad_config_file_names_the_file_and_key() {
     assert!(!ok);
     assert!(err.contains("robot.toml") && err.contains("leg.l2_m") && err.contains("positive"), "{err}");
 }
+
+#[test]
+fn eval_grid_writes_table_csv_and_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g");
+    let (ok, text, err) = spotdog(&[
+        "eval",
+        "--grid",
+        "--grid-slopes=-5,5",
+        "--grid-headings",
+        "0,180",
+        "--seconds",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        text.contains("pid: walked") && text.contains("open-loop: walked") && text.contains("heading   180°"),
+        "{text}"
+    );
+    let csv = std::fs::read_to_string(out.join("grid.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 2, "header + 2 controllers × 2 slopes × 2 headings");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("grid.json")).unwrap()).unwrap();
+    assert_eq!(json.as_array().unwrap().len(), 8);
+    assert!(json[0]["metrics"]["distance_m"].is_number());
+    assert_eq!(std::fs::read_to_string(out.join("grid.txt")).unwrap().lines().next(), text.lines().next());
+}
