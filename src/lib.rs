@@ -18,6 +18,8 @@ pub mod grid;
 pub mod io;
 pub mod kinematics;
 pub mod pid;
+pub mod plot;
 pub mod policy;
+pub mod report;
 pub mod sim;
 pub mod train;

@@ -28,6 +28,32 @@ enum Command {
     Train(TrainArgs),
     /// Walk the robot on a slope for a while and report how it went.
     Eval(EvalArgs),
+    /// Redraw the reward curve of a run (RUN_DIR/reward.png and .svg).
+    Plot {
+        /// The run directory.
+        run_dir: PathBuf,
+    },
+    /// Walk the policy, PID and open loop; draw the paper's figures and write a report.
+    Report(ReportArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct ReportArgs {
+    /// The policy to report on (default: the run's policy_best.toml with --run).
+    #[arg(long, value_name = "FILE")]
+    policy: Option<PathBuf>,
+    /// A run directory: its reward curve goes in the report too.
+    #[arg(long, value_name = "DIR")]
+    run: Option<PathBuf>,
+    /// Where to write the figures and report.md.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// PID gains (default: the built-in configs/pid.toml).
+    #[arg(long, value_name = "FILE")]
+    pid: Option<PathBuf>,
+    /// A run file naming the robot and sim configs (default: the built-in configs/).
+    #[arg(long)]
+    config: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -152,6 +178,29 @@ fn parse_seconds(s: &str) -> Result<f64, String> {
         return Err(format!("{v} s: {what}"));
     }
     Ok(v)
+}
+
+fn run_report(args: &ReportArgs) -> Result<(), String> {
+    let setup = match &args.config {
+        Some(path) => Setup::load(path).map_err(|e| e.to_string())?,
+        None => Setup::builtin(),
+    };
+    let policy_path = match (&args.policy, &args.run) {
+        (Some(p), _) => p.clone(),
+        (None, Some(run)) => run.join("policy_best.toml"),
+        (None, None) => return Err("spotdog report needs --policy FILE or --run RUN_DIR".into()),
+    };
+    let (policy, _) = policy::load(&policy_path).map_err(|e| e.to_string())?;
+    let pid = match &args.pid {
+        Some(path) => spotdog::pid::PidConfig::load(path).map_err(|e| e.to_string())?,
+        None => spotdog::pid::PidConfig::builtin(),
+    };
+    let r =
+        spotdog::report::report(&setup, &policy, &pid, &args.out, args.run.as_deref()).map_err(|e| e.to_string())?;
+    for f in &r.files {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
 }
 
 fn load_pid(args: &EvalArgs) -> Result<spotdog::pid::PidConfig, String> {
@@ -357,6 +406,10 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
         if summary.interrupted { b.abandon() } else { b.finish() }
     }
     print_train_summary(&summary, &dir);
+    match spotdog::report::reward_curve(&dir) {
+        Ok([png, _]) => println!("reward curve: {}", png.display()),
+        Err(e) => eprintln!("spotdog: {e}"),
+    }
     Ok(if summary.interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS })
 }
 
@@ -386,6 +439,13 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Train(args) => run_train(args),
         Command::Eval(args) => run_eval(args).map(|()| ExitCode::SUCCESS),
+        Command::Plot { run_dir } => spotdog::report::reward_curve(run_dir)
+            .map(|[png, svg]| {
+                println!("wrote {} and {}", png.display(), svg.display());
+                ExitCode::SUCCESS
+            })
+            .map_err(|e| e.to_string()),
+        Command::Report(args) => run_report(args).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,273 @@
+//! The paper's figures and a Markdown report: the reward curve of a run (Fig. 3), roll
+//! and pitch on 0° (raw IMU, estimate, truth; Fig. 4), roll and pitch on 5° and on the 11°
+//! ramp (policy, PID, truth; Figs. 5–6), and the distance of the centre of mass over 10 s
+//! on 5° and 11° (Figs. 7–8).
+
+use std::path::{Path, PathBuf};
+
+use crate::config::Setup;
+use crate::env::{Scenario, StepInfo};
+use crate::eval::{self, Controller, Metrics, OpenLoop};
+use crate::pid::{Pid, PidConfig};
+use crate::plot::{self, Panel, PlotError, Series};
+use crate::policy::{LinearPolicy, PolicyController};
+use crate::sim::terrain::TerrainKind;
+
+/// Something that went wrong while making figures or the report.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A figure.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// A file.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
+    /// A run's log.
+    #[error("{0}")]
+    Log(String),
+    /// The robot could not be built.
+    #[error("cannot build the robot: {0}")]
+    Robot(#[from] crate::kinematics::KinematicsError),
+}
+
+/// Draws the reward curve of the run in `run_dir` (from its `log.csv`) into
+/// `run_dir/reward.png` and `.svg`.
+pub fn reward_curve(run_dir: &Path) -> Result<[PathBuf; 2], ReportError> {
+    let path = run_dir.join("log.csv");
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| ReportError::Log(format!("cannot read {}: {e}", path.display())))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> =
+        lines.next().ok_or_else(|| ReportError::Log(format!("{} is empty", path.display())))?.split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let (Some(it), Some(stage), Some(mean)) = (col("iteration"), col("stage"), col("eval_mean")) else {
+        return Err(ReportError::Log(format!("{} lacks the iteration, stage or eval_mean column", path.display())));
+    };
+    let slope_cols: Vec<(usize, String)> = header
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| h.starts_with("eval_") && h.ends_with("deg"))
+        .map(|(i, h)| (i, h.trim_start_matches("eval_").trim_end_matches("deg").to_string()))
+        .collect();
+    let mut mean_pts = Vec::new();
+    let mut per: Vec<Vec<(f64, f64)>> = vec![Vec::new(); slope_cols.len()];
+    let mut markers = Vec::new();
+    let mut last_stage = String::new();
+    for (n, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+        let (Some(x), Some(y)) = (num(it), num(mean)) else {
+            return Err(ReportError::Log(format!("{} line {}: not a log row", path.display(), n + 2)));
+        };
+        mean_pts.push((x, y));
+        for (k, (c, _)) in slope_cols.iter().enumerate() {
+            if let Some(v) = num(*c) {
+                per[k].push((x, v));
+            }
+        }
+        let s = f.get(stage).copied().unwrap_or_default();
+        if s != last_stage {
+            markers.push((x, format!(" {s}")));
+            last_stage = s.to_string();
+        }
+    }
+    let mut series: Vec<Series> = slope_cols
+        .iter()
+        .zip(per)
+        .enumerate()
+        .map(|(k, ((_, name), points))| Series { name: format!("{name}°"), points, color: k + 1, dashed: true })
+        .collect();
+    series
+        .insert(0, Series { name: "mean of the evaluation slopes".into(), points: mean_pts, color: 0, dashed: false });
+    let panel = Panel {
+        title: "Evaluation reward during training (paper Fig. 3)".into(),
+        x_label: "ARS iteration".into(),
+        y_label: "reward per 500-step walk (sum)".into(),
+        series,
+        markers,
+    };
+    Ok(plot::figure(&run_dir.join("reward"), &[panel])?)
+}
+
+fn walk(
+    setup: &Setup,
+    terrain: TerrainKind,
+    slope_deg: f64,
+    controller: &mut dyn Controller,
+) -> Result<(Metrics, Vec<StepInfo>), ReportError> {
+    let scenario = Scenario { terrain, slope_rad: slope_deg.to_radians(), heading_rad: 0.0, seed: 1 };
+    let out = eval::evaluate(&setup.robot, &setup.sim, scenario, 10.0, controller, true)?;
+    Ok((out.metrics, out.trace))
+}
+
+fn line(name: &str, trace: &[StepInfo], color: usize, dashed: bool, f: impl Fn(&StepInfo) -> f64) -> Series {
+    Series { name: name.into(), points: trace.iter().map(|s| (s.time_s, f(s))).collect(), color, dashed }
+}
+
+/// The figures and report produced.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// Every file written.
+    pub files: Vec<PathBuf>,
+    /// The metrics table rows: (slope, controller, metrics).
+    pub rows: Vec<(String, Metrics)>,
+}
+
+/// Walks the policy, the PID baseline and the open loop, draws Figs. 4–8 into `out` and
+/// writes `out/report.md` with the metrics table beside the paper's claims.
+pub fn report(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    pid: &PidConfig,
+    out: &Path,
+    run_dir: Option<&Path>,
+) -> Result<Report, ReportError> {
+    std::fs::create_dir_all(out).map_err(|e| ReportError::Log(format!("cannot create {}: {e}", out.display())))?;
+    let mut files = Vec::new();
+    let pol = || PolicyController { policy: policy.clone() };
+    let deg = f64::to_degrees;
+
+    // Fig. 4: 0°, the policy; raw IMU vs estimate vs truth.
+    let (_, t0) = walk(setup, TerrainKind::Plane, 0.0, &mut pol())?;
+    let fig4 = [
+        Panel {
+            title: "Roll on a 0° slope (paper Fig. 4)".into(),
+            x_label: "time (s)".into(),
+            y_label: "roll (°)".into(),
+            series: vec![
+                line("raw IMU (accelerometer tilt, clipped at ±20°)", &t0, 0, false, |s| {
+                    deg(s.raw_imu_rad.0).clamp(-20.0, 20.0)
+                }),
+                line("estimate (Mahony + leg odometry)", &t0, 1, false, |s| deg(s.est_euler.roll_rad)),
+                line("truth", &t0, 2, true, |s| deg(s.true_euler.roll_rad)),
+            ],
+            markers: vec![],
+        },
+        Panel {
+            title: "Pitch on a 0° slope (paper Fig. 4)".into(),
+            x_label: "time (s)".into(),
+            y_label: "pitch (°, nose down +)".into(),
+            series: vec![
+                line("raw IMU (accelerometer tilt, clipped at ±20°)", &t0, 0, false, |s| {
+                    deg(s.raw_imu_rad.1).clamp(-20.0, 20.0)
+                }),
+                line("estimate (Mahony + leg odometry)", &t0, 1, false, |s| deg(s.est_euler.pitch_rad)),
+                line("truth", &t0, 2, true, |s| deg(s.true_euler.pitch_rad)),
+            ],
+            markers: vec![],
+        },
+    ];
+    files.extend(plot::figure(&out.join("fig4_attitude_0deg"), &fig4)?);
+
+    // The walks: policy, PID and open loop on 5° and 11°; policy and PID on the ramp.
+    let three = |terrain, slope| -> Result<Vec<(Metrics, Vec<StepInfo>)>, ReportError> {
+        Ok(vec![
+            walk(setup, terrain, slope, &mut pol())?,
+            walk(setup, terrain, slope, &mut Pid::new(pid.clone()))?,
+            walk(setup, terrain, slope, &mut OpenLoop)?,
+        ])
+    };
+    let w5 = three(TerrainKind::Plane, 5.0)?;
+    let w11 = three(TerrainKind::Plane, 11.0)?;
+    let ramp = vec![
+        walk(setup, TerrainKind::Ramp, 11.0, &mut pol())?,
+        walk(setup, TerrainKind::Ramp, 11.0, &mut Pid::new(pid.clone()))?,
+    ];
+    for (walks, fig, title) in [
+        (&w5, "fig5_attitude_5deg", "a 5° slope (paper Fig. 5)"),
+        (&ramp, "fig6_attitude_11deg_ramp", "the 11° ramp: run-up, incline, crest (paper Fig. 6)"),
+    ] {
+        let (tp, tq) = (&walks[0].1, &walks[1].1);
+        let panels = [
+            Panel {
+                title: format!("Roll on {title}"),
+                x_label: "time (s)".into(),
+                y_label: "roll (°)".into(),
+                series: vec![
+                    line("ARS policy", tp, 0, false, |s| deg(s.true_euler.roll_rad)),
+                    line("PID", tq, 1, false, |s| deg(s.true_euler.roll_rad)),
+                    line("slope under the body (truth)", tp, 2, true, |s| deg(s.true_slope_rad.0)),
+                ],
+                markers: vec![],
+            },
+            Panel {
+                title: format!("Pitch on {title}"),
+                x_label: "time (s)".into(),
+                y_label: "pitch (°, nose down +)".into(),
+                series: vec![
+                    line("ARS policy", tp, 0, false, |s| deg(s.true_euler.pitch_rad)),
+                    line("PID", tq, 1, false, |s| deg(s.true_euler.pitch_rad)),
+                    line("slope under the body (truth)", tp, 2, true, |s| deg(s.true_slope_rad.1)),
+                ],
+                markers: vec![],
+            },
+        ];
+        files.extend(plot::figure(&out.join(fig), &panels)?);
+    }
+    for (walks, slope, fig, n) in [(&w5, 5.0, "fig7_distance_5deg", 7), (&w11, 11.0, "fig8_distance_11deg", 8)] {
+        let series = walks
+            .iter()
+            .zip(["ARS policy", "PID", "open loop"])
+            .enumerate()
+            .map(|(k, ((_, t), label))| {
+                let start = t.first().map(|s| s.body.position_m).unwrap_or_default();
+                line(label, t, k, false, move |s| (s.body.position_m - start).x)
+            })
+            .collect();
+        let panel = Panel {
+            title: format!("Distance of the centre of mass on a {slope}° slope (paper Fig. {n})"),
+            x_label: "time (s)".into(),
+            y_label: "forward distance, horizontal (m)".into(),
+            series,
+            markers: vec![],
+        };
+        files.extend(plot::figure(&out.join(fig), &[panel])?);
+    }
+    let mut rows = Vec::new();
+    for (walks, label) in [(&w5, "5° plane"), (&w11, "11° plane"), (&ramp, "11° ramp")] {
+        for (m, _) in walks.iter() {
+            rows.push((label.to_string(), m.clone()));
+        }
+    }
+    if let Some(dir) = run_dir {
+        let [png, svg] = reward_curve(dir)?;
+        for (src, name) in [(png, "fig3_reward.png"), (svg, "fig3_reward.svg")] {
+            let dst = out.join(name);
+            std::fs::copy(&src, &dst).map_err(|e| ReportError::Log(format!("cannot copy {}: {e}", src.display())))?;
+            files.push(dst);
+        }
+    }
+    let md = markdown(&rows, &files, out);
+    let md_path = out.join("report.md");
+    crate::io::write_atomic(&md_path, md.as_bytes())?;
+    files.push(md_path);
+    Ok(Report { files, rows })
+}
+
+fn markdown(rows: &[(String, Metrics)], files: &[PathBuf], out: &Path) -> String {
+    let mut s = String::from("# spotdog report\n\n");
+    s += "All walks are 10 s with the default sensor noise (seed 1); metrics after the first second.\n\n";
+    s += "| terrain | controller | walked without falling | distance (m) | speed (m/s) | lateral drift (m) | yaw drift (°) | max roll dev (°) | max pitch dev (°) | rms roll / pitch dev (°) |\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|\n";
+    for (t, m) in rows {
+        s += &format!(
+            "| {t} | {} | {} | {:.2} | {:.3} | {:+.3} | {:+.1} | {:.2} | {:.2} | {:.2} / {:.2} |\n",
+            m.controller,
+            if m.fell { "no" } else { "yes" },
+            m.distance_m,
+            m.speed_mps,
+            m.lateral_drift_m,
+            m.yaw_drift_deg,
+            m.max_roll_dev_deg,
+            m.max_pitch_dev_deg,
+            m.rms_roll_dev_deg,
+            m.rms_pitch_dev_deg
+        );
+    }
+    s += "\nThe paper's claims: roll and pitch deviation within 2° on 5° and within 3.5° on 11°; a straight, forward path for 10 s; ARS better than PID; average reward up by more than 70% in training.\n\n## Figures\n\n";
+    for f in files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")) {
+        let rel = f.strip_prefix(out).unwrap_or(f);
+        s += &format!("![{}]({})\n\n", rel.display(), rel.display());
+    }
+    s
+}

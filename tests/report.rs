@@ -1,0 +1,90 @@
+//! Figures and the report: every file is written, non-empty, and the PNGs decode with the
+//! expected dimensions; the PID keeps the body closer to the slope than the open loop on 5°.
+
+use std::path::Path;
+
+use spotdog::config::Setup;
+use spotdog::env::Scenario;
+use spotdog::eval::{self, OpenLoop};
+use spotdog::pid::{Pid, PidConfig};
+use spotdog::plot::SIZE;
+use spotdog::policy::LinearPolicy;
+use spotdog::report;
+use spotdog::sim::terrain::TerrainKind;
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+    (w, h)
+}
+
+#[test]
+fn report_writes_every_figure_and_the_markdown() {
+    let dir = tempfile::tempdir().unwrap();
+    let setup = Setup::builtin();
+    let r = report::report(&setup, &LinearPolicy::zeros(false), &PidConfig::builtin(), dir.path(), None).unwrap();
+    for name in [
+        "fig4_attitude_0deg",
+        "fig5_attitude_5deg",
+        "fig6_attitude_11deg_ramp",
+        "fig7_distance_5deg",
+        "fig8_distance_11deg",
+    ] {
+        let png = dir.path().join(format!("{name}.png"));
+        let svg = dir.path().join(format!("{name}.svg"));
+        let panels = if name.contains("attitude") { 2 } else { 1 };
+        assert_eq!(png_size(&png), (SIZE.0, SIZE.1 * panels), "{name}");
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(text.starts_with("<svg") && text.contains("time (s)"), "{name}.svg lacks its axis label");
+    }
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(
+        md.contains("| 5° plane | policy |")
+            && md.contains("| 11° ramp | pid |")
+            && md.contains("fig5_attitude_5deg.png")
+    );
+    assert_eq!(r.rows.len(), 8);
+}
+
+#[test]
+fn reward_curve_is_drawn_from_a_run_log() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("log.csv"),
+        "iteration,stage,rollout_mean,rollout_max,rollout_min,sigma_r,update_norm,eval_mean,eval_5deg,eval_11deg,eval_distance_m,eval_falls,env_steps,elapsed_s\n\
+         0,gentle,NaN,NaN,NaN,NaN,0,100,110,90,0.5,0,100,0.1\n\
+         1,gentle,101,105,99,2,0.3,120,125,115,0.6,0,400,0.2\n\
+         2,steep,111,115,109,2,0.3,140,150,130,0.7,0,700,0.3\n",
+    )
+    .unwrap();
+    let [png, svg] = report::reward_curve(dir.path()).unwrap();
+    assert_eq!(png_size(&png), SIZE);
+    assert!(std::fs::read_to_string(svg).unwrap().contains("ARS iteration"));
+    std::fs::write(dir.path().join("log.csv"), "nonsense\n1,2\n").unwrap();
+    let err = report::reward_curve(dir.path()).unwrap_err().to_string();
+    assert!(err.contains("log.csv"), "{err}");
+}
+
+#[test]
+fn pid_keeps_the_body_closer_to_the_slope_than_open_loop_on_five_degrees() {
+    let setup = Setup::builtin();
+    let scenario = Scenario { terrain: TerrainKind::Plane, slope_rad: 5f64.to_radians(), heading_rad: 0.0, seed: 1 };
+    let open = eval::evaluate(&setup.robot, &setup.sim, scenario, 10.0, &mut OpenLoop, false).unwrap().metrics;
+    let pid = eval::evaluate(&setup.robot, &setup.sim, scenario, 10.0, &mut Pid::new(PidConfig::builtin()), false)
+        .unwrap()
+        .metrics;
+    assert!(
+        pid.rms_roll_dev_deg < open.rms_roll_dev_deg,
+        "roll rms: pid {} vs open {}",
+        pid.rms_roll_dev_deg,
+        open.rms_roll_dev_deg
+    );
+    assert!(
+        pid.rms_pitch_dev_deg < open.rms_pitch_dev_deg,
+        "pitch rms: pid {} vs open {}",
+        pid.rms_pitch_dev_deg,
+        open.rms_pitch_dev_deg
+    );
+}
