@@ -127,6 +127,13 @@ pub fn from_toml_str<T: DeserializeOwned + Validate>(text: &str, path: &Path) ->
     Ok(value)
 }
 
+/// Parses one of the config files compiled into the binary (`name` is its path under the
+/// repository). They are tested to parse and validate (tests/config.rs, tests/pid.rs), so a
+/// failure here is a build defect, not a user error.
+pub fn builtin<T: DeserializeOwned + Validate>(text: &str, name: &str) -> T {
+    from_toml_str(text, Path::new(name)).unwrap_or_else(|e| panic!("built-in {name} is invalid: {e}"))
+}
+
 /// Reads, parses and validates config file `path`.
 pub fn load<T: DeserializeOwned + Validate>(path: &Path) -> Result<T, ConfigError> {
     let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.to_path_buf(), source })?;
@@ -155,9 +162,7 @@ pub struct RobotConfig {
 impl RobotConfig {
     /// The built-in default robot.
     pub fn default_robot() -> Self {
-        // The embedded file is tested to parse and validate (tests/config.rs).
-        from_toml_str(DEFAULT_ROBOT_TOML, Path::new("configs/robot.toml"))
-            .unwrap_or_else(|e| panic!("built-in configs/robot.toml is invalid: {e}"))
+        builtin(DEFAULT_ROBOT_TOML, "configs/robot.toml")
     }
 
     /// The leg's five-bar geometry.
@@ -405,9 +410,7 @@ pub struct SimConfig {
 impl SimConfig {
     /// The built-in default simulation settings.
     pub fn default_sim() -> Self {
-        // The embedded file is tested to parse and validate (tests/config.rs).
-        from_toml_str(DEFAULT_SIM_TOML, Path::new("configs/sim.toml"))
-            .unwrap_or_else(|e| panic!("built-in configs/sim.toml is invalid: {e}"))
+        builtin(DEFAULT_SIM_TOML, "configs/sim.toml")
     }
 
     /// Physics steps per control step.
@@ -835,9 +838,7 @@ impl Setup {
     /// The built-in defaults (`configs/train.toml` with `configs/robot.toml` and
     /// `configs/sim.toml`).
     pub fn builtin() -> Self {
-        // The embedded files are tested to parse and validate (tests/config.rs).
-        let file: TrainFile = from_toml_str(DEFAULT_TRAIN_TOML, Path::new("configs/train.toml"))
-            .unwrap_or_else(|e| panic!("built-in configs/train.toml is invalid: {e}"));
+        let file: TrainFile = builtin(DEFAULT_TRAIN_TOML, "configs/train.toml");
         Self::from_parts(file.settings(), RobotConfig::default_robot(), SimConfig::default_sim())
     }
 

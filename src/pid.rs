@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{Checker, ConfigError, Validate, from_toml_str, load};
+use crate::config::{Checker, ConfigError, Validate, load};
 use crate::env::OBS_DIM;
 use crate::eval::Controller;
 use crate::gait::{ACTION_DIM, LEGS};
@@ -59,9 +59,7 @@ impl Validate for PidConfig {
 impl PidConfig {
     /// The built-in gains.
     pub fn builtin() -> Self {
-        // The embedded file is tested to parse and validate (tests/pid.rs).
-        from_toml_str(DEFAULT_PID_TOML, Path::new("configs/pid.toml"))
-            .unwrap_or_else(|e| panic!("built-in configs/pid.toml is invalid: {e}"))
+        crate::config::builtin(DEFAULT_PID_TOML, "configs/pid.toml")
     }
 
     /// Loads gains from a file.
