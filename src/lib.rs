@@ -20,6 +20,7 @@ pub mod kinematics;
 pub mod pid;
 pub mod plot;
 pub mod policy;
+pub mod replay;
 pub mod report;
 pub mod sim;
 pub mod train;

@@ -134,9 +134,12 @@ struct EvalArgs {
     /// Write one CSV row per control step to this file.
     #[arg(long, value_name = "FILE.csv")]
     trace: Option<PathBuf>,
+    /// Draw the walk (side and top view of the body and linkages) as an animated GIF.
+    #[arg(long, value_name = "FILE.gif")]
+    animate: Option<PathBuf>,
     /// Walk a grid of slopes × headings with the policy (if --policy), PID and open loop,
     /// in parallel; print a table and write grid.csv and grid.json to --out.
-    #[arg(long, conflicts_with_all = ["trace", "controller"])]
+    #[arg(long, conflicts_with_all = ["trace", "controller", "animate"])]
     grid: bool,
     /// Slopes of the grid (degrees, comma-separated, e.g. `--grid-slopes=-11,0,11`;
     /// default -15 to 15 by 2).
@@ -272,12 +275,21 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
         }
         ControllerArg::Pid => Box::new(spotdog::pid::Pid::new(load_pid(args)?)),
     };
-    let outcome =
-        eval::evaluate(&setup.robot, &setup.sim, scenario, args.seconds, controller.as_mut(), args.trace.is_some())
-            .map_err(|e| format!("cannot build the robot: {e}"))?;
+    let keep_trace = args.trace.is_some() || args.animate.is_some();
+    let outcome = eval::evaluate(&setup.robot, &setup.sim, scenario, args.seconds, controller.as_mut(), keep_trace)
+        .map_err(|e| format!("cannot build the robot: {e}"))?;
     if let Some(path) = &args.trace {
         let bytes = eval::trace_csv(&outcome.trace).map_err(|e| format!("cannot format the trace: {e}"))?;
         spotdog::io::write_atomic(path, &bytes).map_err(|e| e.to_string())?;
+    }
+    if let Some(path) = &args.animate {
+        let terrain = spotdog::sim::terrain::Terrain::new(
+            scenario.terrain,
+            scenario.slope_rad,
+            scenario.heading_rad,
+            &setup.sim.terrain,
+        );
+        spotdog::replay::animate(path, &setup.robot, &terrain, &outcome.trace).map_err(|e| e.to_string())?;
     }
     if args.json {
         let json = serde_json::to_string(&outcome.metrics).map_err(|e| format!("cannot format the metrics: {e}"))?;

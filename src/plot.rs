@@ -15,7 +15,8 @@ pub const SIZE: (u32, u32) = (960, 540);
 
 static REGISTER: Once = Once::new();
 
-fn register_font() {
+/// Registers the embedded font (once).
+pub(crate) fn register_font() {
     REGISTER.call_once(|| {
         // The font is compiled in and known to parse; a failure would show as missing
         // text, and the tests decode the figures.

@@ -88,3 +88,28 @@ fn pid_keeps_the_body_closer_to_the_slope_than_open_loop_on_five_degrees() {
         open.rms_pitch_dev_deg
     );
 }
+
+#[test]
+fn replay_is_an_animated_gif_of_the_walk() {
+    let dir = tempfile::tempdir().unwrap();
+    let setup = Setup::builtin();
+    let scenario = Scenario { terrain: TerrainKind::Ramp, slope_rad: 11f64.to_radians(), heading_rad: 0.0, seed: 1 };
+    let out = eval::evaluate(&setup.robot, &setup.sim, scenario, 1.0, &mut OpenLoop, true).unwrap();
+    let terrain = spotdog::sim::terrain::Terrain::new(
+        scenario.terrain,
+        scenario.slope_rad,
+        scenario.heading_rad,
+        &setup.sim.terrain,
+    );
+    let path = dir.path().join("walk.gif");
+    spotdog::replay::animate(&path, &setup.robot, &terrain, &out.trace).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+    let (w, h) = (u16::from_le_bytes([bytes[6], bytes[7]]), u16::from_le_bytes([bytes[8], bytes[9]]));
+    assert_eq!((u32::from(w), u32::from(h)), spotdog::replay::FRAME);
+    // 50 control steps drawn every other step: 25 frames, each with its own graphic
+    // control extension (0x21 0xF9).
+    let frames = bytes.windows(2).filter(|p| p == &[0x21, 0xF9]).count();
+    assert!(frames >= 25, "{frames} frames");
+    assert!(!dir.path().join("walk.gif.tmp").exists());
+}

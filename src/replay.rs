@@ -1,0 +1,160 @@
+//! The animated replay: a side view and a top view of the body and the four five-bar
+//! linkages on the terrain, one GIF frame every other control step (25 frames/s).
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+use plotters::prelude::*;
+
+use crate::config::RobotConfig;
+use crate::env::StepInfo;
+use crate::plot::PlotError;
+use crate::sim::robot::leg_point_in_body;
+use crate::sim::terrain::Terrain;
+
+/// Frame size (px): side view above, top view below.
+pub const FRAME: (u32, u32) = (720, 720);
+
+/// Half-width of the view that follows the robot (m).
+const VIEW_M: f64 = 0.35;
+
+/// The links of a leg as world-frame segments, from one step's servo angles.
+fn leg_segments(robot: &RobotConfig, s: &StepInfo) -> Vec<[Vector3<f64>; 2]> {
+    let Ok(five_bar) = robot.five_bar() else { return Vec::new() };
+    let mut out = Vec::new();
+    for (i, q) in s.servo_angles.iter().enumerate() {
+        let Ok(pose) = five_bar.forward(*q) else { continue };
+        let w = |p| s.body.position_m + s.body.rotation * leg_point_in_body(robot, i, p);
+        let (a, f, b, e, c, d) = (w(pose.a), w(pose.f), w(pose.b), w(pose.e), w(pose.c), w(pose.d));
+        out.extend([[a, f], [a, b], [b, c], [c, d], [f, e], [e, c]]);
+    }
+    out
+}
+
+/// The feet in world coordinates (from the servo angles).
+fn feet(robot: &RobotConfig, s: &StepInfo) -> Vec<Vector3<f64>> {
+    let Ok(five_bar) = robot.five_bar() else { return Vec::new() };
+    s.servo_angles
+        .iter()
+        .enumerate()
+        .filter_map(|(i, q)| {
+            five_bar
+                .forward(*q)
+                .ok()
+                .map(|pose| s.body.position_m + s.body.rotation * leg_point_in_body(robot, i, pose.d))
+        })
+        .collect()
+}
+
+/// The body box's twelve edges in world coordinates.
+fn body_edges(robot: &RobotConfig, s: &StepInfo) -> Vec<[Vector3<f64>; 2]> {
+    let b = &robot.body;
+    let (hx, hy, hz) = (b.length_m / 2.0, b.width_m / 2.0, b.height_m / 2.0);
+    let corner = |i: usize| {
+        let v = Vector3::new(
+            if i & 1 == 0 { -hx } else { hx },
+            if i & 2 == 0 { -hy } else { hy },
+            if i & 4 == 0 { -hz } else { hz },
+        );
+        s.body.position_m + s.body.rotation * v
+    };
+    let mut out = Vec::new();
+    for i in 0..8 {
+        for bit in [1, 2, 4] {
+            if i & bit == 0 {
+                out.push([corner(i), corner(i | bit)]);
+            }
+        }
+    }
+    out
+}
+
+/// Writes the walk in `trace` as an animated GIF.
+pub fn animate(path: &Path, robot: &RobotConfig, terrain: &Terrain, trace: &[StepInfo]) -> Result<(), PlotError> {
+    crate::plot::register_font();
+    let err = |message: String| PlotError { path: path.to_path_buf(), message };
+    let tmp = path.with_extension("gif.tmp");
+    {
+        let root = BitMapBackend::gif(&tmp, FRAME, 40).map_err(|e| err(e.to_string()))?.into_drawing_area();
+        for s in trace.iter().step_by(2) {
+            draw_frame(&root, robot, terrain, s).map_err(err)?;
+        }
+    }
+    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+}
+
+fn draw_frame<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    robot: &RobotConfig,
+    terrain: &Terrain,
+    s: &StepInfo,
+) -> Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let (side, top) = root.split_vertically(FRAME.1 / 2);
+    let p = s.body.position_m;
+    let legs = leg_segments(robot, s);
+    let body = body_edges(robot, s);
+    let title = format!(
+        "t = {:.2} s   x = {:.2} m   roll {:+.1}°  pitch {:+.1}°  (slope {:+.1}°)",
+        s.time_s,
+        p.x,
+        s.true_euler.roll_rad.to_degrees(),
+        s.true_euler.pitch_rad.to_degrees(),
+        -s.true_slope_rad.1.to_degrees()
+    );
+    // Side view: x forward, z up, following the robot.
+    let mut chart = ChartBuilder::on(&side)
+        .caption(title, ("sans-serif", 16))
+        .margin(8)
+        .x_label_area_size(28)
+        .y_label_area_size(44)
+        // Equal scales on both axes: the panel is about 2.2 times as wide as tall.
+        .build_cartesian_2d(p.x - VIEW_M..p.x + VIEW_M, p.z - 0.2..p.z + 0.12)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m), side view")
+        .y_desc("z (m)")
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(e)?;
+    let ground: Vec<(f64, f64)> = (0..=60)
+        .map(|k| p.x - VIEW_M + 2.0 * VIEW_M * k as f64 / 60.0)
+        .map(|x| (x, terrain.height_at(x, p.y)))
+        .collect();
+    chart.draw_series(LineSeries::new(ground, ShapeStyle::from(&RGBColor(120, 90, 60)).stroke_width(3))).map_err(e)?;
+    let body_style = ShapeStyle::from(&RGBColor(31, 119, 180)).stroke_width(2);
+    let leg_style = ShapeStyle::from(&RGBColor(214, 39, 40)).stroke_width(2);
+    for [a, b] in &body {
+        chart.draw_series(LineSeries::new([(a.x, a.z), (b.x, b.z)], body_style)).map_err(e)?;
+    }
+    for [a, b] in &legs {
+        chart.draw_series(LineSeries::new([(a.x, a.z), (b.x, b.z)], leg_style)).map_err(e)?;
+    }
+    // Top view: x forward, y left.
+    let mut chart = ChartBuilder::on(&top)
+        .margin(8)
+        .x_label_area_size(28)
+        .y_label_area_size(44)
+        .build_cartesian_2d(p.x - VIEW_M..p.x + VIEW_M, p.y - 0.16..p.y + 0.16)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m), top view")
+        .y_desc("y (m)")
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(e)?;
+    for [a, b] in &body {
+        chart.draw_series(LineSeries::new([(a.x, a.y), (b.x, b.y)], body_style)).map_err(e)?;
+    }
+    for [a, b] in &legs {
+        chart.draw_series(LineSeries::new([(a.x, a.y), (b.x, b.y)], leg_style)).map_err(e)?;
+    }
+    for (i, d) in feet(robot, s).iter().enumerate() {
+        let color = if s.contacts[i] { BLACK } else { RGBColor(170, 170, 170) };
+        chart.draw_series(std::iter::once(Circle::new((d.x, d.y), 4, color.filled()))).map_err(e)?;
+    }
+    root.present().map_err(e)
+}
