@@ -123,9 +123,12 @@ where
 }
 
 /// One whole ARS iteration on a parameter vector: perturb, roll out in parallel (the
-/// closure gets the perturbed parameters and the direction index), update.
+/// closure gets the perturbed parameters and the direction index and returns the return
+/// and anything else the caller wants back from the rollout), update. The extras come back
+/// as (plus, minus) in direction order. A failed rollout fails the iteration, and `theta`
+/// is left unchanged.
 #[allow(clippy::too_many_arguments)]
-pub fn iterate<F>(
+pub fn iterate<T, E, F>(
     theta: &mut [f64],
     seed: u64,
     iteration: u64,
@@ -134,9 +137,11 @@ pub fn iterate<F>(
     step_size: f64,
     noise: f64,
     rollout: F,
-) -> IterationStats
+) -> Result<(IterationStats, Vec<(T, T)>), E>
 where
-    F: Fn(&[f64], usize) -> f64 + Sync,
+    T: Send,
+    E: Send,
+    F: Fn(&[f64], usize) -> Result<(f64, T), E> + Sync,
 {
     let deltas: Vec<Vec<f64>> = (0..directions).map(|k| perturbation(seed, iteration, k as u64, theta.len())).collect();
     let base: &[f64] = theta;
@@ -144,10 +149,17 @@ where
         let p: Vec<f64> = base.iter().zip(&deltas[k]).map(|(t, d)| t + sign * noise * d).collect();
         rollout(&p, k)
     });
-    let r_plus: Vec<f64> = results.iter().map(|r| r.0).collect();
-    let r_minus: Vec<f64> = results.iter().map(|r| r.1).collect();
+    let mut r_plus = Vec::with_capacity(directions);
+    let mut r_minus = Vec::with_capacity(directions);
+    let mut extras = Vec::with_capacity(directions);
+    for (p, m) in results {
+        let ((rp, xp), (rm, xm)) = (p?, m?);
+        r_plus.push(rp);
+        r_minus.push(rm);
+        extras.push((xp, xm));
+    }
     let (sigma_r, update_norm) = update(theta, &deltas, &r_plus, &r_minus, step_size, top);
-    stats(r_plus, r_minus, sigma_r, update_norm)
+    Ok((stats(r_plus, r_minus, sigma_r, update_norm), extras))
 }
 
 /// Summary statistics of one iteration.

@@ -692,14 +692,7 @@ impl TrainSettings {
     /// The stage (index) that iteration `it` (0-based) belongs to; iterations past the
     /// curriculum stay in the last stage.
     pub fn stage_of(&self, it: usize) -> usize {
-        let mut end = 0;
-        for (i, s) in self.stage.iter().enumerate() {
-            end += s.iterations;
-            if it < end {
-                return i;
-            }
-        }
-        self.stage.len().saturating_sub(1)
+        stage_of(&self.stage, it)
     }
 
     /// Sets the total number of iterations: the curriculum is cut after `total` (stages
@@ -721,6 +714,19 @@ impl TrainSettings {
             self.stage.push(first); // total = 0: keep a stage so the curriculum stays valid
         }
     }
+}
+
+/// The index of the stage of `stages` that iteration `it` (0-based) belongs to; iterations
+/// past the curriculum stay in the last stage.
+pub fn stage_of(stages: &[StageConfig], it: usize) -> usize {
+    let mut end = 0;
+    for (i, s) in stages.iter().enumerate() {
+        end += s.iterations;
+        if it < end {
+            return i;
+        }
+    }
+    stages.len().saturating_sub(1)
 }
 
 fn check_slopes(check: &mut Checker, key: &str, slopes: &[f64]) {

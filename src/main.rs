@@ -206,8 +206,8 @@ fn run_report(args: &ReportArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn load_pid(args: &EvalArgs) -> Result<spotdog::pid::PidConfig, String> {
-    match &args.pid {
+fn load_pid(path: Option<&Path>) -> Result<spotdog::pid::PidConfig, String> {
+    match path {
         Some(path) => spotdog::pid::PidConfig::load(path).map_err(|e| e.to_string()),
         None => Ok(spotdog::pid::PidConfig::builtin()),
     }
@@ -223,7 +223,7 @@ fn run_grid(args: &EvalArgs, setup: &Setup) -> Result<(), String> {
         let (policy, _) = policy::load(path).map_err(|e| e.to_string())?;
         controllers.push(("policy".into(), Box::new(move || Box::new(PolicyController { policy: policy.clone() }))));
     }
-    let pid = load_pid(args)?;
+    let pid = load_pid(args.pid.as_deref())?;
     controllers.push(("pid".into(), Box::new(move || Box::new(spotdog::pid::Pid::new(pid.clone())))));
     controllers.push(("open-loop".into(), Box::new(|| Box::new(OpenLoop))));
     let started = std::time::Instant::now();
@@ -273,7 +273,7 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
             let (policy, _) = policy::load(path).map_err(|e| e.to_string())?;
             Box::new(PolicyController { policy })
         }
-        ControllerArg::Pid => Box::new(spotdog::pid::Pid::new(load_pid(args)?)),
+        ControllerArg::Pid => Box::new(spotdog::pid::Pid::new(load_pid(args.pid.as_deref())?)),
     };
     let keep_trace = args.trace.is_some() || args.animate.is_some();
     let outcome = eval::evaluate(&setup.robot, &setup.sim, scenario, args.seconds, controller.as_mut(), keep_trace)

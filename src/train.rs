@@ -9,7 +9,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::ars;
-use crate::config::{Algorithm, ConfigError, Setup};
+use crate::config::{Algorithm, ConfigError, Setup, stage_of};
 use crate::env::{Env, OBS_DIM, Scenario};
 use crate::eval::{self, Metrics};
 use crate::io::write_atomic;
@@ -203,7 +203,7 @@ fn rollout(
 
 /// The scenario of direction `k` at iteration `it` (both signs share it).
 fn direction_scenario(setup: &Setup, it: usize, k: usize) -> Scenario {
-    let stage = &setup.stage[setup.settings().stage_of(it)];
+    let stage = &setup.stage[stage_of(&setup.stage, it)];
     let (s, i, k) = (setup.seed, it as u64, k as u64);
     Scenario {
         terrain: TerrainKind::Plane,
@@ -371,41 +371,35 @@ pub fn run(
             break;
         }
         let it = st.iteration; // 0-based index of the update being made
-        let stage = &setup.stage[setup.settings().stage_of(it)];
+        let stage = &setup.stage[stage_of(&setup.stage, it)];
         let mut theta = st.policy.flat();
-        let deltas: Vec<Vec<f64>> = (0..setup.ars.directions)
-            .map(|k| ars::perturbation(setup.seed, it as u64, k as u64, theta.len()))
-            .collect();
-        let results = ars::run_directions(setup.ars.directions, |k, sign| {
-            let mut p = st.policy.clone();
-            let perturbed: Vec<f64> =
-                theta.iter().zip(&deltas[k]).map(|(t, d)| t + sign * setup.ars.noise * d).collect();
-            p.set_flat(&perturbed);
-            let mut states = normalized.then(Vec::new);
-            let r = rollout(setup, &p, direction_scenario(setup, it, k), states.as_mut());
-            r.map(|(ret, steps)| (ret, steps, states.unwrap_or_default()))
-        });
-        let mut r_plus = Vec::new();
-        let mut r_minus = Vec::new();
-        let mut steps = 0;
-        let mut all_states = Vec::new();
-        for (p, m) in results {
-            let (p, m) = (p?, m?);
-            r_plus.push(p.0);
-            r_minus.push(m.0);
-            steps += p.1 + m.1;
-            all_states.push(p.2);
-            all_states.push(m.2);
-        }
-        let (sigma_r, update_norm) =
-            ars::update(&mut theta, &deltas, &r_plus, &r_minus, setup.ars.step_size, setup.ars.top_directions);
+        let (stats, extras) = ars::iterate(
+            &mut theta,
+            setup.seed,
+            it as u64,
+            setup.ars.directions,
+            setup.ars.top_directions,
+            setup.ars.step_size,
+            setup.ars.noise,
+            |perturbed, k| {
+                let mut p = st.policy.clone();
+                p.set_flat(perturbed);
+                let mut states = normalized.then(Vec::new);
+                let (ret, steps) = rollout(setup, &p, direction_scenario(setup, it, k), states.as_mut())?;
+                Ok::<_, TrainError>((ret, (steps, states.unwrap_or_default())))
+            },
+        )?;
         st.policy.set_flat(&theta);
-        if let Some(n) = st.policy.normalizer.as_mut() {
-            for s in all_states.iter().flatten() {
-                n.push(s);
+        let mut steps = 0;
+        for ((sp, xp), (sm, xm)) in &extras {
+            steps += sp + sm;
+            if let Some(n) = st.policy.normalizer.as_mut() {
+                for s in xp.iter().chain(xm) {
+                    n.push(s);
+                }
             }
         }
-        let stats = ars::stats(r_plus, r_minus, sigma_r, update_norm);
+        let (sigma_r, update_norm) = (stats.sigma_r, stats.update_norm);
         st.iteration += 1;
         let metrics = evaluate_policy(setup, &st.policy)?;
         let (eval_mean, eval_per_slope, eval_distance_m, eval_falls) = eval_row(&metrics);

@@ -26,7 +26,7 @@ fn fk_of_ik_is_identity_on_a_dense_grid() {
     // 1 mm grid over a box that contains the whole workspace (reach ≤ l1 + l2 + l3 = 0.18 m).
     for iz in 0..=400 {
         for ix in 0..=400 {
-            let p = Point2::new(-0.2 + ix as f64 * 1e-3, -0.2 + iz as f64 * 1e-3 + 0.0);
+            let p = Point2::new(-0.2 + ix as f64 * 1e-3, -0.2 + iz as f64 * 1e-3);
             let Ok(pose) = leg.inverse_pose(p) else { continue };
             assert!(pose.on_branch(), "IK left the branch at {p:?}");
             let fk = leg.forward(pose.joints).unwrap_or_else(|e| panic!("FK failed at {p:?}: {e}"));

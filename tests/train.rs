@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use spotdog::ars;
-use spotdog::config::{self, Algorithm, ConfigError, Setup};
+use spotdog::config::{Algorithm, ConfigError, Setup};
 use spotdog::policy;
 use spotdog::train::{self, LogRow, TrainSummaryView};
 
@@ -44,7 +44,7 @@ fn ars_converges_on_a_quadratic_with_a_known_optimum() {
     let mut theta = vec![0.0; 20];
     let start = -reward(&theta);
     for it in 0..300 {
-        ars::iterate(&mut theta, 5, it, 8, 4, 0.05, 0.05, |p, _| reward(p));
+        ars::iterate(&mut theta, 5, it, 8, 4, 0.05, 0.05, |p, _| Ok::<_, ()>((reward(p), ()))).unwrap();
     }
     let end = -reward(&theta);
     assert!(end < 0.01 * start, "squared distance to the optimum went from {start} to {end}");
@@ -181,7 +181,6 @@ fn bad_training_configs_are_refused_by_name() {
     let on_disk = setup_with(|t| t.to_string()).unwrap();
     assert_eq!(on_disk, Setup::builtin());
     assert_eq!(on_disk.settings().total_iterations(), 200);
-    let _: config::TrainSettings = on_disk.settings();
 }
 
 #[test]

@@ -85,7 +85,7 @@ pub struct Robot {
 /// two hip servos sits at (±hip_x_m, ±hip_y_m, hip_z_m), so A is l/2 behind it.
 pub fn hip_a_in_body(robot: &RobotConfig, i: usize) -> Vector3<f64> {
     let front = if i < 2 { 1.0 } else { -1.0 };
-    let left = if i % 2 == 0 { 1.0 } else { -1.0 };
+    let left = if i.is_multiple_of(2) { 1.0 } else { -1.0 };
     Vector3::new(front * robot.body.hip_x_m - 0.5 * robot.leg.l_m, left * robot.body.hip_y_m, robot.body.hip_z_m)
 }
 
