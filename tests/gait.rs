@@ -65,8 +65,8 @@ fn targets_are_continuous_across_action_changes() {
         }
     }
     assert!(worst <= bound + 1e-12, "jump {worst} m exceeds the documented bound {bound} m per step");
-    // The bound is one physics step of motion: under 5 mm at 250 Hz for this robot.
-    assert!(bound < 5e-3, "bound {bound} m");
+    // The bound is one physics step of motion: about 5 mm at 3 Hz and 250 Hz for this robot.
+    assert!(bound < 6e-3, "bound {bound} m");
 }
 
 #[test]

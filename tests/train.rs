@@ -174,7 +174,7 @@ fn bad_training_configs_are_refused_by_name() {
         &["stage[0].slopes_deg", "at least one slope"],
     );
     refused(|t| t.replace("robot = \"robot.toml\"", "robot = \"nowhere.toml\""), &["nowhere.toml"]);
-    refused(|t| t.replace("algorithm = \"v1-t\"", "algorithm = \"v3\""), &["algorithm", "v3"]);
+    refused(|t| t.replace("algorithm = \"v2-t\"", "algorithm = \"v3\""), &["algorithm", "v3"]);
     let err = Setup::load(Path::new("configs/missing.toml")).unwrap_err().to_string();
     assert!(err.contains("configs/missing.toml"), "{err}");
     // The defaults themselves are fine, and the built-in copy matches the files.
