@@ -405,6 +405,28 @@ pub struct SimConfig {
     pub episode: EpisodeConfig,
     /// Reward weights (paper eq. 17).
     pub reward: RewardConfig,
+    /// A sideways shove of the trunk during the walk (off unless `push.force_n` > 0).
+    #[serde(default)]
+    pub push: PushConfig,
+}
+
+/// A horizontal force on the trunk, to the robot's left (negative: to its right), for a
+/// while during the walk: the lateral-push disturbance of the robustness grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushConfig {
+    /// Force (N), horizontal and perpendicular to the trunk's heading; 0 = no push.
+    pub force_n: f64,
+    /// When the push starts, from the start of the walk (s).
+    pub start_s: f64,
+    /// How long it lasts (s).
+    pub duration_s: f64,
+}
+
+impl Default for PushConfig {
+    fn default() -> Self {
+        Self { force_n: 0.0, start_s: 5.0, duration_s: 0.1 }
+    }
 }
 
 impl SimConfig {
@@ -500,7 +522,8 @@ pub struct EstimatorConfig {
     pub mahony_kp: f64,
     /// Mahony integral gain (1/s²): learns the gyro bias.
     pub mahony_ki: f64,
-    /// Accelerometer readings are trusted only within this fraction of g.
+    /// Accelerometer readings are trusted when their magnitude is within this fraction of
+    /// g of g (a band of 3 accepts 0 to 4 g).
     pub accel_trust_band: f64,
     /// Time constant of the low-pass filter on the slope estimate (s).
     pub slope_time_constant_s: f64,
@@ -570,6 +593,9 @@ impl Validate for SimConfig {
         check.non_negative("physics.passive_joint_damping_nms_per_rad", p.passive_joint_damping_nms_per_rad);
         let t = &self.terrain;
         check.within("terrain.friction", t.friction, 0.0, 5.0);
+        check.within("push.force_n", self.push.force_n, -200.0, 200.0);
+        check.non_negative("push.start_s", self.push.start_s);
+        check.non_negative("push.duration_s", self.push.duration_s);
         check.non_negative("terrain.ramp_run_up_m", t.ramp_run_up_m);
         check.positive("terrain.ramp_incline_m", t.ramp_incline_m);
         let s = &self.sensors;
@@ -582,7 +608,7 @@ impl Validate for SimConfig {
         let e = &self.estimator;
         check.non_negative("estimator.mahony_kp", e.mahony_kp);
         check.non_negative("estimator.mahony_ki", e.mahony_ki);
-        check.within("estimator.accel_trust_band", e.accel_trust_band, 0.0, 1.0);
+        check.within("estimator.accel_trust_band", e.accel_trust_band, 0.0, 100.0);
         check.non_negative("estimator.slope_time_constant_s", e.slope_time_constant_s);
         check.non_negative("estimator.odometry_time_constant_s", e.odometry_time_constant_s);
         let ep = &self.episode;

@@ -254,6 +254,18 @@ impl Env {
         self.max_loop_gap_m = self.max_loop_gap_m.max(self.world.max_loop_gap_m());
     }
 
+    /// The configured sideways push, if `walk_s` (time since the walk started, s) is
+    /// inside its window: horizontal, to the trunk's left for a positive force.
+    fn apply_push(&mut self, walk_s: f64) {
+        let p = &self.sim.push;
+        if p.force_n == 0.0 || walk_s < p.start_s || walk_s >= p.start_s + p.duration_s {
+            return;
+        }
+        let yaw = self.world.body_state().euler().yaw_rad;
+        let left = Vector3::new(-yaw.sin(), yaw.cos(), 0.0);
+        self.world.push_trunk(&(left * p.force_n));
+    }
+
     /// Applies `action` for one control period (trot generator → IK → servos → physics
     /// substeps) and returns the observation, reward and termination.
     pub fn step(&mut self, action: &[f64; ACTION_DIM]) -> Step {
@@ -267,7 +279,9 @@ impl Env {
         self.max_loop_gap_m = 0.0;
         if termination.is_none() && !self.done {
             let dt = self.world.dt_s();
-            for _ in 0..self.sim.substeps_per_control() {
+            let walk_start_s = self.control_steps as f64 * self.sim.control_dt_s();
+            for sub in 0..self.sim.substeps_per_control() {
+                self.apply_push(walk_start_s + sub as f64 * dt);
                 self.gait.advance(dt);
                 // A validated config keeps every target reachable; hold the last targets
                 // if IK ever refuses one.

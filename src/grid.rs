@@ -10,6 +10,83 @@ use crate::eval::{self, Controller, Metrics};
 use crate::kinematics::KinematicsError;
 use crate::sim::terrain::TerrainKind;
 
+/// A change to the robot or its world under which the grid is walked: the robustness
+/// conditions of the results (sensor noise, friction, payload, weaker servos, a shove).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Condition {
+    /// The configs as they are.
+    Nominal,
+    /// IMU white noise and bias std twice the configured ones.
+    ImuX2,
+    /// Foot/ground friction set to this coefficient.
+    Friction(f64),
+    /// Trunk mass raised by this fraction (a payload; 0.2 = +20%).
+    Payload(f64),
+    /// Servo stall torque scaled by this factor (0.8 = −20%).
+    Torque(f64),
+    /// A sideways push of this force (N, to the left) for 0.1 s from the middle of the walk.
+    Push(f64),
+}
+
+/// The lateral push of the robustness set (N for 0.1 s: about 0.2 m/s sideways for
+/// this 1.7 kg robot, a firm shove).
+pub const PUSH_FORCE_N: f64 = 3.0;
+
+impl Condition {
+    /// Every condition of the robustness grid, nominal first.
+    pub const ALL: [Condition; 7] = [
+        Condition::Nominal,
+        Condition::ImuX2,
+        Condition::Friction(0.5),
+        Condition::Friction(1.0),
+        Condition::Payload(0.2),
+        Condition::Torque(0.8),
+        Condition::Push(PUSH_FORCE_N),
+    ];
+
+    /// The condition's name on the command line and in tables.
+    pub fn name(&self) -> String {
+        match self {
+            Condition::Nominal => "nominal".into(),
+            Condition::ImuX2 => "imu-x2".into(),
+            Condition::Friction(f) => format!("friction-{f:.1}"),
+            Condition::Payload(p) => format!("payload+{:.0}%", p * 100.0),
+            Condition::Torque(t) => format!("torque-{:.0}%", (1.0 - t) * 100.0),
+            Condition::Push(f) => format!("push-{f:.0}N"),
+        }
+    }
+
+    /// Parses a name of [`Condition::ALL`].
+    pub fn parse(name: &str) -> Result<Self, String> {
+        Self::ALL.into_iter().find(|c| c.name() == name).ok_or_else(|| {
+            let names: Vec<String> = Self::ALL.iter().map(|c| c.name()).collect();
+            format!("unknown condition `{name}`: expected one of {}", names.join(", "))
+        })
+    }
+
+    /// The robot and world configs under this condition, for a walk of `seconds`.
+    pub fn apply(&self, robot: &RobotConfig, sim: &SimConfig, seconds: f64) -> (RobotConfig, SimConfig) {
+        let (mut r, mut s) = (robot.clone(), sim.clone());
+        match *self {
+            Condition::Nominal => {}
+            Condition::ImuX2 => {
+                let n = &mut s.sensors;
+                n.gyro_noise_rad_s *= 2.0;
+                n.gyro_bias_rad_s *= 2.0;
+                n.accel_noise_mps2 *= 2.0;
+                n.accel_bias_mps2 *= 2.0;
+            }
+            Condition::Friction(f) => s.terrain.friction = f,
+            Condition::Payload(p) => r.body.mass_kg *= 1.0 + p,
+            Condition::Torque(t) => r.servo.max_torque_nm *= t,
+            Condition::Push(f) => {
+                s.push = crate::config::PushConfig { force_n: f, start_s: seconds / 2.0, duration_s: 0.1 };
+            }
+        }
+        (r, s)
+    }
+}
+
 /// A controller that can be cloned for every walk of the grid.
 pub type ControllerFactory = Box<dyn Fn() -> Box<dyn Controller> + Sync>;
 
@@ -18,6 +95,8 @@ pub type ControllerFactory = Box<dyn Fn() -> Box<dyn Controller> + Sync>;
 pub struct Cell {
     /// The controller's name.
     pub controller: String,
+    /// The condition's name ([`Condition::name`]).
+    pub condition: String,
     /// Slope (deg).
     pub slope_deg: f64,
     /// Heading (deg).
@@ -38,21 +117,42 @@ pub fn default_headings_deg() -> Vec<f64> {
     vec![0.0, 45.0, 90.0, 180.0]
 }
 
-/// Walks every controller on every slope × heading (plane terrain) for `seconds`.
-pub fn run(
-    robot: &RobotConfig,
-    sim: &SimConfig,
-    controllers: &[(String, ControllerFactory)],
-    slopes_deg: &[f64],
-    headings_deg: &[f64],
-    seconds: f64,
-    seed: u64,
-) -> Result<Vec<Cell>, KinematicsError> {
-    let jobs: Vec<(usize, f64, f64)> = (0..controllers.len())
-        .flat_map(|c| slopes_deg.iter().flat_map(move |&s| headings_deg.iter().map(move |&h| (c, s, h))))
-        .collect();
+/// What to walk: every controller under every condition on every slope × heading.
+pub struct Grid<'a> {
+    /// The controllers, by name.
+    pub controllers: &'a [(String, ControllerFactory)],
+    /// The conditions.
+    pub conditions: &'a [Condition],
+    /// Slopes (deg).
+    pub slopes_deg: &'a [f64],
+    /// Headings (deg).
+    pub headings_deg: &'a [f64],
+    /// Length of each walk (s).
+    pub seconds: f64,
+    /// Seed of the sensor noise.
+    pub seed: u64,
+}
+
+/// Walks the grid (plane terrain) in parallel; cells come in controller, condition,
+/// slope, heading order whatever the thread count.
+pub fn run(robot: &RobotConfig, sim: &SimConfig, grid: &Grid) -> Result<Vec<Cell>, KinematicsError> {
+    let seconds = grid.seconds;
+    let seed = grid.seed;
+    let configs: Vec<(RobotConfig, SimConfig)> = grid.conditions.iter().map(|c| c.apply(robot, sim, seconds)).collect();
+    let mut jobs: Vec<(usize, usize, f64, f64)> = Vec::new();
+    for c in 0..grid.controllers.len() {
+        for k in 0..grid.conditions.len() {
+            for &s in grid.slopes_deg {
+                for &h in grid.headings_deg {
+                    jobs.push((c, k, s, h));
+                }
+            }
+        }
+    }
+    let controllers = grid.controllers;
     jobs.par_iter()
-        .map(|&(c, slope, heading)| {
+        .map(|&(c, k, slope, heading)| {
+            let (robot, sim) = (&configs[k].0, &configs[k].1);
             let scenario = Scenario {
                 terrain: TerrainKind::Plane,
                 slope_rad: slope.to_radians(),
@@ -63,6 +163,7 @@ pub fn run(
             let m = eval::evaluate(robot, sim, scenario, seconds, controller.as_mut(), false)?.metrics;
             Ok(Cell {
                 controller: controllers[c].0.clone(),
+                condition: grid.conditions[k].name(),
                 slope_deg: slope,
                 heading_deg: heading,
                 completed: !m.fell && m.ending == "completed",
@@ -72,21 +173,31 @@ pub fn run(
         .collect()
 }
 
-/// A text table per controller: rows are slopes, columns headings; a cell is the
-/// distance walked after the first second, or where it fell.
+/// A text table per controller and condition: rows are slopes, columns headings; a cell
+/// is the distance walked after the first second, or where it fell. With more than one
+/// condition, a summary of the walks completed per condition and controller follows.
 pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> String {
     let mut out = String::new();
-    let mut names: Vec<&str> = Vec::new();
+    let mut groups: Vec<(&str, &str)> = Vec::new();
+    let mut controllers: Vec<&str> = Vec::new();
+    let mut conditions: Vec<&str> = Vec::new();
     for c in cells {
-        if !names.contains(&c.controller.as_str()) {
-            names.push(&c.controller);
+        if !groups.contains(&(c.controller.as_str(), c.condition.as_str())) {
+            groups.push((&c.controller, &c.condition));
+        }
+        if !controllers.contains(&c.controller.as_str()) {
+            controllers.push(&c.controller);
+        }
+        if !conditions.contains(&c.condition.as_str()) {
+            conditions.push(&c.condition);
         }
     }
-    for name in names {
-        let mine: Vec<&Cell> = cells.iter().filter(|c| c.controller == name).collect();
+    for (name, condition) in groups {
+        let mine: Vec<&Cell> = cells.iter().filter(|c| c.controller == name && c.condition == condition).collect();
         let walked = mine.iter().filter(|c| c.completed).count();
+        let label = if conditions.len() > 1 { format!("{name} [{condition}]") } else { name.to_string() };
         out += &format!(
-            "{name}: walked the whole time in {walked} of {} walks (cell: metres forward after 1 s, or FELL at s)\n",
+            "{label}: walked the whole time in {walked} of {} walks (cell: metres forward after 1 s, or FELL at s)\n",
             mine.len()
         );
         out += "  slope  ";
@@ -109,6 +220,24 @@ pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> S
         }
         out += "\n";
     }
+    if conditions.len() > 1 {
+        out += "walks completed without falling, per condition\n";
+        out += &format!("  {:<14}", "condition");
+        for name in &controllers {
+            out += &format!("| {name:>10} ");
+        }
+        out += "\n";
+        for condition in &conditions {
+            out += &format!("  {condition:<14}");
+            for name in &controllers {
+                let mine: Vec<&Cell> =
+                    cells.iter().filter(|c| c.controller == *name && c.condition == *condition).collect();
+                let walked = mine.iter().filter(|c| c.completed).count();
+                out += &format!("| {:>10} ", format!("{walked}/{}", mine.len()));
+            }
+            out += "\n";
+        }
+    }
     out
 }
 
@@ -117,6 +246,7 @@ pub fn csv(cells: &[Cell]) -> Result<Vec<u8>, csv::Error> {
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record([
         "controller",
+        "condition",
         "slope_deg",
         "heading_deg",
         "completed",
@@ -135,6 +265,7 @@ pub fn csv(cells: &[Cell]) -> Result<Vec<u8>, csv::Error> {
         let m = &c.metrics;
         w.write_record([
             c.controller.clone(),
+            c.condition.clone(),
             format!("{}", c.slope_deg),
             format!("{}", c.heading_deg),
             c.completed.to_string(),

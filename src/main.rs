@@ -39,7 +39,8 @@ enum Command {
 
 #[derive(Debug, clap::Args)]
 struct ReportArgs {
-    /// The policy to report on (default: the run's policy_best.toml with --run).
+    /// The policy to report on (default: the run's policy_best.toml with --run, else the
+    /// shipped policies/spotdog.toml).
     #[arg(long, value_name = "FILE")]
     policy: Option<PathBuf>,
     /// A run directory: its reward curve goes in the report too.
@@ -83,7 +84,7 @@ struct TrainArgs {
 enum ControllerArg {
     /// The fixed nominal trot (zero action).
     OpenLoop,
-    /// A trained linear policy (`--policy FILE`).
+    /// A trained linear policy (`--policy FILE`, or the shipped one).
     Policy,
     /// The PID posture baseline (gains in configs/pid.toml, or `--pid FILE`).
     Pid,
@@ -112,11 +113,11 @@ struct EvalArgs {
     /// How long to walk (seconds, more than 0 and at most 3600).
     #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
     seconds: f64,
-    /// What chooses the actions (default: `policy` when --policy is given, else
-    /// `open-loop`).
+    /// What chooses the actions (default: `policy`, the shipped one unless --policy).
     #[arg(long, value_enum)]
     controller: Option<ControllerArg>,
-    /// A trained policy file (policy_best.toml of a run).
+    /// A trained policy file (policy_best.toml of a run; default: the shipped
+    /// policies/spotdog.toml, built in).
     #[arg(long, value_name = "FILE")]
     policy: Option<PathBuf>,
     /// PID gains for `--controller pid` (default: the built-in configs/pid.toml).
@@ -137,7 +138,7 @@ struct EvalArgs {
     /// Draw the walk (side and top view of the body and linkages) as an animated GIF.
     #[arg(long, value_name = "FILE.gif")]
     animate: Option<PathBuf>,
-    /// Walk a grid of slopes × headings with the policy (if --policy), PID and open loop,
+    /// Walk a grid of slopes × headings with the policy, PID and open loop,
     /// in parallel; print a table and write grid.csv and grid.json to --out.
     #[arg(long, conflicts_with_all = ["trace", "controller", "animate"])]
     grid: bool,
@@ -148,6 +149,10 @@ struct EvalArgs {
     /// Headings of the grid (degrees, comma-separated; default 0,45,90,180).
     #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_heading, value_delimiter = ',', allow_negative_numbers = true, requires = "grid")]
     grid_headings: Vec<f64>,
+    /// Conditions to walk the grid under (comma-separated, or `all`): nominal, imu-x2,
+    /// friction-0.5, friction-1.0, payload+20%, torque-20%, push-3N (default: nominal).
+    #[arg(long, value_name = "NAME,NAME,...", value_delimiter = ',', requires = "grid")]
+    conditions: Vec<String>,
     /// Folder for the grid's CSV and JSON.
     #[arg(long, value_name = "DIR", default_value = "grid", requires = "grid")]
     out: PathBuf,
@@ -189,11 +194,11 @@ fn run_report(args: &ReportArgs) -> Result<(), String> {
         None => Setup::builtin(),
     };
     let policy_path = match (&args.policy, &args.run) {
-        (Some(p), _) => p.clone(),
-        (None, Some(run)) => run.join("policy_best.toml"),
-        (None, None) => return Err("spotdog report needs --policy FILE or --run RUN_DIR".into()),
+        (Some(p), _) => Some(p.clone()),
+        (None, Some(run)) => Some(run.join("policy_best.toml")),
+        (None, None) => None,
     };
-    let (policy, _) = policy::load(&policy_path).map_err(|e| e.to_string())?;
+    let (policy, _) = policy::load_or_shipped(policy_path.as_deref()).map_err(|e| e.to_string())?;
     let pid = match &args.pid {
         Some(path) => spotdog::pid::PidConfig::load(path).map_err(|e| e.to_string())?,
         None => spotdog::pid::PidConfig::builtin(),
@@ -213,22 +218,40 @@ fn load_pid(path: Option<&Path>) -> Result<spotdog::pid::PidConfig, String> {
     }
 }
 
+/// `--conditions`: names of [`Condition::ALL`], or `all`; nominal when none are given.
+fn parse_conditions(names: &[String]) -> Result<Vec<spotdog::grid::Condition>, String> {
+    use spotdog::grid::Condition;
+    if names.is_empty() {
+        return Ok(vec![Condition::Nominal]);
+    }
+    if names.iter().any(|n| n == "all") {
+        return Ok(Condition::ALL.to_vec());
+    }
+    names.iter().map(|n| Condition::parse(n.trim()).map_err(|e| format!("--conditions: {e}, or `all`"))).collect()
+}
+
 fn run_grid(args: &EvalArgs, setup: &Setup) -> Result<(), String> {
     use spotdog::grid::{self, ControllerFactory};
     let slopes = if args.grid_slopes.is_empty() { grid::default_slopes_deg() } else { args.grid_slopes.clone() };
     let headings =
         if args.grid_headings.is_empty() { grid::default_headings_deg() } else { args.grid_headings.clone() };
+    let conditions = parse_conditions(&args.conditions)?;
     let mut controllers: Vec<(String, ControllerFactory)> = Vec::new();
-    if let Some(path) = &args.policy {
-        let (policy, _) = policy::load(path).map_err(|e| e.to_string())?;
-        controllers.push(("policy".into(), Box::new(move || Box::new(PolicyController { policy: policy.clone() }))));
-    }
+    let (policy, _) = policy::load_or_shipped(args.policy.as_deref()).map_err(|e| e.to_string())?;
+    controllers.push(("policy".into(), Box::new(move || Box::new(PolicyController { policy: policy.clone() }))));
     let pid = load_pid(args.pid.as_deref())?;
     controllers.push(("pid".into(), Box::new(move || Box::new(spotdog::pid::Pid::new(pid.clone())))));
     controllers.push(("open-loop".into(), Box::new(|| Box::new(OpenLoop))));
     let started = std::time::Instant::now();
-    let cells = grid::run(&setup.robot, &setup.sim, &controllers, &slopes, &headings, args.seconds, args.seed)
-        .map_err(|e| format!("cannot build the robot: {e}"))?;
+    let walks = grid::Grid {
+        controllers: &controllers,
+        conditions: &conditions,
+        slopes_deg: &slopes,
+        headings_deg: &headings,
+        seconds: args.seconds,
+        seed: args.seed,
+    };
+    let cells = grid::run(&setup.robot, &setup.sim, &walks).map_err(|e| format!("cannot build the robot: {e}"))?;
     std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let csv = grid::csv(&cells).map_err(|e| format!("cannot format the grid: {e}"))?;
     spotdog::io::write_atomic(&args.out.join("grid.csv"), &csv).map_err(|e| e.to_string())?;
@@ -264,13 +287,11 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
         heading_rad: args.heading.to_radians(),
         seed: args.seed,
     };
-    let kind =
-        args.controller.unwrap_or(if args.policy.is_some() { ControllerArg::Policy } else { ControllerArg::OpenLoop });
+    let kind = args.controller.unwrap_or(ControllerArg::Policy);
     let mut controller: Box<dyn Controller> = match kind {
         ControllerArg::OpenLoop => Box::new(OpenLoop),
         ControllerArg::Policy => {
-            let path = args.policy.as_ref().ok_or("--controller policy needs --policy FILE")?;
-            let (policy, _) = policy::load(path).map_err(|e| e.to_string())?;
+            let (policy, _) = policy::load_or_shipped(args.policy.as_deref()).map_err(|e| e.to_string())?;
             Box::new(PolicyController { policy })
         }
         ControllerArg::Pid => Box::new(spotdog::pid::Pid::new(load_pid(args.pid.as_deref())?)),

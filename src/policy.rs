@@ -259,3 +259,24 @@ pub fn load(path: &Path) -> Result<(LinearPolicy, Provenance), PolicyError> {
     let text = std::fs::read_to_string(path).map_err(|source| PolicyError::Io { path: p.clone(), source })?;
     from_toml(&text, &p)
 }
+
+/// The shipped policy, `policies/spotdog.toml`, compiled into the binary: the best policy
+/// of the default training run (`spotdog train --config configs/train.toml`).
+pub const SHIPPED_POLICY_TOML: &str = include_str!("../policies/spotdog.toml");
+
+/// The shipped policy: what `spotdog eval` and `spotdog report` use without `--policy`.
+pub fn shipped() -> (LinearPolicy, Provenance) {
+    match from_toml(SHIPPED_POLICY_TOML, "policies/spotdog.toml (built in)") {
+        Ok(p) => p,
+        // The file is compiled in and checked by the test suite.
+        Err(e) => panic!("the built-in policy does not parse: {e}"),
+    }
+}
+
+/// The policy in `path`, or the shipped one when `path` is `None`.
+pub fn load_or_shipped(path: Option<&Path>) -> Result<(LinearPolicy, Provenance), PolicyError> {
+    match path {
+        Some(p) => load(p),
+        None => Ok(shipped()),
+    }
+}

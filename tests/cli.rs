@@ -131,14 +131,44 @@ fn eval_grid_writes_table_csv_and_json() {
     ]);
     assert!(ok, "{err}");
     assert!(
-        text.contains("pid: walked") && text.contains("open-loop: walked") && text.contains("heading   180°"),
+        text.contains("policy: walked")
+            && text.contains("pid: walked")
+            && text.contains("open-loop: walked")
+            && text.contains("heading   180°"),
         "{text}"
     );
     let csv = std::fs::read_to_string(out.join("grid.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 2, "header + 2 controllers × 2 slopes × 2 headings");
+    assert_eq!(csv.lines().count(), 1 + 3 * 2 * 2, "header + 3 controllers × 2 slopes × 2 headings");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("grid.json")).unwrap()).unwrap();
-    assert_eq!(json.as_array().unwrap().len(), 8);
+    assert_eq!(json.as_array().unwrap().len(), 12);
     assert!(json[0]["metrics"]["distance_m"].is_number());
     assert_eq!(std::fs::read_to_string(out.join("grid.txt")).unwrap().lines().next(), text.lines().next());
+}
+
+#[test]
+fn eval_grid_under_conditions_tabulates_each_and_refuses_unknown_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g");
+    let (ok, text, err) = spotdog(&[
+        "eval",
+        "--grid",
+        "--grid-slopes=5",
+        "--grid-headings=0",
+        "--conditions=nominal,friction-0.5,push-3N",
+        "--seconds",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(text.contains("policy [friction-0.5]: walked") && text.contains("per condition"), "{text}");
+    let csv = std::fs::read_to_string(out.join("grid.csv")).unwrap();
+    assert!(csv.starts_with("controller,condition,"), "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 3 * 3, "header + 3 controllers × 3 conditions");
+    assert_eq!(csv.lines().filter(|l| l.contains(",push-3N,")).count(), 3, "{csv}");
+
+    let (ok, _, err) = spotdog(&["eval", "--grid", "--conditions=mud", "--out", out.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(err.contains("mud") && err.contains("friction-0.5") && err.contains("all"), "{err}");
 }

@@ -131,6 +131,13 @@ impl World {
         self.steps += 1;
     }
 
+    /// Adds `force_n` (N, world frame) at the trunk's centre of mass for the next step.
+    pub fn push_trunk(&mut self, force_n: &Vector3<f64>) {
+        let impulse = force_n * self.dt_s;
+        let rb = &mut self.physics.bodies[self.robot.body];
+        rb.apply_impulse(Vector::new(impulse.x as f32, impulse.y as f32, impulse.z as f32), true);
+    }
+
     /// Ground truth of the trunk.
     pub fn body_state(&self) -> BodyState {
         let rb = &self.physics.bodies[self.robot.body];
