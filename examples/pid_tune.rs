@@ -10,6 +10,9 @@ use spotdog::eval;
 use spotdog::pid::{Pid, PidConfig, PidGains};
 use spotdog::sim::terrain::TerrainKind;
 
+/// (score, (kp, ki, kd, yaw kp), per-walk text).
+type Ranked = (f64, (f64, f64, f64, f64), String);
+
 fn main() {
     let robot = RobotConfig::default_robot();
     let sim = SimConfig::default_sim();
@@ -24,12 +27,12 @@ fn main() {
             }
         }
     }
-    let mut ranked: Vec<(f64, (f64, f64, f64, f64), String)> = settings
+    let mut ranked: Vec<Ranked> = settings
         .par_iter()
         .map(|&(kp, ki, kd, yaw_kp)| {
             let mut cfg = base.clone();
             let g = PidGains { kp, ki, kd, integral_limit: base.roll.integral_limit };
-            cfg.roll = g.clone();
+            cfg.roll = g;
             cfg.pitch = g;
             cfg.yaw.kp = yaw_kp;
             let mut worst = Vec::new();
