@@ -223,6 +223,11 @@ pub fn report(
         };
         files.extend(plot::figure(&out.join(fig), &[panel])?);
     }
+    let rise = match run_dir {
+        Some(dir) => Some(reward_rise(dir)?),
+        None => None,
+    };
+    let claims = claims_table(&w5[0].0, &w5[1].0, &w11[0].0, &w11[1].0, rise);
     let mut rows = Vec::new();
     for (walks, label) in [(&w5, "5° plane"), (&w11, "11° plane"), (&ramp, "11° ramp")] {
         for (m, _) in walks.iter() {
@@ -237,15 +242,106 @@ pub fn report(
             files.push(dst);
         }
     }
-    let md = markdown(&rows, &files, out);
+    let md = markdown(&claims, &rows, &files, out);
     let md_path = out.join("report.md");
     crate::io::write_atomic(&md_path, md.as_bytes())?;
     files.push(md_path);
     Ok(Report { files, rows })
 }
 
-fn markdown(rows: &[(String, Metrics)], files: &[PathBuf], out: &Path) -> String {
+/// (first, best, iteration of the best) evaluation reward of the run in `run_dir`.
+pub fn reward_rise(run_dir: &Path) -> Result<(f64, f64, usize), ReportError> {
+    let path = run_dir.join("log.csv");
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| ReportError::Log(format!("cannot read {}: {e}", path.display())))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let (Some(it), Some(mean)) = (col("iteration"), col("eval_mean")) else {
+        return Err(ReportError::Log(format!("{} lacks the iteration or eval_mean column", path.display())));
+    };
+    let mut first = None;
+    let mut best = (f64::NEG_INFINITY, 0);
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let (Some(i), Some(r)) =
+            (f.get(it).and_then(|v| v.parse::<usize>().ok()), f.get(mean).and_then(|v| v.parse::<f64>().ok()))
+        else {
+            continue;
+        };
+        first.get_or_insert(r);
+        if r > best.0 {
+            best = (r, i);
+        }
+    }
+    let first = first.ok_or_else(|| ReportError::Log(format!("{} has no rows", path.display())))?;
+    Ok((first, best.0, best.1))
+}
+
+/// The paper's claims (and the targets) beside what the policy and the PID did.
+fn claims_table(p5: &Metrics, q5: &Metrics, p11: &Metrics, q11: &Metrics, rise: Option<(f64, f64, usize)>) -> String {
+    let yes = |ok: bool| if ok { "yes" } else { "**no**" };
+    let dev = |m: &Metrics| m.max_roll_dev_deg.max(m.max_pitch_dev_deg);
+    let drift = |m: &Metrics| 100.0 * m.lateral_drift_m.abs() / m.distance_m.abs().max(1e-9);
+    let walked = |m: &Metrics| !m.fell && m.ending == "completed";
+    let mut s =
+        String::from("| claim | paper / target | ARS policy | PID | met by the policy |\n|---|---|---|---|---|\n");
+    for (m, q, slope, limit) in [(p5, q5, 5, 2.0), (p11, q11, 11, 3.5)] {
+        s += &format!(
+            "| max roll / pitch deviation, {slope}° up | within {limit}° | {:.2}° / {:.2}° | {:.2}° / {:.2}° | {} |\n",
+            m.max_roll_dev_deg,
+            m.max_pitch_dev_deg,
+            q.max_roll_dev_deg,
+            q.max_pitch_dev_deg,
+            yes(walked(m) && dev(m) <= limit)
+        );
+    }
+    for (m, q, slope) in [(p5, q5, 5), (p11, q11, 11)] {
+        s += &format!(
+            "| straight: lateral drift, {slope}° up | < 5% of the distance | {:.1}% of {:.2} m | {:.1}% of {:.2} m | {} |\n",
+            drift(m),
+            m.distance_m,
+            drift(q),
+            q.distance_m,
+            yes(walked(m) && m.distance_m > 0.0 && drift(m) < 5.0)
+        );
+    }
+    s += &format!(
+        "| forward speed, 11° up | ≥ 0.2 m/s | {:.3} m/s | {:.3} m/s | {} |\n",
+        p11.speed_mps,
+        q11.speed_mps,
+        yes(walked(p11) && p11.speed_mps >= 0.2)
+    );
+    for (m, q, slope) in [(p5, q5, 5), (p11, q11, 11)] {
+        s += &format!(
+            "| ARS better than PID, {slope}° up: max deviation; walk reward | lower; higher | {:.2}°; {:.1} | {:.2}°; {:.1} | {} |\n",
+            dev(m),
+            m.total_reward,
+            dev(q),
+            q.total_reward,
+            yes(walked(m) && dev(m) < dev(q) && m.total_reward > q.total_reward)
+        );
+    }
+    match rise {
+        Some((first, best, it)) => {
+            let pct = 100.0 * (best - first) / first.abs().max(1e-9);
+            s += &format!(
+                "| evaluation reward during training | up by more than 70% | {first:.1} → {best:.1} (iteration {it}): {pct:+.0}% | – | {} |\n",
+                yes(pct > 70.0)
+            );
+        }
+        None => {
+            s += "| evaluation reward during training | up by more than 70% | (no run given: `--run DIR`) | – | – |\n"
+        }
+    }
+    s
+}
+
+fn markdown(claims: &str, rows: &[(String, Metrics)], files: &[PathBuf], out: &Path) -> String {
     let mut s = String::from("# spotdog report\n\n");
+    s += "## The paper's claims\n\n";
+    s += claims;
+    s += "\nDeviations are the largest over seconds 1–10 of a 10 s walk; 'better' needs both a lower largest deviation and a higher reward.\n\n## Every walk\n\n";
     s += "All walks are 10 s with the default sensor noise (seed 1); metrics after the first second.\n\n";
     s += "| terrain | controller | walked without falling | distance (m) | speed (m/s) | lateral drift (m) | yaw drift (°) | max roll dev (°) | max pitch dev (°) | rms roll / pitch dev (°) |\n";
     s += "|---|---|---|---|---|---|---|---|---|---|\n";
@@ -264,7 +360,7 @@ fn markdown(rows: &[(String, Metrics)], files: &[PathBuf], out: &Path) -> String
             m.rms_pitch_dev_deg
         );
     }
-    s += "\nThe paper's claims: roll and pitch deviation within 2° on 5° and within 3.5° on 11°; a straight, forward path for 10 s; ARS better than PID; average reward up by more than 70% in training.\n\n## Figures\n\n";
+    s += "\n## Figures\n\n";
     for f in files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")) {
         let rel = f.strip_prefix(out).unwrap_or(f);
         s += &format!("![{}]({})\n\n", rel.display(), rel.display());

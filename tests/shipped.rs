@@ -1,0 +1,27 @@
+//! The shipped policy (`policies/spotdog.toml`, built into the binary): it parses, it is
+//! the file on disk, and it walks 10 s up 11° without falling, forward and straight.
+
+use spotdog::config::{RobotConfig, SimConfig};
+use spotdog::env::Scenario;
+use spotdog::eval;
+use spotdog::policy::{self, PolicyController};
+use spotdog::sim::terrain::TerrainKind;
+
+#[test]
+fn the_built_in_policy_is_the_file_on_disk() {
+    let (built_in, prov) = policy::shipped();
+    let (on_disk, _) = policy::load(std::path::Path::new("policies/spotdog.toml")).unwrap();
+    assert_eq!(built_in, on_disk);
+    assert!(prov.eval_reward.is_some_and(|r| r.is_finite()), "{prov:?}");
+}
+
+#[test]
+fn the_shipped_policy_walks_ten_seconds_up_eleven_degrees() {
+    let (robot, sim) = (RobotConfig::default_robot(), SimConfig::default_sim());
+    let (p, _) = policy::shipped();
+    let scenario = Scenario { terrain: TerrainKind::Plane, slope_rad: 11f64.to_radians(), heading_rad: 0.0, seed: 1 };
+    let m = eval::evaluate(&robot, &sim, scenario, 10.0, &mut PolicyController { policy: p }, false).unwrap().metrics;
+    assert!(!m.fell && m.ending == "completed", "{m:?}");
+    assert!(m.speed_mps >= 0.2, "speed {} m/s up 11°", m.speed_mps);
+    assert!(m.lateral_drift_m.abs() < 0.05 * m.distance_m, "drift {} m over {} m", m.lateral_drift_m, m.distance_m);
+}
