@@ -116,9 +116,14 @@ fn replay_is_an_animated_gif_of_the_walk() {
     assert_eq!(&bytes[..6], b"GIF89a");
     let (w, h) = (u16::from_le_bytes([bytes[6], bytes[7]]), u16::from_le_bytes([bytes[8], bytes[9]]));
     assert_eq!((u32::from(w), u32::from(h)), spotdog::replay::FRAME);
-    // 50 control steps drawn every other step: 25 frames, each with its own graphic
-    // control extension (0x21 0xF9).
-    let frames = bytes.windows(2).filter(|p| p == &[0x21, 0xF9]).count();
-    assert!(frames >= 25, "{frames} frames");
+    // A GIF decoder reads every frame at the full size: 50 control steps drawn every other
+    // step are 25 frames.
+    let mut decoder = gif::DecodeOptions::new().read_info(std::fs::File::open(&path).unwrap()).unwrap();
+    let mut decoded = 0;
+    while let Some(f) = decoder.read_next_frame().unwrap() {
+        assert_eq!((u32::from(f.width), u32::from(f.height)), spotdog::replay::FRAME);
+        decoded += 1;
+    }
+    assert_eq!(decoded, 25);
     assert!(!dir.path().join("walk.gif.tmp").exists());
 }
