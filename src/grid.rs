@@ -28,9 +28,15 @@ pub enum Condition {
     Push(f64),
 }
 
-/// The lateral push of the robustness set (N for 0.1 s: about 0.2 m/s sideways for
-/// this 1.7 kg robot, a firm shove).
-pub const PUSH_FORCE_N: f64 = 3.0;
+/// The lateral push of the robustness set (N for 0.1 s: about 0.3 m/s sideways for
+/// this 1.7 kg robot, a firm shove; 15 N knocks it over).
+pub const PUSH_FORCE_N: f64 = 5.0;
+
+/// A walk passes when it completes without falling, goes at least this far forward
+/// after the first second (m)…
+pub const PASS_DISTANCE_M: f64 = 1.0;
+/// …and its heading drifts by at most this much (deg).
+pub const PASS_YAW_DRIFT_DEG: f64 = 20.0;
 
 impl Condition {
     /// Every condition of the robustness grid, nominal first.
@@ -103,6 +109,9 @@ pub struct Cell {
     pub heading_deg: f64,
     /// Walked the whole time without falling.
     pub completed: bool,
+    /// Completed, at least [`PASS_DISTANCE_M`] forward and the heading held within
+    /// [`PASS_YAW_DRIFT_DEG`]: what the robustness summary counts.
+    pub passed: bool,
     /// All metrics of the walk.
     pub metrics: Metrics,
 }
@@ -167,6 +176,10 @@ pub fn run(robot: &RobotConfig, sim: &SimConfig, grid: &Grid) -> Result<Vec<Cell
                 slope_deg: slope,
                 heading_deg: heading,
                 completed: !m.fell && m.ending == "completed",
+                passed: !m.fell
+                    && m.ending == "completed"
+                    && m.distance_m >= PASS_DISTANCE_M
+                    && m.yaw_drift_deg.abs() <= PASS_YAW_DRIFT_DEG,
                 metrics: m,
             })
         })
@@ -175,7 +188,7 @@ pub fn run(robot: &RobotConfig, sim: &SimConfig, grid: &Grid) -> Result<Vec<Cell
 
 /// A text table per controller and condition: rows are slopes, columns headings; a cell
 /// is the distance walked after the first second, or where it fell. With more than one
-/// condition, a summary of the walks completed per condition and controller follows.
+/// condition, a summary of the walks passed per condition and controller follows.
 pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> String {
     let mut out = String::new();
     let mut groups: Vec<(&str, &str)> = Vec::new();
@@ -221,7 +234,9 @@ pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> S
         out += "\n";
     }
     if conditions.len() > 1 {
-        out += "walks completed without falling, per condition\n";
+        out += &format!(
+            "walks passed per condition (completed, >= {PASS_DISTANCE_M} m forward, heading within {PASS_YAW_DRIFT_DEG}°)\n"
+        );
         out += &format!("  {:<14}", "condition");
         for name in &controllers {
             out += &format!("| {name:>10} ");
@@ -232,8 +247,8 @@ pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> S
             for name in &controllers {
                 let mine: Vec<&Cell> =
                     cells.iter().filter(|c| c.controller == *name && c.condition == *condition).collect();
-                let walked = mine.iter().filter(|c| c.completed).count();
-                out += &format!("| {:>10} ", format!("{walked}/{}", mine.len()));
+                let passed = mine.iter().filter(|c| c.passed).count();
+                out += &format!("| {:>10} ", format!("{passed}/{}", mine.len()));
             }
             out += "\n";
         }
@@ -250,6 +265,7 @@ pub fn csv(cells: &[Cell]) -> Result<Vec<u8>, csv::Error> {
         "slope_deg",
         "heading_deg",
         "completed",
+        "passed",
         "distance_m",
         "speed_mps",
         "lateral_drift_m",
@@ -269,6 +285,7 @@ pub fn csv(cells: &[Cell]) -> Result<Vec<u8>, csv::Error> {
             format!("{}", c.slope_deg),
             format!("{}", c.heading_deg),
             c.completed.to_string(),
+            c.passed.to_string(),
             format!("{:.4}", m.distance_m),
             format!("{:.4}", m.speed_mps),
             format!("{:.4}", m.lateral_drift_m),

@@ -150,7 +150,7 @@ struct EvalArgs {
     #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_heading, value_delimiter = ',', allow_negative_numbers = true, requires = "grid")]
     grid_headings: Vec<f64>,
     /// Conditions to walk the grid under (comma-separated, or `all`): nominal, imu-x2,
-    /// friction-0.5, friction-1.0, payload+20%, torque-20%, push-3N (default: nominal).
+    /// friction-0.5, friction-1.0, payload+20%, torque-20%, push-5N (default: nominal).
     #[arg(long, value_name = "NAME,NAME,...", value_delimiter = ',', requires = "grid")]
     conditions: Vec<String>,
     /// Folder for the grid's CSV and JSON.

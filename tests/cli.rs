@@ -155,7 +155,7 @@ fn eval_grid_under_conditions_tabulates_each_and_refuses_unknown_ones() {
         "--grid",
         "--grid-slopes=5",
         "--grid-headings=0",
-        "--conditions=nominal,friction-0.5,push-3N",
+        "--conditions=nominal,friction-0.5,push-5N",
         "--seconds",
         "2",
         "--out",
@@ -166,7 +166,7 @@ fn eval_grid_under_conditions_tabulates_each_and_refuses_unknown_ones() {
     let csv = std::fs::read_to_string(out.join("grid.csv")).unwrap();
     assert!(csv.starts_with("controller,condition,"), "{csv}");
     assert_eq!(csv.lines().count(), 1 + 3 * 3, "header + 3 controllers × 3 conditions");
-    assert_eq!(csv.lines().filter(|l| l.contains(",push-3N,")).count(), 3, "{csv}");
+    assert_eq!(csv.lines().filter(|l| l.contains(",push-5N,")).count(), 3, "{csv}");
 
     let (ok, _, err) = spotdog(&["eval", "--grid", "--conditions=mud", "--out", out.to_str().unwrap()]);
     assert!(!ok);
