@@ -95,7 +95,17 @@ fn walk(
     slope_deg: f64,
     controller: &mut dyn Controller,
 ) -> Result<(Metrics, Vec<StepInfo>), ReportError> {
-    let scenario = Scenario { terrain, slope_rad: slope_deg.to_radians(), heading_rad: 0.0, seed: 1 };
+    walk_seeded(setup, terrain, slope_deg, controller, 1)
+}
+
+fn walk_seeded(
+    setup: &Setup,
+    terrain: TerrainKind,
+    slope_deg: f64,
+    controller: &mut dyn Controller,
+    seed: u64,
+) -> Result<(Metrics, Vec<StepInfo>), ReportError> {
+    let scenario = Scenario { terrain, slope_rad: slope_deg.to_radians(), heading_rad: 0.0, seed };
     let out = eval::evaluate(&setup.robot, &setup.sim, scenario, 10.0, controller, true)?;
     Ok((out.metrics, out.trace))
 }
@@ -227,7 +237,20 @@ pub fn report(
         Some(dir) => Some(reward_rise(dir)?),
         None => None,
     };
-    let claims = claims_table(&w5[0].0, &w5[1].0, &w11[0].0, &w11[1].0, rise);
+    // The claims over sensor seeds 1-3 (seed 1 is the walk of the figures): one 10 s walk is
+    // chaotic enough that its largest deviation moves by a degree with the seed.
+    let seeds = |slope: f64, walks: &[(Metrics, Vec<StepInfo>)]| -> Result<[Vec<Metrics>; 2], ReportError> {
+        let mut p = vec![walks[0].0.clone()];
+        let mut q = vec![walks[1].0.clone()];
+        for seed in [2, 3] {
+            p.push(walk_seeded(setup, TerrainKind::Plane, slope, &mut pol(), seed)?.0);
+            q.push(walk_seeded(setup, TerrainKind::Plane, slope, &mut Pid::new(pid.clone()), seed)?.0);
+        }
+        Ok([p, q])
+    };
+    let [p5, q5] = seeds(5.0, &w5)?;
+    let [p11, q11] = seeds(11.0, &w11)?;
+    let claims = claims_table(&p5, &q5, &p11, &q11, rise);
     let mut rows = Vec::new();
     for (walks, label) in [(&w5, "5° plane"), (&w11, "11° plane"), (&ramp, "11° ramp")] {
         for (m, _) in walks.iter() {
@@ -278,48 +301,63 @@ pub fn reward_rise(run_dir: &Path) -> Result<(f64, f64, usize), ReportError> {
     Ok((first, best.0, best.1))
 }
 
-/// The paper's claims (and the targets) beside what the policy and the PID did.
-fn claims_table(p5: &Metrics, q5: &Metrics, p11: &Metrics, q11: &Metrics, rise: Option<(f64, f64, usize)>) -> String {
+/// The paper's claims (and the targets) beside what the policy and the PID did,
+/// each over the walks of sensor seeds 1–3: deviations are the worst of the three, drift,
+/// speed and reward the mean, "better" compares the means.
+fn claims_table(
+    p5: &[Metrics],
+    q5: &[Metrics],
+    p11: &[Metrics],
+    q11: &[Metrics],
+    rise: Option<(f64, f64, usize)>,
+) -> String {
     let yes = |ok: bool| if ok { "yes" } else { "**no**" };
+    let mean = |ms: &[Metrics], f: &dyn Fn(&Metrics) -> f64| ms.iter().map(f).sum::<f64>() / ms.len().max(1) as f64;
+    let worst = |ms: &[Metrics], f: &dyn Fn(&Metrics) -> f64| ms.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+    let roll = |m: &Metrics| m.max_roll_dev_deg;
+    let pitch = |m: &Metrics| m.max_pitch_dev_deg;
     let dev = |m: &Metrics| m.max_roll_dev_deg.max(m.max_pitch_dev_deg);
     let drift = |m: &Metrics| 100.0 * m.lateral_drift_m.abs() / m.distance_m.abs().max(1e-9);
-    let walked = |m: &Metrics| !m.fell && m.ending == "completed";
+    let dist = |m: &Metrics| m.distance_m;
+    let speed = |m: &Metrics| m.speed_mps;
+    let reward = |m: &Metrics| m.total_reward;
+    let all_walked = |ms: &[Metrics]| ms.iter().all(|m| !m.fell && m.ending == "completed");
     let mut s =
         String::from("| claim | paper / target | ARS policy | PID | met by the policy |\n|---|---|---|---|---|\n");
-    for (m, q, slope, limit) in [(p5, q5, 5, 2.0), (p11, q11, 11, 3.5)] {
+    for (p, q, slope, limit) in [(p5, q5, 5, 2.0), (p11, q11, 11, 3.5)] {
         s += &format!(
-            "| max roll / pitch deviation, {slope}° up | within {limit}° | {:.2}° / {:.2}° | {:.2}° / {:.2}° | {} |\n",
-            m.max_roll_dev_deg,
-            m.max_pitch_dev_deg,
-            q.max_roll_dev_deg,
-            q.max_pitch_dev_deg,
-            yes(walked(m) && dev(m) <= limit)
+            "| max roll / pitch deviation, {slope}° up (worst of 3) | within {limit}° | {:.2}° / {:.2}° | {:.2}° / {:.2}° | {} |\n",
+            worst(p, &roll),
+            worst(p, &pitch),
+            worst(q, &roll),
+            worst(q, &pitch),
+            yes(all_walked(p) && worst(p, &dev) <= limit)
         );
     }
-    for (m, q, slope) in [(p5, q5, 5), (p11, q11, 11)] {
+    for (p, q, slope) in [(p5, q5, 5), (p11, q11, 11)] {
         s += &format!(
-            "| straight: lateral drift, {slope}° up | < 5% of the distance | {:.1}% of {:.2} m | {:.1}% of {:.2} m | {} |\n",
-            drift(m),
-            m.distance_m,
-            drift(q),
-            q.distance_m,
-            yes(walked(m) && m.distance_m > 0.0 && drift(m) < 5.0)
+            "| straight: lateral drift, {slope}° up (worst of 3) | < 5% of the distance | {:.1}% of {:.2} m | {:.1}% of {:.2} m | {} |\n",
+            worst(p, &drift),
+            mean(p, &dist),
+            worst(q, &drift),
+            mean(q, &dist),
+            yes(all_walked(p) && p.iter().all(|m| m.distance_m > 0.0) && worst(p, &drift) < 5.0)
         );
     }
     s += &format!(
-        "| forward speed, 11° up | ≥ 0.2 m/s | {:.3} m/s | {:.3} m/s | {} |\n",
-        p11.speed_mps,
-        q11.speed_mps,
-        yes(walked(p11) && p11.speed_mps >= 0.2)
+        "| forward speed, 11° up (mean of 3) | ≥ 0.2 m/s | {:.3} m/s | {:.3} m/s | {} |\n",
+        mean(p11, &speed),
+        mean(q11, &speed),
+        yes(all_walked(p11) && p11.iter().all(|m| m.speed_mps >= 0.2))
     );
-    for (m, q, slope) in [(p5, q5, 5), (p11, q11, 11)] {
+    for (p, q, slope) in [(p5, q5, 5), (p11, q11, 11)] {
         s += &format!(
-            "| ARS better than PID, {slope}° up: max deviation; walk reward | lower; higher | {:.2}°; {:.1} | {:.2}°; {:.1} | {} |\n",
-            dev(m),
-            m.total_reward,
-            dev(q),
-            q.total_reward,
-            yes(walked(m) && dev(m) < dev(q) && m.total_reward > q.total_reward)
+            "| ARS better than PID, {slope}° up: largest deviation; walk reward (means of 3) | lower; higher | {:.2}°; {:.1} | {:.2}°; {:.1} | {} |\n",
+            mean(p, &dev),
+            mean(p, &reward),
+            mean(q, &dev),
+            mean(q, &reward),
+            yes(all_walked(p) && mean(p, &dev) < mean(q, &dev) && mean(p, &reward) > mean(q, &reward))
         );
     }
     match rise {
@@ -341,7 +379,7 @@ fn markdown(claims: &str, rows: &[(String, Metrics)], files: &[PathBuf], out: &P
     let mut s = String::from("# spotdog report\n\n");
     s += "## The paper's claims\n\n";
     s += claims;
-    s += "\nDeviations are the largest over seconds 1–10 of a 10 s walk; 'better' needs both a lower largest deviation and a higher reward.\n\n## Every walk\n\n";
+    s += "\nEach claim is judged over three 10 s walks (sensor seeds 1, 2, 3; seed 1 is the walk of the figures and of the table below). A deviation is the largest over seconds 1–10 of a walk; 'better' needs both a lower mean largest deviation and a higher mean reward.\n\n## Every walk\n\n";
     s += "All walks are 10 s with the default sensor noise (seed 1); metrics after the first second.\n\n";
     s += "| terrain | controller | walked without falling | distance (m) | speed (m/s) | lateral drift (m) | yaw drift (°) | max roll dev (°) | max pitch dev (°) | rms roll / pitch dev (°) |\n";
     s += "|---|---|---|---|---|---|---|---|---|---|\n";
