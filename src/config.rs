@@ -522,8 +522,8 @@ pub struct EstimatorConfig {
     pub mahony_kp: f64,
     /// Mahony integral gain (1/s²): learns the gyro bias.
     pub mahony_ki: f64,
-    /// Accelerometer readings are trusted when their magnitude is within this fraction of
-    /// g of g (a band of 3 accepts 0 to 4 g).
+    /// Accelerometer readings are trusted when their magnitude differs from g by at most
+    /// this fraction of g (a band of 3 accepts 0 to 4 g).
     pub accel_trust_band: f64,
     /// Time constant of the low-pass filter on the slope estimate (s).
     pub slope_time_constant_s: f64,
