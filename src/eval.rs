@@ -95,6 +95,13 @@ pub struct Metrics {
     pub physics_steps_per_s: f64,
 }
 
+impl Metrics {
+    /// Walked the whole time: no fall and no early ending.
+    pub fn completed(&self) -> bool {
+        !self.fell && self.ending == "completed"
+    }
+}
+
 /// The result of one evaluation.
 #[derive(Debug, Clone)]
 pub struct Outcome {

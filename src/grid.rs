@@ -175,11 +175,8 @@ pub fn run(robot: &RobotConfig, sim: &SimConfig, grid: &Grid) -> Result<Vec<Cell
                 condition: grid.conditions[k].name(),
                 slope_deg: slope,
                 heading_deg: heading,
-                completed: !m.fell && m.ending == "completed",
-                passed: !m.fell
-                    && m.ending == "completed"
-                    && m.distance_m >= PASS_DISTANCE_M
-                    && m.yaw_drift_deg.abs() <= PASS_YAW_DRIFT_DEG,
+                completed: m.completed(),
+                passed: m.completed() && m.distance_m >= PASS_DISTANCE_M && m.yaw_drift_deg.abs() <= PASS_YAW_DRIFT_DEG,
                 metrics: m,
             })
         })

@@ -30,9 +30,17 @@ pub enum ReportError {
     Robot(#[from] crate::kinematics::KinematicsError),
 }
 
-/// Draws the reward curve of the run in `run_dir` (from its `log.csv`) into
-/// `run_dir/reward.png` and `.svg`.
-pub fn reward_curve(run_dir: &Path) -> Result<[PathBuf; 2], ReportError> {
+/// The evaluation columns of a run's `log.csv`.
+struct RunLog {
+    /// (iteration, mean evaluation reward) per row.
+    mean: Vec<(f64, f64)>,
+    /// (slope name, (iteration, reward) per row) per evaluation slope.
+    per_slope: Vec<(String, Vec<(f64, f64)>)>,
+    /// (iteration, label) where each stage starts.
+    stages: Vec<(f64, String)>,
+}
+
+fn read_log(run_dir: &Path) -> Result<RunLog, ReportError> {
     let path = run_dir.join("log.csv");
     let text =
         std::fs::read_to_string(&path).map_err(|e| ReportError::Log(format!("cannot read {}: {e}", path.display())))?;
@@ -49,9 +57,11 @@ pub fn reward_curve(run_dir: &Path) -> Result<[PathBuf; 2], ReportError> {
         .filter(|(_, h)| h.starts_with("eval_") && h.ends_with("deg"))
         .map(|(i, h)| (i, h.trim_start_matches("eval_").trim_end_matches("deg").to_string()))
         .collect();
-    let mut mean_pts = Vec::new();
-    let mut per: Vec<Vec<(f64, f64)>> = vec![Vec::new(); slope_cols.len()];
-    let mut markers = Vec::new();
+    let mut log = RunLog {
+        mean: Vec::new(),
+        per_slope: slope_cols.iter().map(|(_, name)| (name.clone(), Vec::new())).collect(),
+        stages: Vec::new(),
+    };
     let mut last_stage = String::new();
     for (n, line) in lines.enumerate() {
         let f: Vec<&str> = line.split(',').collect();
@@ -59,23 +69,32 @@ pub fn reward_curve(run_dir: &Path) -> Result<[PathBuf; 2], ReportError> {
         let (Some(x), Some(y)) = (num(it), num(mean)) else {
             return Err(ReportError::Log(format!("{} line {}: not a log row", path.display(), n + 2)));
         };
-        mean_pts.push((x, y));
-        for (k, (c, _)) in slope_cols.iter().enumerate() {
+        log.mean.push((x, y));
+        for ((c, _), (_, points)) in slope_cols.iter().zip(&mut log.per_slope) {
             if let Some(v) = num(*c) {
-                per[k].push((x, v));
+                points.push((x, v));
             }
         }
         let s = f.get(stage).copied().unwrap_or_default();
         if s != last_stage {
-            markers.push((x, format!(" {s}")));
+            log.stages.push((x, format!(" {s}")));
             last_stage = s.to_string();
         }
     }
-    let mut series: Vec<Series> = slope_cols
-        .iter()
-        .zip(per)
+    if log.mean.is_empty() {
+        return Err(ReportError::Log(format!("{} has no rows", path.display())));
+    }
+    Ok(log)
+}
+
+/// Draws the reward curve of the run in `run_dir` (from its `log.csv`) into
+/// `run_dir/reward.png` and `.svg`.
+pub fn reward_curve(run_dir: &Path) -> Result<[PathBuf; 2], ReportError> {
+    let RunLog { mean: mean_pts, per_slope, stages: markers } = read_log(run_dir)?;
+    let mut series: Vec<Series> = per_slope
+        .into_iter()
         .enumerate()
-        .map(|(k, ((_, name), points))| Series { name: format!("{name}°"), points, color: k + 1, dashed: true })
+        .map(|(k, (name, points))| Series { name: format!("{name}°"), points, color: k + 1, dashed: true })
         .collect();
     series
         .insert(0, Series { name: "mean of the evaluation slopes".into(), points: mean_pts, color: 0, dashed: false });
@@ -274,31 +293,10 @@ pub fn report(
 
 /// (first, best, iteration of the best) evaluation reward of the run in `run_dir`.
 pub fn reward_rise(run_dir: &Path) -> Result<(f64, f64, usize), ReportError> {
-    let path = run_dir.join("log.csv");
-    let text =
-        std::fs::read_to_string(&path).map_err(|e| ReportError::Log(format!("cannot read {}: {e}", path.display())))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name);
-    let (Some(it), Some(mean)) = (col("iteration"), col("eval_mean")) else {
-        return Err(ReportError::Log(format!("{} lacks the iteration or eval_mean column", path.display())));
-    };
-    let mut first = None;
-    let mut best = (f64::NEG_INFINITY, 0);
-    for line in lines {
-        let f: Vec<&str> = line.split(',').collect();
-        let (Some(i), Some(r)) =
-            (f.get(it).and_then(|v| v.parse::<usize>().ok()), f.get(mean).and_then(|v| v.parse::<f64>().ok()))
-        else {
-            continue;
-        };
-        first.get_or_insert(r);
-        if r > best.0 {
-            best = (r, i);
-        }
-    }
-    let first = first.ok_or_else(|| ReportError::Log(format!("{} has no rows", path.display())))?;
-    Ok((first, best.0, best.1))
+    let log = read_log(run_dir)?;
+    let first = log.mean[0].1;
+    let (it, best) = log.mean.iter().fold((0.0, f64::NEG_INFINITY), |b, &p| if p.1 > b.1 { p } else { b });
+    Ok((first, best, it as usize))
 }
 
 /// The paper's claims (and the targets) beside what the policy and the PID did,
@@ -321,7 +319,7 @@ fn claims_table(
     let dist = |m: &Metrics| m.distance_m;
     let speed = |m: &Metrics| m.speed_mps;
     let reward = |m: &Metrics| m.total_reward;
-    let all_walked = |ms: &[Metrics]| ms.iter().all(|m| !m.fell && m.ending == "completed");
+    let all_walked = |ms: &[Metrics]| ms.iter().all(Metrics::completed);
     let mut s =
         String::from("| claim | paper / target | ARS policy | PID | met by the policy |\n|---|---|---|---|---|\n");
     for (p, q, slope, limit) in [(p5, q5, 5, 2.0), (p11, q11, 11, 3.5)] {

@@ -22,7 +22,7 @@ fn the_shipped_policy_walks_ten_seconds_up_eleven_degrees() {
     let (p, _) = policy::shipped();
     let scenario = Scenario { terrain: TerrainKind::Plane, slope_rad: 11f64.to_radians(), heading_rad: 0.0, seed: 1 };
     let m = eval::evaluate(&robot, &sim, scenario, 10.0, &mut PolicyController { policy: p }, false).unwrap().metrics;
-    assert!(!m.fell && m.ending == "completed", "{m:?}");
+    assert!(m.completed(), "{m:?}");
     assert!(m.speed_mps >= 0.2, "speed {} m/s up 11°", m.speed_mps);
     // Straight: the heading holds; the sideways crab stays under 10% of the distance (the
     // issue's 5% is not met on 11°: 5.7% on this seed, see README "Results").
