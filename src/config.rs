@@ -545,7 +545,8 @@ pub struct EpisodeConfig {
     pub max_pitch_dev_deg: f64,
 }
 
-/// Reward weights: r = Σ exp(−w e²) over roll, pitch, yaw, height errors + W·Δx.
+/// Reward weights: r = Σ exp(−w e²) over roll, pitch, yaw, height (and, when
+/// `w_lateral` > 0, lateral offset) errors + W·Δx.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RewardConfig {
@@ -559,6 +560,11 @@ pub struct RewardConfig {
     pub w_height: f64,
     /// Weight of the progress along the walking direction per control step (1/m).
     pub w_progress: f64,
+    /// Width of the lateral kernel (1/m²); error = sideways offset of the trunk from the
+    /// line it started on. Not in the paper (whose straightness comes from the yaw term
+    /// alone): 0 leaves the term out, which gives the paper's five-term reward.
+    #[serde(default)]
+    pub w_lateral: f64,
 }
 
 impl Validate for SimConfig {
@@ -623,6 +629,7 @@ impl Validate for SimConfig {
         check.non_negative("reward.w_yaw", r.w_yaw);
         check.non_negative("reward.w_height", r.w_height);
         check.non_negative("reward.w_progress", r.w_progress);
+        check.non_negative("reward.w_lateral", r.w_lateral);
     }
 }
 
@@ -695,6 +702,38 @@ pub struct StageConfig {
     pub headings_deg: Vec<f64>,
 }
 
+/// Domain randomisation of the training rollouts: each direction (both of its signs)
+/// walks a robot and ground drawn uniformly from these ranges, keyed on (seed,
+/// iteration, direction) like its slope. The per-iteration evaluation walks the nominal
+/// robot, so the log stays comparable from run to run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomizeConfig {
+    /// Foot–ground friction coefficient, [low, high].
+    pub friction: [f64; 2],
+    /// Factor on the trunk mass, [low, high] (1 = nominal).
+    pub body_mass_scale: [f64; 2],
+    /// Factor on the servos' maximum torque, [low, high] (1 = nominal).
+    pub servo_torque_scale: [f64; 2],
+}
+
+impl RandomizeConfig {
+    /// Checks every range under `randomize.*`.
+    fn validate(&self, check: &mut Checker) {
+        for (key, [lo, hi], min, max) in [
+            ("randomize.friction", self.friction, 0.05, 2.0),
+            ("randomize.body_mass_scale", self.body_mass_scale, 0.5, 2.0),
+            ("randomize.servo_torque_scale", self.servo_torque_scale, 0.3, 2.0),
+        ] {
+            check.within(key, lo, min, max);
+            check.within(key, hi, min, max);
+            if lo > hi {
+                check.fail(key, format!("[{lo}, {hi}]"), "must be [low, high] with low <= high");
+            }
+        }
+    }
+}
+
 /// The training settings of a run (everything but the robot and the sim).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -707,6 +746,9 @@ pub struct TrainSettings {
     pub eval: TrainEvalConfig,
     /// The curriculum, in order.
     pub stage: Vec<StageConfig>,
+    /// Domain randomisation of the training rollouts (none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomize: Option<RandomizeConfig>,
 }
 
 impl TrainSettings {
@@ -803,6 +845,9 @@ impl Validate for TrainSettings {
                 check.within(&format!("stage[{i}].headings_deg"), *h, -360.0, 360.0);
             }
         }
+        if let Some(r) = &self.randomize {
+            r.validate(check);
+        }
     }
 }
 
@@ -823,6 +868,9 @@ pub struct TrainFile {
     pub eval: TrainEvalConfig,
     /// The curriculum.
     pub stage: Vec<StageConfig>,
+    /// Domain randomisation of the training rollouts (`[randomize]`; none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomize: Option<RandomizeConfig>,
 }
 
 impl Validate for TrainFile {
@@ -833,7 +881,13 @@ impl Validate for TrainFile {
 
 impl TrainFile {
     fn settings(&self) -> TrainSettings {
-        TrainSettings { seed: self.seed, ars: self.ars.clone(), eval: self.eval.clone(), stage: self.stage.clone() }
+        TrainSettings {
+            seed: self.seed,
+            ars: self.ars.clone(),
+            eval: self.eval.clone(),
+            stage: self.stage.clone(),
+            randomize: self.randomize.clone(),
+        }
     }
 }
 
@@ -849,6 +903,9 @@ pub struct Setup {
     pub eval: TrainEvalConfig,
     /// The curriculum.
     pub stage: Vec<StageConfig>,
+    /// Domain randomisation of the training rollouts (none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomize: Option<RandomizeConfig>,
     /// The robot.
     pub robot: RobotConfig,
     /// The simulation settings.
@@ -875,12 +932,18 @@ impl Setup {
     }
 
     fn from_parts(t: TrainSettings, robot: RobotConfig, sim: SimConfig) -> Self {
-        Self { seed: t.seed, ars: t.ars, eval: t.eval, stage: t.stage, robot, sim }
+        Self { seed: t.seed, ars: t.ars, eval: t.eval, stage: t.stage, randomize: t.randomize, robot, sim }
     }
 
     /// The training settings alone.
     pub fn settings(&self) -> TrainSettings {
-        TrainSettings { seed: self.seed, ars: self.ars.clone(), eval: self.eval.clone(), stage: self.stage.clone() }
+        TrainSettings {
+            seed: self.seed,
+            ars: self.ars.clone(),
+            eval: self.eval.clone(),
+            stage: self.stage.clone(),
+            randomize: self.randomize.clone(),
+        }
     }
 
     /// Replaces the training settings.
@@ -889,6 +952,7 @@ impl Setup {
         self.ars = t.ars;
         self.eval = t.eval;
         self.stage = t.stage;
+        self.randomize = t.randomize;
     }
 
     /// Loads a run file and the robot and sim files it names (relative to it).

@@ -138,6 +138,8 @@ pub struct Env {
     last_imu: ImuReading,
     history: [Euler; 3],
     prev_position: Vector3<f64>,
+    /// Sideways (world y) position of the trunk when the walk started (m).
+    start_y_m: f64,
     control_steps: usize,
     done: bool,
     servo_targets: [JointAngles; LEGS],
@@ -157,6 +159,7 @@ impl Env {
         let stand = world.robot.stand_angles();
         let mut env = Self {
             prev_position: world.body_state().position_m,
+            start_y_m: 0.0,
             world,
             sim: sim.clone(),
             robot_cfg: robot_cfg.clone(),
@@ -180,6 +183,7 @@ impl Env {
         let phi = env.observed_attitude();
         env.history = [phi; 3];
         env.prev_position = env.world.body_state().position_m;
+        env.start_y_m = env.prev_position.y;
         Ok(env)
     }
 
@@ -319,6 +323,10 @@ impl Env {
             + g(r.w_yaw, yaw_err)
             + g(r.w_height, height_err)
             + r.w_progress * progress;
+        if r.w_lateral > 0.0 {
+            // The walking direction is world +x on every terrain, so sideways is y.
+            reward += g(r.w_lateral, body.position_m.y - self.start_y_m);
+        }
 
         let ep = &self.sim.episode;
         if termination.is_none() {

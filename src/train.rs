@@ -9,7 +9,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::ars;
-use crate::config::{Algorithm, ConfigError, Setup, stage_of};
+use crate::config::{Algorithm, ConfigError, RobotConfig, Setup, SimConfig, stage_of};
 use crate::env::{Env, OBS_DIM, Scenario};
 use crate::eval::{self, Metrics};
 use crate::io::write_atomic;
@@ -20,6 +20,9 @@ use crate::sim::terrain::TerrainKind;
 const SALT_SLOPE: u64 = 1;
 const SALT_HEADING: u64 = 2;
 const SALT_SENSOR: u64 = 3;
+const SALT_FRICTION: u64 = 4;
+const SALT_MASS: u64 = 5;
+const SALT_TORQUE: u64 = 6;
 
 /// A training run that could not go on.
 #[derive(Debug, thiserror::Error)]
@@ -173,17 +176,20 @@ fn evaluate_policy(setup: &Setup, policy: &LinearPolicy) -> Result<Vec<Metrics>,
         .collect()
 }
 
-/// One training rollout: the sum of rewards of `policy` over one episode of `scenario`;
+/// One training rollout: the sum of rewards of `policy` over one episode of `scenario`
+/// with `robot` in `sim`;
 /// with `states`, every observation it saw is appended (for V2-t).
 fn rollout(
     setup: &Setup,
     policy: &LinearPolicy,
+    robot: &RobotConfig,
+    sim: &SimConfig,
     scenario: Scenario,
     states: Option<&mut Vec<[f64; OBS_DIM]>>,
 ) -> Result<(f64, u64), TrainError> {
-    let mut sim = setup.sim.clone();
+    let mut sim = sim.clone();
     sim.episode.steps = setup.ars.episode_steps;
-    let mut env = Env::new(&setup.robot, &sim, scenario)?;
+    let mut env = Env::new(robot, &sim, scenario)?;
     let mut obs = env.observation();
     let mut total = 0.0;
     let mut seen = states;
@@ -211,6 +217,24 @@ fn direction_scenario(setup: &Setup, it: usize, k: usize) -> Scenario {
         heading_rad: stage.headings_deg[ars::keyed_index(s, i, k, SALT_HEADING, stage.headings_deg.len())].to_radians(),
         seed: ars::keyed_u64(s, i, k, SALT_SENSOR),
     }
+}
+
+/// The robot and world of direction `k` at iteration `it`: the nominal ones, or drawn
+/// from the `[randomize]` ranges (both signs share them).
+fn direction_world(setup: &Setup, it: usize, k: usize) -> (RobotConfig, SimConfig) {
+    let (mut robot, mut sim) = (setup.robot.clone(), setup.sim.clone());
+    if let Some(r) = &setup.randomize {
+        let (s, i, k) = (setup.seed, it as u64, k as u64);
+        let draw = |salt: u64, [lo, hi]: [f64; 2]| {
+            // 53 random bits → [0, 1).
+            let u = (ars::keyed_u64(s, i, k, salt) >> 11) as f64 / (1u64 << 53) as f64;
+            lo + u * (hi - lo)
+        };
+        sim.terrain.friction = draw(SALT_FRICTION, r.friction);
+        robot.body.mass_kg *= draw(SALT_MASS, r.body_mass_scale);
+        robot.servo.max_torque_nm *= draw(SALT_TORQUE, r.servo_torque_scale);
+    }
+    (robot, sim)
 }
 
 fn provenance(setup: &Setup, iteration: usize, eval_reward: Option<f64>) -> Provenance {
@@ -385,7 +409,9 @@ pub fn run(
                 let mut p = st.policy.clone();
                 p.set_flat(perturbed);
                 let mut states = normalized.then(Vec::new);
-                let (ret, steps) = rollout(setup, &p, direction_scenario(setup, it, k), states.as_mut())?;
+                let (robot, sim) = direction_world(setup, it, k);
+                let scenario = direction_scenario(setup, it, k);
+                let (ret, steps) = rollout(setup, &p, &robot, &sim, scenario, states.as_mut())?;
                 Ok::<_, TrainError>((ret, (steps, states.unwrap_or_default())))
             },
         )?;

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use spotdog::ars;
-use spotdog::config::{Algorithm, ConfigError, Setup};
+use spotdog::config::{Algorithm, ConfigError, RandomizeConfig, Setup};
 use spotdog::policy;
 use spotdog::train::{self, LogRow, TrainSummaryView};
 
@@ -66,6 +66,26 @@ fn the_same_seed_gives_bit_identical_runs_with_one_and_two_threads() {
     let c = tempfile::tempdir().unwrap();
     train_in(&other, c.path(), 2, None);
     assert_ne!(read(a.path(), "policy_latest.toml"), read(c.path(), "policy_latest.toml"));
+}
+
+#[test]
+fn domain_randomisation_changes_the_rollouts_but_not_the_determinism() {
+    let mut setup = smoke();
+    setup.randomize =
+        Some(RandomizeConfig { friction: [0.3, 0.5], body_mass_scale: [1.1, 1.3], servo_torque_scale: [0.6, 0.8] });
+    let (a, b, plain) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let ra = train_in(&setup, a.path(), 1, None);
+    train_in(&setup, b.path(), 2, None);
+    assert_eq!(read(a.path(), "policy_latest.toml"), read(b.path(), "policy_latest.toml"));
+    assert_eq!(log_without_time(a.path()), log_without_time(b.path()));
+    // The randomised rollouts walk another robot on other ground; the evaluation walks
+    // the nominal robot, so iteration 0 (before any update) is the same.
+    let rp = train_in(&smoke(), plain.path(), 2, None);
+    assert_eq!(ra.log[0].eval_mean, rp.log[0].eval_mean);
+    assert_ne!(ra.log[1].rollout_mean, rp.log[1].rollout_mean);
+    // The ranges travel with the run: a resumed run reads them back.
+    let resolved = Setup::load_resolved(&a.path().join("config.toml")).unwrap();
+    assert_eq!(resolved.randomize, setup.randomize);
 }
 
 #[test]
@@ -175,6 +195,17 @@ fn bad_training_configs_are_refused_by_name() {
     );
     refused(|t| t.replace("robot = \"robot.toml\"", "robot = \"nowhere.toml\""), &["nowhere.toml"]);
     refused(|t| t.replace("algorithm = \"v2-t\"", "algorithm = \"v3\""), &["algorithm", "v3"]);
+    fn randomize(friction: &'static str) -> impl Fn(&str) -> String {
+        move |t: &str| {
+            format!(
+                "{t}\n[randomize]\nfriction = {friction}\nbody_mass_scale = [1.0, 1.2]\nservo_torque_scale = [0.8, 1.0]\n"
+            )
+        }
+    }
+    refused(randomize("[1.0, 0.5]"), &["randomize.friction", "[1, 0.5]", "low <= high"]);
+    refused(randomize("[0.0, 0.5]"), &["randomize.friction", "0.05"]);
+    refused(|t| format!("{t}\n[randomize]\nfriction = [0.5, 1.0]\n"), &["train.toml", "body_mass_scale"]);
+    assert!(setup_with(randomize("[0.5, 1.0]")).unwrap().randomize.is_some());
     let err = Setup::load(Path::new("configs/missing.toml")).unwrap_err().to_string();
     assert!(err.contains("configs/missing.toml"), "{err}");
     // The defaults themselves are fine, and the built-in copy matches the files.

@@ -218,3 +218,29 @@ fn a_push_to_the_left_shoves_the_trunk_left_only_while_it_lasts() {
     let right = walk(&sim);
     assert!(right[70] - calm[70] < -0.005, "a negative force pushes right");
 }
+
+#[test]
+fn the_lateral_term_pays_up_to_one_per_step_for_staying_on_the_start_line() {
+    let (robot, mut sim) = defaults();
+    let walk = |sim: &SimConfig| {
+        let mut env = Env::new(&robot, sim, plane(0.0)).unwrap();
+        (0..100).map(|_| env.step(&[0.0; 12])).map(|s| (s.reward, s.info.body.position_m.y)).collect::<Vec<_>>()
+    };
+    assert_eq!(sim.reward.w_lateral, 0.0, "the default reward is the paper's five terms");
+    let paper = walk(&sim);
+    sim.reward.w_lateral = 100.0;
+    let with = walk(&sim);
+    let y0 = with[0].1;
+    for ((r0, _), (r1, y)) in paper.iter().zip(&with) {
+        // The same walk (the reward does not act on the robot), one more kernel.
+        let expected = (-100.0 * (y - y0).powi(2)).exp();
+        assert!((r1 - r0 - expected).abs() < 0.02, "extra {} for {} m off the line", r1 - r0, y - y0);
+    }
+    sim.reward.w_lateral = -1.0;
+    assert!(
+        spotdog::config::from_toml_str::<SimConfig>(&toml::to_string(&sim).unwrap(), std::path::Path::new("sim.toml"))
+            .unwrap_err()
+            .to_string()
+            .contains("reward.w_lateral")
+    );
+}
