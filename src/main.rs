@@ -14,6 +14,16 @@ use spotdog::policy::{self, PolicyController};
 use spotdog::sim::terrain::{MAX_SLOPE_DEG, TerrainKind};
 use spotdog::train::{self, LogRow, TrainSummaryView};
 
+/// `println!` that survives a closed pipe (see [`write_stdout`]).
+macro_rules! outln {
+    ($($arg:tt)*) => { write_stdout(format_args!($($arg)*), true) };
+}
+
+/// `print!` that survives a closed pipe (see [`write_stdout`]).
+macro_rules! out {
+    ($($arg:tt)*) => { write_stdout(format_args!($($arg)*), false) };
+}
+
 /// Train and evaluate a slope-adaptive trot gait for the Spot Dog quadruped.
 #[derive(Debug, Parser)]
 #[command(name = "spotdog", version, about, long_about = None)]
@@ -206,7 +216,7 @@ fn run_report(args: &ReportArgs) -> Result<(), String> {
     let r =
         spotdog::report::report(&setup, &policy, &pid, &args.out, args.run.as_deref()).map_err(|e| e.to_string())?;
     for f in &r.files {
-        println!("wrote {}", f.display());
+        outln!("wrote {}", f.display());
     }
     Ok(())
 }
@@ -259,8 +269,8 @@ fn run_grid(args: &EvalArgs, setup: &Setup) -> Result<(), String> {
     spotdog::io::write_atomic(&args.out.join("grid.json"), json.as_bytes()).map_err(|e| e.to_string())?;
     let table = grid::text_table(&cells, &slopes, &headings);
     spotdog::io::write_atomic(&args.out.join("grid.txt"), table.as_bytes()).map_err(|e| e.to_string())?;
-    print!("{table}");
-    println!(
+    out!("{table}");
+    outln!(
         "{} walks of {:.0} s in {:.1} s; written {}/grid.txt, grid.csv, grid.json",
         cells.len(),
         args.seconds,
@@ -314,11 +324,11 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
     }
     if args.json {
         let json = serde_json::to_string(&outcome.metrics).map_err(|e| format!("cannot format the metrics: {e}"))?;
-        println!("{json}");
+        outln!("{json}");
     } else {
-        println!("{}", eval::summary(&outcome.metrics));
+        outln!("{}", eval::summary(&outcome.metrics));
         if let Some(path) = &args.trace {
-            println!("  trace         {} ({} rows)", path.display(), outcome.trace.len());
+            outln!("  trace         {} ({} rows)", path.display(), outcome.trace.len());
         }
     }
     Ok(())
@@ -397,7 +407,7 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
         .build()
         .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
     let total = setup.settings().total_iterations();
-    println!(
+    outln!(
         "spotdog train: {} -> {} ({} iterations, N = {}, b = {}, {} steps, {} threads, seed {})",
         args.resume.as_deref().unwrap_or(&args.config).display(),
         dir.display(),
@@ -428,9 +438,13 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
                 b.set_position(r.iteration as u64);
                 b.set_message(msg);
             }
-            None => println!(
+            None => outln!(
                 "iteration {:>4}/{} [{}] rollouts {:.1}  {msg}  {:.0} s",
-                r.iteration, v.total, r.stage, r.rollout_mean, r.elapsed_s
+                r.iteration,
+                v.total,
+                r.stage,
+                r.rollout_mean,
+                r.elapsed_s
             ),
         }
     };
@@ -440,7 +454,7 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
     }
     print_train_summary(&summary, &dir);
     match spotdog::report::reward_curve(&dir) {
-        Ok([png, _]) => println!("reward curve: {}", png.display()),
+        Ok([png, _]) => outln!("reward curve: {}", png.display()),
         Err(e) => eprintln!("spotdog: {e}"),
     }
     Ok(if summary.interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS })
@@ -452,7 +466,7 @@ fn print_train_summary(s: &train::TrainSummary, dir: &Path) {
     let last = s.log.last();
     if let (Some(f), Some(b), Some(l)) = (first, best, last) {
         let gain = if f.eval_mean.abs() > 0.0 { 100.0 * (b.eval_mean - f.eval_mean) / f.eval_mean.abs() } else { 0.0 };
-        println!(
+        outln!(
             "{} after {} iterations in {:.0} s: eval reward first {:.1}, best {:.1} (iteration {}, {:+.0}%), last {:.1}",
             if s.interrupted { "stopped" } else { "done" },
             l.iteration,
@@ -464,7 +478,22 @@ fn print_train_summary(s: &train::TrainSummary, dir: &Path) {
             l.eval_mean
         );
     }
-    println!("run directory: {} (policy_best.toml, policy_latest.toml, log.csv, config.toml)", dir.display());
+    outln!("run directory: {} (policy_best.toml, policy_latest.toml, log.csv, config.toml)", dir.display());
+}
+
+/// Writes to stdout; a closed pipe (`spotdog eval --json | head -c 100`) ends the program
+/// quietly instead of panicking like `print!` does.
+fn write_stdout(args: std::fmt::Arguments, newline: bool) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let written = out.write_fmt(args).and_then(|()| if newline { out.write_all(b"\n") } else { Ok(()) });
+    if let Err(e) = written.and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("spotdog: cannot write to stdout: {e}");
+        std::process::exit(2);
+    }
 }
 
 fn main() -> ExitCode {
@@ -474,7 +503,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => run_eval(args).map(|()| ExitCode::SUCCESS),
         Command::Plot { run_dir } => spotdog::report::reward_curve(run_dir)
             .map(|[png, svg]| {
-                println!("wrote {} and {}", png.display(), svg.display());
+                outln!("wrote {} and {}", png.display(), svg.display());
                 ExitCode::SUCCESS
             })
             .map_err(|e| e.to_string()),

@@ -49,6 +49,21 @@ fn eval_json_is_one_object_with_the_metrics() {
 }
 
 #[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    // `spotdog eval --json | head -c 10`: the reader goes away before spotdog writes.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_spotdog"))
+        .args(["eval", "--slope", "0", "--seconds", "1", "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run spotdog");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("wait for spotdog");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && !err.contains("panicked"), "{:?}: {err}", out.status);
+}
+
+#[test]
 fn eval_summary_is_readable() {
     let (ok, out, err) = spotdog(&["eval", "--slope", "-5", "--heading", "45", "--seconds", "2"]);
     assert!(ok, "{err}");
