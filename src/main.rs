@@ -408,7 +408,7 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
         .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
     let total = setup.settings().total_iterations();
     outln!(
-        "spotdog train: {} -> {} ({} iterations, N = {}, b = {}, {} steps, {} threads, seed {})",
+        "spotdog train: {} -> {} ({} iterations, N = {}, b = {}, {} steps, {} thread{}, seed {}{})",
         args.resume.as_deref().unwrap_or(&args.config).display(),
         dir.display(),
         total,
@@ -416,7 +416,9 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
         setup.ars.top_directions,
         setup.ars.episode_steps,
         threads,
-        setup.seed
+        if threads == 1 { "" } else { "s" },
+        setup.seed,
+        if setup.randomize.is_some() { ", randomised robot and ground" } else { "" }
     );
     let bar = std::io::stdout().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::new(total as u64);
