@@ -563,8 +563,14 @@ pub struct RewardConfig {
     /// Width of the lateral kernel (1/m²); error = sideways offset of the trunk from the
     /// line it started on. Not in the paper (whose straightness comes from the yaw term
     /// alone): 0 leaves the term out, which gives the paper's five-term reward.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub w_lateral: f64,
+}
+
+/// Leaves an off (zero) optional term out of a resolved config, so that configs written
+/// before the term existed keep their hash.
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Validate for SimConfig {

@@ -1,6 +1,6 @@
 //! The shipped policy (`policies/spotdog.toml`, built into the binary): it parses, it is
-//! the file on disk, and it walks 10 s up 11° without falling, forward and straight.
-//! (The wide-curriculum policy beside it is checked to parse.)
+//! the file on disk, it comes from the default config, and it walks 10 s up 11° without
+//! falling, forward and straight. (The two policies beside it are checked to parse.)
 
 use spotdog::config::{RobotConfig, SimConfig};
 use spotdog::env::Scenario;
@@ -14,6 +14,9 @@ fn the_built_in_policy_is_the_file_on_disk() {
     let (on_disk, _) = policy::load(std::path::Path::new("policies/spotdog.toml")).unwrap();
     assert_eq!(built_in, on_disk);
     assert!(prov.eval_reward.is_some_and(|r| r.is_finite()), "{prov:?}");
+    // It is the default run's: a change to the default configs that changes what a run
+    // does needs a new policy (or this test tells).
+    assert_eq!(prov.config_hash, spotdog::config::Setup::builtin().hash(), "the shipped policy is stale");
 }
 
 #[test]
@@ -24,14 +27,19 @@ fn the_shipped_policy_walks_ten_seconds_up_eleven_degrees() {
     let m = eval::evaluate(&robot, &sim, scenario, 10.0, &mut PolicyController { policy: p }, false).unwrap().metrics;
     assert!(m.completed(), "{m:?}");
     assert!(m.speed_mps >= 0.2, "speed {} m/s up 11°", m.speed_mps);
-    // Straight: the heading holds; the sideways crab stays under 10% of the distance (the
-    // issue's 5% is not met on 11°: 5.7% on this seed, see README "Results").
+    // Straight: the heading holds and the sideways drift stays under 5% of the distance.
     assert!(m.yaw_drift_deg.abs() < 5.0, "yaw drift {}°", m.yaw_drift_deg);
-    assert!(m.lateral_drift_m.abs() < 0.10 * m.distance_m, "drift {} m over {} m", m.lateral_drift_m, m.distance_m);
+    assert!(m.lateral_drift_m.abs() < 0.05 * m.distance_m, "drift {} m over {} m", m.lateral_drift_m, m.distance_m);
+    assert!(m.max_roll_dev_deg.max(m.max_pitch_dev_deg) <= 3.5, "{m:?}");
 }
 
 #[test]
-fn the_wide_curriculum_policy_parses() {
-    let (p, prov) = policy::load(std::path::Path::new("policies/spotdog_wide.toml")).unwrap();
-    assert!(p.normalizer.is_some() && prov.algorithm == "v2-t", "{prov:?}");
+fn the_wide_curriculum_and_paper_reward_policies_parse_with_their_configs() {
+    for name in ["spotdog_wide", "spotdog_paper"] {
+        let dir = std::path::Path::new("policies");
+        let (p, prov) = policy::load(&dir.join(format!("{name}.toml"))).unwrap();
+        assert!(p.normalizer.is_some() && prov.algorithm == "v2-t", "{prov:?}");
+        let setup = spotdog::config::Setup::load_resolved(&dir.join(format!("{name}.config.toml"))).unwrap();
+        assert_eq!(prov.config_hash, setup.hash(), "{name}: the config beside it is not the one it was trained with");
+    }
 }

@@ -80,7 +80,8 @@ fn domain_randomisation_changes_the_rollouts_but_not_the_determinism() {
     assert_eq!(log_without_time(a.path()), log_without_time(b.path()));
     // The randomised rollouts walk another robot on other ground; the evaluation walks
     // the nominal robot, so iteration 0 (before any update) is the same.
-    let rp = train_in(&smoke(), plain.path(), 2, None);
+    let nominal = Setup { randomize: None, ..smoke() };
+    let rp = train_in(&nominal, plain.path(), 2, None);
     assert_eq!(ra.log[0].eval_mean, rp.log[0].eval_mean);
     assert_ne!(ra.log[1].rollout_mean, rp.log[1].rollout_mean);
     // The ranges travel with the run: a resumed run reads them back.
@@ -195,17 +196,24 @@ fn bad_training_configs_are_refused_by_name() {
     );
     refused(|t| t.replace("robot = \"robot.toml\"", "robot = \"nowhere.toml\""), &["nowhere.toml"]);
     refused(|t| t.replace("algorithm = \"v2-t\"", "algorithm = \"v3\""), &["algorithm", "v3"]);
+    // The default run file ends with its [randomize] table: replace it.
+    fn without_randomize(t: &str) -> &str {
+        t.split("\n[randomize]").next().unwrap_or(t)
+    }
     fn randomize(friction: &'static str) -> impl Fn(&str) -> String {
         move |t: &str| {
-            format!(
-                "{t}\n[randomize]\nfriction = {friction}\nbody_mass_scale = [1.0, 1.2]\nservo_torque_scale = [0.8, 1.0]\n"
-            )
+            let rest = "body_mass_scale = [1.0, 1.2]\nservo_torque_scale = [0.8, 1.0]\n";
+            format!("{}\n[randomize]\nfriction = {friction}\n{rest}", without_randomize(t))
         }
     }
     refused(randomize("[1.0, 0.5]"), &["randomize.friction", "[1, 0.5]", "low <= high"]);
     refused(randomize("[0.0, 0.5]"), &["randomize.friction", "0.05"]);
-    refused(|t| format!("{t}\n[randomize]\nfriction = [0.5, 1.0]\n"), &["train.toml", "body_mass_scale"]);
+    refused(
+        |t| format!("{}\n[randomize]\nfriction = [0.5, 1.0]\n", without_randomize(t)),
+        &["train.toml", "body_mass_scale"],
+    );
     assert!(setup_with(randomize("[0.5, 1.0]")).unwrap().randomize.is_some());
+    assert!(setup_with(|t| without_randomize(t).to_string()).unwrap().randomize.is_none());
     let err = Setup::load(Path::new("configs/missing.toml")).unwrap_err().to_string();
     assert!(err.contains("configs/missing.toml"), "{err}");
     // The defaults themselves are fine, and the built-in copy matches the files.
