@@ -176,9 +176,8 @@ fn evaluate_policy(setup: &Setup, policy: &LinearPolicy) -> Result<Vec<Metrics>,
         .collect()
 }
 
-/// One training rollout: the sum of rewards of `policy` over one episode of `scenario`
-/// with `robot` in `sim`;
-/// with `states`, every observation it saw is appended (for V2-t).
+/// One training rollout of `policy` on `scenario` with `robot` in `sim`: the sum of the
+/// rewards of one episode; with `states`, every observation it saw is appended (for V2-t).
 fn rollout(
     setup: &Setup,
     policy: &LinearPolicy,
