@@ -758,6 +758,18 @@ pub struct TrainSettings {
 }
 
 impl TrainSettings {
+    /// The settings from copies of their parts (a run file and a resolved config both
+    /// hold them as loose fields).
+    fn from_fields(
+        seed: u64,
+        ars: &ArsConfig,
+        eval: &TrainEvalConfig,
+        stage: &[StageConfig],
+        randomize: &Option<RandomizeConfig>,
+    ) -> Self {
+        Self { seed, ars: ars.clone(), eval: eval.clone(), stage: stage.to_vec(), randomize: randomize.clone() }
+    }
+
     /// Total iterations of the curriculum.
     pub fn total_iterations(&self) -> usize {
         self.stage.iter().map(|s| s.iterations).sum()
@@ -887,13 +899,7 @@ impl Validate for TrainFile {
 
 impl TrainFile {
     fn settings(&self) -> TrainSettings {
-        TrainSettings {
-            seed: self.seed,
-            ars: self.ars.clone(),
-            eval: self.eval.clone(),
-            stage: self.stage.clone(),
-            randomize: self.randomize.clone(),
-        }
+        TrainSettings::from_fields(self.seed, &self.ars, &self.eval, &self.stage, &self.randomize)
     }
 }
 
@@ -943,13 +949,7 @@ impl Setup {
 
     /// The training settings alone.
     pub fn settings(&self) -> TrainSettings {
-        TrainSettings {
-            seed: self.seed,
-            ars: self.ars.clone(),
-            eval: self.eval.clone(),
-            stage: self.stage.clone(),
-            randomize: self.randomize.clone(),
-        }
+        TrainSettings::from_fields(self.seed, &self.ars, &self.eval, &self.stage, &self.randomize)
     }
 
     /// Replaces the training settings.
