@@ -170,13 +170,14 @@ pub fn run(robot: &RobotConfig, sim: &SimConfig, grid: &Grid) -> Result<Vec<Cell
             };
             let mut controller = (controllers[c].1)();
             let m = eval::evaluate(robot, sim, scenario, seconds, controller.as_mut(), false)?.metrics;
+            let completed = m.completed();
             Ok(Cell {
                 controller: controllers[c].0.clone(),
                 condition: grid.conditions[k].name(),
                 slope_deg: slope,
                 heading_deg: heading,
-                completed: m.completed(),
-                passed: m.completed() && m.distance_m >= PASS_DISTANCE_M && m.yaw_drift_deg.abs() <= PASS_YAW_DRIFT_DEG,
+                completed,
+                passed: completed && m.distance_m >= PASS_DISTANCE_M && m.yaw_drift_deg.abs() <= PASS_YAW_DRIFT_DEG,
                 metrics: m,
             })
         })

@@ -182,11 +182,10 @@ fn rollout(
     setup: &Setup,
     policy: &LinearPolicy,
     robot: &RobotConfig,
-    sim: &SimConfig,
+    mut sim: SimConfig,
     scenario: Scenario,
     states: Option<&mut Vec<[f64; OBS_DIM]>>,
 ) -> Result<(f64, u64), TrainError> {
-    let mut sim = sim.clone();
     sim.episode.steps = setup.ars.episode_steps;
     let mut env = Env::new(robot, &sim, scenario)?;
     let mut obs = env.observation();
@@ -410,7 +409,7 @@ pub fn run(
                 let mut states = normalized.then(Vec::new);
                 let (robot, sim) = direction_world(setup, it, k);
                 let scenario = direction_scenario(setup, it, k);
-                let (ret, steps) = rollout(setup, &p, &robot, &sim, scenario, states.as_mut())?;
+                let (ret, steps) = rollout(setup, &p, &robot, sim, scenario, states.as_mut())?;
                 Ok::<_, TrainError>((ret, (steps, states.unwrap_or_default())))
             },
         )?;
