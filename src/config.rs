@@ -288,6 +288,12 @@ pub struct GaitConfig {
     pub x_shift_m: ActionRange,
     /// Upward shift of the ellipse centre (m).
     pub z_shift_m: ActionRange,
+    /// Soft start (s): from standing, the step length grows linearly from 0 to full over
+    /// this time, so the trunk speeds up gently instead of within one step cycle (which
+    /// sets it rocking for ~1.5 s). 0 = full step from the first cycle (and left out of
+    /// resolved configs, so runs from before the key keep their hash).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub start_ramp_s: f64,
 }
 
 fn check_range(check: &mut Checker, key: &str, r: &ActionRange) {
@@ -337,6 +343,7 @@ impl Validate for RobotConfig {
         check.within("gait.duty_factor", g.duty_factor, 0.5, 0.8);
         check.positive("gait.param_rate_mps", g.param_rate_mps);
         check.within("gait.min_transmission_deg", g.min_transmission_deg, 0.0, 60.0);
+        check.within("gait.start_ramp_s", g.start_ramp_s, 0.0, 10.0);
         check_range(check, "gait.step_length_m", &g.step_length_m);
         check_range(check, "gait.x_shift_m", &g.x_shift_m);
         check_range(check, "gait.z_shift_m", &g.z_shift_m);
@@ -721,16 +728,24 @@ pub struct RandomizeConfig {
     pub body_mass_scale: [f64; 2],
     /// Factor on the servos' maximum torque, [low, high] (1 = nominal).
     pub servo_torque_scale: [f64; 2],
+    /// The gait's soft start `gait.start_ramp_s`, [low, high] (s); absent = the robot's.
+    /// A short ramp starts the walk with the trunk rocking: a disturbance to learn from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_ramp_s: Option<[f64; 2]>,
 }
 
 impl RandomizeConfig {
     /// Checks every range under `randomize.*`.
     fn validate(&self, check: &mut Checker) {
+        let ramp = self.start_ramp_s.map(|r| ("randomize.start_ramp_s", r, 0.0, 10.0));
         for (key, [lo, hi], min, max) in [
             ("randomize.friction", self.friction, 0.05, 2.0),
             ("randomize.body_mass_scale", self.body_mass_scale, 0.5, 2.0),
             ("randomize.servo_torque_scale", self.servo_torque_scale, 0.3, 2.0),
-        ] {
+        ]
+        .into_iter()
+        .chain(ramp)
+        {
             check.within(key, lo, min, max);
             check.within(key, hi, min, max);
             if lo > hi {

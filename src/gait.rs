@@ -128,6 +128,8 @@ pub struct TrotGenerator {
     clearance_m: f64,
     duty_factor: f64,
     param_rate_mps: f64,
+    start_ramp_s: f64,
+    elapsed_s: f64,
     stance: Point2,
     phase: f64,
     current: [f64; ACTION_DIM],
@@ -138,7 +140,9 @@ impl TrotGenerator {
     /// A generator at phase 0 about the standing foot position `stance` (leg frame, m),
     /// heading for the nominal gait of `gait`. It starts from a zero step length, so the
     /// first targets are the standing pose, and the step length grows at the parameter
-    /// rate limit: a soft start with no jump from standing.
+    /// rate limit: no jump from standing. With `gait.start_ramp_s` > 0 the step length is
+    /// also scaled by t / start_ramp_s until then: the trunk speeds up over that time
+    /// instead of in one step cycle.
     pub fn new(gait: &GaitConfig, stance: Point2) -> Self {
         let nominal = ActionMap::new(gait).nominal().as_array();
         let mut standing = nominal;
@@ -148,6 +152,8 @@ impl TrotGenerator {
             clearance_m: gait.clearance_m,
             duty_factor: gait.duty_factor,
             param_rate_mps: gait.param_rate_mps,
+            start_ramp_s: gait.start_ramp_s,
+            elapsed_s: 0.0,
             stance,
             phase: 0.0,
             current: standing,
@@ -172,6 +178,7 @@ impl TrotGenerator {
 
     /// Advances the clock and the parameters by `dt_s` and returns the new foot targets.
     pub fn advance(&mut self, dt_s: f64) -> [Point2; LEGS] {
+        self.elapsed_s += dt_s;
         self.phase += self.frequency_hz * dt_s;
         self.phase -= self.phase.floor();
         let max_step = self.param_rate_mps * dt_s;
@@ -181,13 +188,20 @@ impl TrotGenerator {
         self.foot_targets()
     }
 
+    /// The soft-start factor in [0, 1]: how much of the step length the trajectory uses
+    /// now (1 once `gait.start_ramp_s` has passed, or without a ramp).
+    pub fn start_factor(&self) -> f64 {
+        if self.start_ramp_s > 0.0 { (self.elapsed_s / self.start_ramp_s).min(1.0) } else { 1.0 }
+    }
+
     /// The foot target of every leg at the current phase (leg frame, m).
     pub fn foot_targets(&self) -> [Point2; LEGS] {
         let p = GaitParams::from_array(self.current);
+        let ramp = self.start_factor();
         std::array::from_fn(|leg| {
             let phase = (self.phase + PHASE_OFFSET[leg]).fract();
             let centre = Point2::new(self.stance.x_m + p.x_shift_m[leg], self.stance.z_m + p.z_shift_m[leg]);
-            ellipse_point(centre, p.step_length_m[leg], self.clearance_m, self.duty_factor, phase)
+            ellipse_point(centre, ramp * p.step_length_m[leg], self.clearance_m, self.duty_factor, phase)
         })
     }
 
@@ -213,7 +227,9 @@ impl TrotGenerator {
         // x moves by ½ of a step-length change plus all of an x-shift change; z by all of
         // a z-shift change (the clearance is fixed).
         let from_params = gait.param_rate_mps * (1.5f64.powi(2) + 1.0).sqrt();
-        swing.max(stance) + from_params
+        // The soft start scales the step length, moving x by up to ½·L_max per ramp time.
+        let from_ramp = if gait.start_ramp_s > 0.0 { 0.5 * l_max / gait.start_ramp_s } else { 0.0 };
+        swing.max(stance) + from_params + from_ramp
     }
 }
 

@@ -23,6 +23,7 @@ const SALT_SENSOR: u64 = 3;
 const SALT_FRICTION: u64 = 4;
 const SALT_MASS: u64 = 5;
 const SALT_TORQUE: u64 = 6;
+const SALT_RAMP: u64 = 7;
 
 /// A training run that could not go on.
 #[derive(Debug, thiserror::Error)]
@@ -231,6 +232,9 @@ fn direction_world(setup: &Setup, it: usize, k: usize) -> (RobotConfig, SimConfi
         sim.terrain.friction = draw(SALT_FRICTION, r.friction);
         robot.body.mass_kg *= draw(SALT_MASS, r.body_mass_scale);
         robot.servo.max_torque_nm *= draw(SALT_TORQUE, r.servo_torque_scale);
+        if let Some(range) = r.start_ramp_s {
+            robot.gait.start_ramp_s = draw(SALT_RAMP, range);
+        }
     }
     (robot, sim)
 }

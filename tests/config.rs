@@ -71,6 +71,15 @@ fn gait_envelope_outside_workspace_is_refused() {
 }
 
 #[test]
+fn negative_start_ramp_is_refused_and_a_missing_one_means_none() {
+    let msg = message(|t| t.replace("start_ramp_s = 1.0", "start_ramp_s = -0.5"));
+    assert!(msg.contains("gait.start_ramp_s") && msg.contains("-0.5") && msg.contains("between 0 and 10"), "{msg}");
+    // Configs from before the key (older run directories) load with no ramp.
+    let old = robot_with(|t| t.lines().filter(|l| !l.starts_with("start_ramp_s")).collect::<Vec<_>>().join("\n"));
+    assert_eq!(old.map(|r| r.gait.start_ramp_s).ok(), Some(0.0));
+}
+
+#[test]
 fn inverted_action_range_is_refused() {
     let msg =
         message(|t| t.replace("min = -0.02, nominal = 0.0, max = 0.02", "min = 0.02, nominal = 0.0, max = -0.02"));

@@ -26,8 +26,8 @@ fn targets_are_continuous_across_phase_boundaries() {
     let swing_s = (1.0 - r.gait.duty_factor) / r.gait.frequency_hz;
     let v_peak = std::f64::consts::PI / swing_s * (0.5 * nominal_l).max(r.gait.clearance_m);
     // The generator starts from standing and ramps the step length up (soft start):
-    // look at the steady gait, after one second.
-    for _ in 0..(1.0 / DT_S) as usize {
+    // look at the steady gait, one second after the step-length ramp.
+    for _ in 0..((1.0 + r.gait.start_ramp_s) / DT_S) as usize {
         tg.advance(DT_S);
     }
     assert_eq!(tg.current_params().step_length_m, [nominal_l; 4], "the soft start did not finish in 1 s");
@@ -83,10 +83,43 @@ fn soft_start_begins_at_the_standing_pose() {
 }
 
 #[test]
+fn start_ramp_grows_the_step_length_linearly() {
+    let r = robot();
+    let ramp_s = 1.0;
+    let (mut gait, mut full) = (r.gait.clone(), r.gait.clone());
+    gait.start_ramp_s = ramp_s;
+    full.start_ramp_s = 0.0;
+    let mut ramped = TrotGenerator::new(&gait, r.stance_foot());
+    let mut direct = TrotGenerator::new(&full, r.stance_foot());
+    let bound = TrotGenerator::max_target_speed_mps(&gait) * DT_S;
+    let mut prev = ramped.foot_targets();
+    let steps = (2.0 * ramp_s / DT_S) as usize;
+    let half_l = 0.5 * r.gait.step_length_m.nominal;
+    for k in 1..=steps {
+        let t_s = k as f64 * DT_S;
+        let (a, b) = (ramped.advance(DT_S), direct.advance(DT_S));
+        let factor = ramped.start_factor();
+        assert!((factor - (t_s / ramp_s).min(1.0)).abs() < 1e-9, "factor {factor} at {t_s} s");
+        assert!(max_jump(&prev, &a) <= bound + 1e-12, "the ramp jumps at {t_s} s");
+        prev = a;
+        for (p, q) in a.iter().zip(&b) {
+            // Same phase and height; only the fore-aft reach is scaled down.
+            assert!((p.z_m - q.z_m).abs() < 1e-12, "the ramp changed the swing height at {t_s} s");
+            let reach = (p.x_m - r.stance_foot().x_m).abs();
+            assert!(reach <= factor * half_l + 1e-12, "reach {reach} m > {factor} x {half_l} m at {t_s} s");
+        }
+        if t_s > ramp_s + DT_S {
+            assert_eq!(a, b, "the ramp is still on at {t_s} s");
+        }
+    }
+    assert_eq!(TrotGenerator::new(&full, r.stance_foot()).start_factor(), 1.0, "no ramp: full steps at once");
+}
+
+#[test]
 fn stance_moves_back_at_constant_speed() {
     let r = robot();
     let mut tg = TrotGenerator::new(&r.gait, r.stance_foot());
-    for _ in 0..250 {
+    for _ in 0..((1.0 + r.gait.start_ramp_s) / DT_S) as usize {
         tg.advance(DT_S);
     }
     let l = r.gait.step_length_m.nominal;
@@ -135,15 +168,16 @@ fn diagonal_pairs_move_together_half_a_cycle_apart() {
     // A step that divides half a cycle exactly.
     let dt_s = 0.5 / r.gait.frequency_hz / 125.0;
     let half_cycle = 125;
+    let ramp_steps = (r.gait.start_ramp_s / dt_s).ceil() as usize;
     let mut history = Vec::new();
-    for _ in 0..800 {
+    for _ in 0..(ramp_steps + 800) {
         let t = tg.advance(dt_s);
         assert_eq!(t[0], t[3], "FL and RR differ");
         assert_eq!(t[1], t[2], "FR and RL differ");
         history.push(t);
     }
-    // After the soft start (the first second), FR repeats FL half a cycle later.
-    for k in (half_cycle + 250)..history.len() {
+    // After the soft start (rate limit and step-length ramp), FR repeats FL half a cycle later.
+    for k in (ramp_steps + half_cycle + 250)..history.len() {
         assert!(history[k][1].dist(history[k - half_cycle][0]) < 1e-9, "FR is not FL half a cycle later");
     }
     // The swing really lifts the foot by the clearance.

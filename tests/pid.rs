@@ -11,9 +11,9 @@ use spotdog::pid::{Pid, PidConfig};
 fn default_gains_load_and_match_the_file() {
     let on_disk: PidConfig = config::load(Path::new("configs/pid.toml")).unwrap();
     assert_eq!(on_disk, PidConfig::builtin());
-    let bad = std::fs::read_to_string("configs/pid.toml").unwrap().replacen("kp = 2.0", "kp = -2.0", 1);
+    let bad = std::fs::read_to_string("configs/pid.toml").unwrap().replacen("kp = 4.0", "kp = -4.0", 1);
     let err = config::from_toml_str::<PidConfig>(&bad, Path::new("pid.toml")).unwrap_err().to_string();
-    assert!(err.contains("roll.kp") && err.contains("-2"), "{err}");
+    assert!(err.contains("roll.kp") && err.contains("-4"), "{err}");
 }
 
 #[test]

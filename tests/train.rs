@@ -71,8 +71,12 @@ fn the_same_seed_gives_bit_identical_runs_with_one_and_two_threads() {
 #[test]
 fn domain_randomisation_changes_the_rollouts_but_not_the_determinism() {
     let mut setup = smoke();
-    setup.randomize =
-        Some(RandomizeConfig { friction: [0.3, 0.5], body_mass_scale: [1.1, 1.3], servo_torque_scale: [0.6, 0.8] });
+    setup.randomize = Some(RandomizeConfig {
+        friction: [0.3, 0.5],
+        body_mass_scale: [1.1, 1.3],
+        servo_torque_scale: [0.6, 0.8],
+        start_ramp_s: Some([0.0, 0.5]),
+    });
     let (a, b, plain) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let ra = train_in(&setup, a.path(), 1, None);
     train_in(&setup, b.path(), 2, None);
@@ -213,6 +217,10 @@ fn bad_training_configs_are_refused_by_name() {
         &["train.toml", "body_mass_scale"],
     );
     assert!(setup_with(randomize("[0.5, 1.0]")).unwrap().randomize.is_some());
+    let with_ramp =
+        |ramp: &'static str| move |t: &str| format!("{}start_ramp_s = {ramp}\n", randomize("[0.5, 1.0]")(t));
+    refused(with_ramp("[1.0, -1.0]"), &["randomize.start_ramp_s", "-1", "between 0 and 10"]);
+    assert_eq!(setup_with(with_ramp("[0.0, 1.0]")).unwrap().randomize.and_then(|r| r.start_ramp_s), Some([0.0, 1.0]));
     assert!(setup_with(|t| without_randomize(t).to_string()).unwrap().randomize.is_none());
     let err = Setup::load(Path::new("configs/missing.toml")).unwrap_err().to_string();
     assert!(err.contains("configs/missing.toml"), "{err}");
