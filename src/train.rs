@@ -470,3 +470,33 @@ pub struct TrainSummaryView {
     /// Its iteration.
     pub best_iteration: usize,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::RandomizeConfig;
+
+    #[test]
+    fn rollouts_draw_their_robot_and_ground_from_the_randomize_ranges() {
+        let mut setup = Setup::builtin();
+        let r = setup.randomize.clone().expect("the default run randomises");
+        assert_eq!(setup.robot.gait.start_ramp_s, 1.0, "the robot starts softly");
+        for (it, k) in [(0, 0), (7, 3), (150, 15)] {
+            let (robot, sim) = direction_world(&setup, it, k);
+            // The default run's rollouts start at full step; everything else is drawn.
+            assert_eq!(robot.gait.start_ramp_s, 0.0);
+            assert!((r.friction[0]..=r.friction[1]).contains(&sim.terrain.friction));
+            let mass = robot.body.mass_kg / setup.robot.body.mass_kg;
+            assert!((r.body_mass_scale[0]..=r.body_mass_scale[1]).contains(&mass), "{mass}");
+            let torque = robot.servo.max_torque_nm / setup.robot.servo.max_torque_nm;
+            assert!((r.servo_torque_scale[0]..=r.servo_torque_scale[1]).contains(&torque), "{torque}");
+            assert_eq!(direction_world(&setup, it, k).0, robot, "the same key draws the same robot");
+        }
+        // Without a start_ramp_s range the rollouts keep the robot's soft start.
+        setup.randomize = Some(RandomizeConfig { start_ramp_s: None, ..r });
+        assert_eq!(direction_world(&setup, 3, 2).0.gait.start_ramp_s, 1.0);
+        setup.randomize = None;
+        let (robot, sim) = direction_world(&setup, 3, 2);
+        assert_eq!((robot, sim), (setup.robot.clone(), setup.sim.clone()));
+    }
+}
