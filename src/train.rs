@@ -260,6 +260,14 @@ fn eval_row(metrics: &[Metrics]) -> (f64, Vec<f64>, f64, usize) {
     (mean, per, dist, falls)
 }
 
+/// The folder of a run directory that keeps the policy of every iteration.
+pub const HISTORY_DIR: &str = "history";
+
+/// Where a run directory keeps the policy after iteration `iteration` (0 = the initial one).
+pub fn history_path(dir: &Path, iteration: usize) -> PathBuf {
+    dir.join(HISTORY_DIR).join(format!("iteration_{iteration:04}.toml"))
+}
+
 fn write_checkpoint(dir: &Path, setup: &Setup, st: &State) -> Result<(), TrainError> {
     let mut log = log_header(setup);
     log.push('\n');
@@ -270,9 +278,14 @@ fn write_checkpoint(dir: &Path, setup: &Setup, st: &State) -> Result<(), TrainEr
     write_atomic(&dir.join("log.csv"), log.as_bytes())?;
     let best = policy::to_toml(&st.best_policy, &provenance(setup, st.best_iteration, Some(st.best_eval)));
     write_atomic(&dir.join("policy_best.toml"), best.as_bytes())?;
-    // The latest policy is written last: it is the commit point of the checkpoint.
     let eval = st.log.last().map(|r| r.eval_mean);
     let latest = policy::to_toml(&st.policy, &provenance(setup, st.iteration, eval));
+    // Every iteration's policy stays in history/, to walk or ship any of them later.
+    let history = dir.join(HISTORY_DIR);
+    std::fs::create_dir_all(&history)
+        .map_err(|e| TrainError::RunDir(format!("cannot create {}: {e}", history.display())))?;
+    write_atomic(&history_path(dir, st.iteration), latest.as_bytes())?;
+    // The latest policy is written last: it is the commit point of the checkpoint.
     write_atomic(&dir.join("policy_latest.toml"), latest.as_bytes())?;
     Ok(())
 }
