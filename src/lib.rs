@@ -6,7 +6,8 @@
 //! servos, sensors), [`estimate`] (attitude filter and slope estimate), [`env`]
 //! (observation, reward, termination), [`policy`] (the linear policy and its file),
 //! [`ars`] (Augmented Random Search), [`train`] (curriculum, checkpoints, logs) and
-//! [`eval`] (metrics and controllers).
+//! [`eval`] (metrics and controllers), [`select`] (choosing the policy to ship from a run's
+//! history).
 
 pub mod ars;
 pub mod config;
@@ -22,5 +23,6 @@ pub mod plot;
 pub mod policy;
 pub mod replay;
 pub mod report;
+pub mod select;
 pub mod sim;
 pub mod train;

@@ -45,6 +45,42 @@ enum Command {
     },
     /// Walk the policy, PID and open loop; draw the paper's figures and write a report.
     Report(ReportArgs),
+    /// Choose the policy to ship from a run: walk every iteration's policy (RUN/history/)
+    /// on held-out sensor seeds and keep the steadiest one within the deviation limits.
+    Select(SelectArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct SelectArgs {
+    /// The run directory (its config.toml and history/).
+    #[arg(long, value_name = "DIR")]
+    run: PathBuf,
+    /// Slopes to walk straight up (degrees, comma-separated).
+    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_slope, value_delimiter = ',', allow_negative_numbers = true, default_values_t = [5.0, 11.0])]
+    slopes: Vec<f64>,
+    /// Largest max(roll, pitch) deviation allowed on each slope, worst over the seeds
+    /// (degrees, one per slope; the paper's 2° on 5° and 3.5° on 11°).
+    #[arg(long, value_name = "DEG,DEG,...", value_delimiter = ',', default_values_t = [2.0, 3.5])]
+    limits: Vec<f64>,
+    /// Sensor-noise seeds, one walk each per slope (keep them apart from the seeds you
+    /// report on: `spotdog report` and the README's tables use 1-20).
+    #[arg(long, value_name = "N,N,...", value_delimiter = ',', default_values_t = [101, 102, 103, 104, 105, 106, 107, 108, 109, 110])]
+    seeds: Vec<u64>,
+    /// How long each walk is (seconds; metrics from second 1).
+    #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
+    seconds: f64,
+    /// Consider iterations from this one on.
+    #[arg(long, default_value_t = 0)]
+    from: usize,
+    /// Consider iterations up to this one (default: the last).
+    #[arg(long)]
+    to: Option<usize>,
+    /// Where to write the chosen policy (default: RUN/policy_selected.toml).
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores). Does not change the result.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    threads: Option<u64>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -480,7 +516,7 @@ fn print_train_summary(s: &train::TrainSummary, dir: &Path) {
             l.eval_mean
         );
     }
-    outln!("run directory: {} (policy_best.toml, policy_latest.toml, log.csv, config.toml)", dir.display());
+    outln!("run directory: {} (policy_best.toml, policy_latest.toml, history/, log.csv, config.toml)", dir.display());
 }
 
 /// Writes to stdout; a closed pipe (`spotdog eval --json | head -c 100`) ends the program
@@ -498,6 +534,91 @@ fn write_stdout(args: std::fmt::Arguments, newline: bool) {
     }
 }
 
+fn run_select(args: &SelectArgs) -> Result<(), String> {
+    use spotdog::select;
+    let config = args.run.join("config.toml");
+    if !config.exists() {
+        return Err(format!("{} is not a run directory: it has no config.toml", args.run.display()));
+    }
+    let setup = Setup::load_resolved(&config).map_err(|e| e.to_string())?;
+    let spec = select::SelectSpec {
+        slopes_deg: args.slopes.clone(),
+        limits_deg: args.limits.clone(),
+        seeds: args.seeds.clone(),
+        seconds: args.seconds,
+        max_drift_pct: 5.0,
+    };
+    let candidates: Vec<_> = select::history(&args.run)
+        .map_err(|e| e.to_string())?
+        .into_iter()
+        .filter(|(it, _)| *it >= args.from && args.to.is_none_or(|to| *it <= to))
+        .collect();
+    if candidates.is_empty() {
+        return Err(format!(
+            "--from {} --to {:?}: no iteration of {} in that range",
+            args.from,
+            args.to,
+            args.run.display()
+        ));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.map_or(0, |t| t as usize))
+        .build()
+        .map_err(|e| format!("cannot start the worker threads: {e}"))?;
+    let started = std::time::Instant::now();
+    let judged = pool.install(|| select::judge(&setup, &candidates, &spec)).map_err(|e| e.to_string())?;
+    let csv_path = args.run.join("select.csv");
+    spotdog::io::write_atomic(&csv_path, select::csv(&spec, &judged).as_bytes()).map_err(|e| e.to_string())?;
+    let mut ranked: Vec<&select::Candidate> = judged.iter().collect();
+    ranked.sort_by(|a, b| b.passes.cmp(&a.passes).then(a.score_deg.total_cmp(&b.score_deg)));
+    let slopes = spec.slopes_deg.iter().map(|s| format!("{s}°")).collect::<Vec<_>>().join(", ");
+    outln!(
+        "walked {} policies × {} slopes ({slopes}) × {} seeds in {:.0} s; the best ten (worst roll / pitch per slope, score = mean largest deviation):",
+        judged.len(),
+        spec.slopes_deg.len(),
+        spec.seeds.len(),
+        started.elapsed().as_secs_f64()
+    );
+    for c in ranked.iter().take(10) {
+        let per = c
+            .per_slope
+            .iter()
+            .map(|s| format!("{}°: {:.2} / {:.2}°", s.slope_deg, s.worst_roll_deg, s.worst_pitch_deg))
+            .collect::<Vec<_>>()
+            .join("  ");
+        outln!(
+            "  iteration {:4}  score {:.2}°  {per}  {}",
+            c.iteration,
+            c.score_deg,
+            if c.passes { "within the limits" } else { "misses a limit" }
+        );
+    }
+    let Some(best) = select::choose(&judged) else {
+        return Err(format!(
+            "no iteration of {} meets the limits ({}); nothing written but {}",
+            args.run.display(),
+            spec.slopes_deg
+                .iter()
+                .zip(&spec.limits_deg)
+                .map(|(s, l)| format!("{s}°: {l}°"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            csv_path.display()
+        ));
+    };
+    let out = args.out.clone().unwrap_or_else(|| args.run.join("policy_selected.toml"));
+    let bytes = std::fs::read(&best.path).map_err(|e| format!("cannot read {}: {e}", best.path.display()))?;
+    spotdog::io::write_atomic(&out, &bytes).map_err(|e| e.to_string())?;
+    outln!(
+        "chosen: iteration {} (score {:.2}°) → {}; every candidate in {}",
+        best.iteration,
+        best.score_deg,
+        out.display(),
+        csv_path.display()
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
@@ -510,6 +631,7 @@ fn main() -> ExitCode {
             })
             .map_err(|e| e.to_string()),
         Command::Report(args) => run_report(args).map(|()| ExitCode::SUCCESS),
+        Command::Select(args) => run_select(args).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,
