@@ -1,7 +1,9 @@
 //! How the PID baseline's gains in configs/pid.toml were chosen (a development tool): a
 //! grid over the roll/pitch gains (the same for both loops) and the yaw gain, each setting
-//! walked 10 s up 5° and 11° with sensor seeds 1 and 2, ranked by the mean of the larger
-//! of max roll and max pitch deviation over seconds 1–10. Walks that fall rank last.
+//! walked 10 s up 5° and 11° with sensor seeds 101–104 (apart from the seeds the results
+//! are reported on, so the baseline's tuning does not fit their noise), ranked by the mean
+//! of the larger of max roll and max pitch deviation over seconds 1–10. Walks that fall
+//! rank last.
 //! `cargo run --release --example pid_tune`
 use rayon::prelude::*;
 use spotdog::config::{RobotConfig, SimConfig};
@@ -9,6 +11,9 @@ use spotdog::env::Scenario;
 use spotdog::eval;
 use spotdog::pid::{Pid, PidConfig, PidGains};
 use spotdog::sim::terrain::TerrainKind;
+
+/// The sensor seeds the gains are tuned on.
+const TUNE_SEEDS: [u64; 4] = [101, 102, 103, 104];
 
 /// (score, (kp, ki, kd, yaw kp), per-walk text).
 type Ranked = (f64, (f64, f64, f64, f64), String);
@@ -38,7 +43,7 @@ fn main() {
             let mut worst = Vec::new();
             let mut text = String::new();
             for slope in [5.0f64, 11.0] {
-                for seed in [1, 2] {
+                for seed in TUNE_SEEDS {
                     let scenario =
                         Scenario { terrain: TerrainKind::Plane, slope_rad: slope.to_radians(), heading_rad: 0.0, seed };
                     let m = match eval::evaluate(&robot, &sim, scenario, 10.0, &mut Pid::new(cfg.clone()), false) {

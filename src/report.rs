@@ -5,6 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
+use rayon::prelude::*;
+
 use crate::config::Setup;
 use crate::env::{Scenario, StepInfo};
 use crate::eval::{self, Controller, Metrics, OpenLoop};
@@ -12,6 +14,12 @@ use crate::pid::{Pid, PidConfig};
 use crate::plot::{self, Panel, PlotError, Series};
 use crate::policy::{LinearPolicy, PolicyController};
 use crate::sim::terrain::TerrainKind;
+
+/// The sensor-noise seeds each claim is judged over (one 10 s walk per seed, slope and
+/// controller). `spotdog select` and the PID tuning use other seeds (101 and up).
+pub const CLAIM_SEEDS: std::ops::RangeInclusive<u64> = 1..=20;
+// The figures' walks (seed 1) are the first walks of the claims.
+const _: () = assert!(*CLAIM_SEEDS.start() == 1);
 
 /// Something that went wrong while making figures or the report.
 #[derive(Debug, thiserror::Error)]
@@ -256,14 +264,24 @@ pub fn report(
         Some(dir) => Some(reward_rise(dir)?),
         None => None,
     };
-    // The claims over sensor seeds 1-3 (seed 1 is the walk of the figures): one 10 s walk is
-    // chaotic enough that its largest deviation moves by a degree with the seed.
+    // The claims over sensor seeds CLAIM_SEEDS (seed 1 is the walk of the figures): one 10 s
+    // walk is chaotic enough that its largest deviation moves by a degree with the seed, so a
+    // comparison of two controllers needs many walks.
     let seeds = |slope: f64, walks: &[(Metrics, Vec<StepInfo>)]| -> Result<[Vec<Metrics>; 2], ReportError> {
+        let rest: Vec<(bool, u64)> = CLAIM_SEEDS.skip(1).flat_map(|seed| [(true, seed), (false, seed)]).collect();
+        let more = rest
+            .par_iter()
+            .map(|&(is_policy, seed)| {
+                let mut pid_c = Pid::new(pid.clone());
+                let mut pol_c = pol();
+                let c: &mut dyn Controller = if is_policy { &mut pol_c } else { &mut pid_c };
+                Ok(walk_seeded(setup, TerrainKind::Plane, slope, c, seed)?.0)
+            })
+            .collect::<Result<Vec<Metrics>, ReportError>>()?;
         let mut p = vec![walks[0].0.clone()];
         let mut q = vec![walks[1].0.clone()];
-        for seed in [2, 3] {
-            p.push(walk_seeded(setup, TerrainKind::Plane, slope, &mut pol(), seed)?.0);
-            q.push(walk_seeded(setup, TerrainKind::Plane, slope, &mut Pid::new(pid.clone()), seed)?.0);
+        for (m, &(is_policy, _)) in more.into_iter().zip(&rest) {
+            if is_policy { p.push(m) } else { q.push(m) }
         }
         Ok([p, q])
     };
@@ -300,8 +318,9 @@ pub fn reward_rise(run_dir: &Path) -> Result<(f64, f64, usize), ReportError> {
 }
 
 /// The paper's claims (and the targets) beside what the policy and the PID did,
-/// each over the walks of sensor seeds 1–3: deviations are the worst of the three, drift,
-/// speed and reward the mean, "better" compares the means.
+/// each over the walks of [`CLAIM_SEEDS`]: a limit must hold in every walk (the worst is
+/// shown, with how many walks are within it), drift, speed and reward are means, and
+/// "better" compares the means over the same seeds (and counts the seeds each wins).
 fn claims_table(
     p5: &[Metrics],
     q5: &[Metrics],
@@ -310,12 +329,16 @@ fn claims_table(
     rise: Option<(f64, f64, usize)>,
 ) -> String {
     let yes = |ok: bool| if ok { "yes" } else { "**no**" };
+    let n = p5.len();
     let mean = |ms: &[Metrics], f: &dyn Fn(&Metrics) -> f64| ms.iter().map(f).sum::<f64>() / ms.len().max(1) as f64;
     let worst = |ms: &[Metrics], f: &dyn Fn(&Metrics) -> f64| ms.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+    let count = |ms: &[Metrics], ok: &dyn Fn(&Metrics) -> bool| ms.iter().filter(|m| ok(m)).count();
     let roll = |m: &Metrics| m.max_roll_dev_deg;
     let pitch = |m: &Metrics| m.max_pitch_dev_deg;
     let dev = |m: &Metrics| m.max_roll_dev_deg.max(m.max_pitch_dev_deg);
-    let drift = |m: &Metrics| 100.0 * m.lateral_drift_m.abs() / m.distance_m.abs().max(1e-9);
+    let drift = |m: &Metrics| {
+        if m.distance_m > 0.0 { 100.0 * m.lateral_drift_m.abs() / m.distance_m } else { f64::INFINITY }
+    };
     let dist = |m: &Metrics| m.distance_m;
     let speed = |m: &Metrics| m.speed_mps;
     let reward = |m: &Metrics| m.total_reward;
@@ -323,38 +346,44 @@ fn claims_table(
     let mut s =
         String::from("| claim | paper / target | ARS policy | PID | met by the policy |\n|---|---|---|---|---|\n");
     for (p, q, slope, limit) in [(p5, q5, 5, 2.0), (p11, q11, 11, 3.5)] {
+        let within = |m: &Metrics| m.completed() && dev(m) <= limit;
         s += &format!(
-            "| max roll / pitch deviation, {slope}° up (worst of 3) | within {limit}° | {:.2}° / {:.2}° | {:.2}° / {:.2}° | {} |\n",
+            "| max roll / pitch deviation, {slope}° up (worst of {n}; walks within) | within {limit}° | {:.2}° / {:.2}°; {}/{n} | {:.2}° / {:.2}°; {}/{n} | {} |\n",
             worst(p, &roll),
             worst(p, &pitch),
+            count(p, &within),
             worst(q, &roll),
             worst(q, &pitch),
-            yes(all_walked(p) && worst(p, &dev) <= limit)
+            count(q, &within),
+            yes(count(p, &within) == n)
         );
     }
     for (p, q, slope) in [(p5, q5, 5), (p11, q11, 11)] {
+        let straight = |m: &Metrics| m.completed() && drift(m) < 5.0;
         s += &format!(
-            "| straight: lateral drift, {slope}° up (worst of 3) | < 5% of the distance | {:.1}% of {:.2} m | {:.1}% of {:.2} m | {} |\n",
+            "| straight: lateral drift, {slope}° up (worst of {n}) | < 5% of the distance | {:.1}% of {:.2} m | {:.1}% of {:.2} m | {} |\n",
             worst(p, &drift),
             mean(p, &dist),
             worst(q, &drift),
             mean(q, &dist),
-            yes(all_walked(p) && p.iter().all(|m| m.distance_m > 0.0) && worst(p, &drift) < 5.0)
+            yes(count(p, &straight) == n)
         );
     }
     s += &format!(
-        "| forward speed, 11° up (mean of 3) | ≥ 0.2 m/s | {:.3} m/s | {:.3} m/s | {} |\n",
+        "| forward speed, 11° up (mean of {n}) | ≥ 0.2 m/s | {:.3} m/s | {:.3} m/s | {} |\n",
         mean(p11, &speed),
         mean(q11, &speed),
         yes(all_walked(p11) && p11.iter().all(|m| m.speed_mps >= 0.2))
     );
     for (p, q, slope) in [(p5, q5, 5), (p11, q11, 11)] {
+        let lower = p.iter().zip(q).filter(|(a, b)| dev(a) < dev(b)).count();
         s += &format!(
-            "| ARS better than PID, {slope}° up: largest deviation; walk reward (means of 3) | lower; higher | {:.2}°; {:.1} | {:.2}°; {:.1} | {} |\n",
+            "| ARS better than PID, {slope}° up: largest deviation; walk reward (means of {n}; seeds with the lower deviation) | lower; higher | {:.2}°; {:.1}; {lower}/{n} | {:.2}°; {:.1}; {}/{n} | {} |\n",
             mean(p, &dev),
             mean(p, &reward),
             mean(q, &dev),
             mean(q, &reward),
+            n - lower,
             yes(all_walked(p) && mean(p, &dev) < mean(q, &dev) && mean(p, &reward) > mean(q, &reward))
         );
     }
@@ -377,7 +406,12 @@ fn markdown(claims: &str, rows: &[(String, Metrics)], files: &[PathBuf], out: &P
     let mut s = String::from("# spotdog report\n\n");
     s += "## The paper's claims\n\n";
     s += claims;
-    s += "\nEach claim is judged over three 10 s walks (sensor seeds 1, 2, 3; seed 1 is the walk of the figures and of the table below). A deviation is the largest over seconds 1–10 of a walk; 'better' needs both a lower mean largest deviation and a higher mean reward.\n\n## Every walk\n\n";
+    s += &format!(
+        "\nEach claim is judged over {} 10 s walks per slope and controller (sensor seeds {} to {}; seed 1 is the walk of the figures and of the table below). A deviation is the largest over seconds 1–10 of a walk; a limit is met when every walk is within it; 'better' needs both a lower mean largest deviation and a higher mean reward.\n\n## Every walk\n\n",
+        CLAIM_SEEDS.clone().count(),
+        CLAIM_SEEDS.start(),
+        CLAIM_SEEDS.end()
+    );
     s += "All walks are 10 s with the default sensor noise (seed 1); metrics after the first second.\n\n";
     s += "| terrain | controller | walked without falling | distance (m) | speed (m/s) | lateral drift (m) | yaw drift (°) | max roll dev (°) | max pitch dev (°) | rms roll / pitch dev (°) |\n";
     s += "|---|---|---|---|---|---|---|---|---|---|\n";

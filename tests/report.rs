@@ -48,8 +48,8 @@ fn report_writes_every_figure_and_the_markdown() {
     // The claims table puts the paper's numbers beside ours, one row per claim.
     assert!(
         md.contains("## The paper's claims")
-            && md.contains("| max roll / pitch deviation, 5° up (worst of 3) | within 2° |")
-            && md.contains("| max roll / pitch deviation, 11° up (worst of 3) | within 3.5° |")
+            && md.contains("| max roll / pitch deviation, 5° up (worst of 20; walks within) | within 2° |")
+            && md.contains("| max roll / pitch deviation, 11° up (worst of 20; walks within) | within 3.5° |")
             && md.contains("ARS better than PID, 11° up")
             && md.contains("up by more than 70%"),
         "{md}"
