@@ -554,12 +554,8 @@ fn run_select(args: &SelectArgs) -> Result<(), String> {
         .filter(|(it, _)| *it >= args.from && args.to.is_none_or(|to| *it <= to))
         .collect();
     if candidates.is_empty() {
-        return Err(format!(
-            "--from {} --to {:?}: no iteration of {} in that range",
-            args.from,
-            args.to,
-            args.run.display()
-        ));
+        let to = args.to.map_or_else(|| "the last".to_string(), |t| t.to_string());
+        return Err(format!("--from {} --to {to}: {} has no iteration in that range", args.from, args.run.display()));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.map_or(0, |t| t as usize))
