@@ -1,5 +1,5 @@
 //! Choosing the policy to ship from a run: walk every iteration's policy (the run's
-//! `history/`) on the claim slopes with sensor seeds the training never saw, and keep
+//! `history/`) on the claim slopes with held-out sensor seeds, and keep
 //! the one that meets the deviation limits best.
 //!
 //! The training's own `policy_best.toml` is the best *evaluation reward* (four slopes, one
@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use crate::config::{ConfigError, Setup};
+use crate::config::Setup;
 use crate::env::Scenario;
 use crate::eval::{self, Metrics};
 use crate::kinematics::KinematicsError;
@@ -27,9 +27,6 @@ pub enum SelectError {
     /// The run directory or its history is missing or unreadable.
     #[error("{0}")]
     Run(String),
-    /// The run's resolved config is bad.
-    #[error(transparent)]
-    Config(#[from] ConfigError),
     /// A history policy file is bad.
     #[error(transparent)]
     Policy(#[from] PolicyError),
