@@ -100,6 +100,18 @@ impl Metrics {
     pub fn completed(&self) -> bool {
         !self.fell && self.ending == "completed"
     }
+
+    /// The larger of the largest roll and pitch deviations (deg): what the paper's
+    /// attitude limits bound.
+    pub fn largest_dev_deg(&self) -> f64 {
+        self.max_roll_dev_deg.max(self.max_pitch_dev_deg)
+    }
+
+    /// Sideways drift in percent of the distance walked; infinite when the walk made no
+    /// forward progress.
+    pub fn drift_pct(&self) -> f64 {
+        if self.distance_m > 0.0 { 100.0 * self.lateral_drift_m.abs() / self.distance_m } else { f64::INFINITY }
+    }
 }
 
 /// The result of one evaluation.

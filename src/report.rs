@@ -272,10 +272,9 @@ pub fn report(
         let more = rest
             .par_iter()
             .map(|&(is_policy, seed)| {
-                let mut pid_c = Pid::new(pid.clone());
-                let mut pol_c = pol();
-                let c: &mut dyn Controller = if is_policy { &mut pol_c } else { &mut pid_c };
-                Ok(walk_seeded(setup, TerrainKind::Plane, slope, c, seed)?.0)
+                let mut c: Box<dyn Controller> =
+                    if is_policy { Box::new(pol()) } else { Box::new(Pid::new(pid.clone())) };
+                Ok(walk_seeded(setup, TerrainKind::Plane, slope, c.as_mut(), seed)?.0)
             })
             .collect::<Result<Vec<Metrics>, ReportError>>()?;
         let mut p = vec![walks[0].0.clone()];
@@ -335,10 +334,8 @@ fn claims_table(
     let count = |ms: &[Metrics], ok: &dyn Fn(&Metrics) -> bool| ms.iter().filter(|m| ok(m)).count();
     let roll = |m: &Metrics| m.max_roll_dev_deg;
     let pitch = |m: &Metrics| m.max_pitch_dev_deg;
-    let dev = |m: &Metrics| m.max_roll_dev_deg.max(m.max_pitch_dev_deg);
-    let drift = |m: &Metrics| {
-        if m.distance_m > 0.0 { 100.0 * m.lateral_drift_m.abs() / m.distance_m } else { f64::INFINITY }
-    };
+    let dev = Metrics::largest_dev_deg;
+    let drift = Metrics::drift_pct;
     let dist = |m: &Metrics| m.distance_m;
     let speed = |m: &Metrics| m.speed_mps;
     let reward = |m: &Metrics| m.total_reward;

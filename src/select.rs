@@ -188,10 +188,8 @@ fn slope_score(slope_deg: f64, walks: &[Metrics]) -> SlopeScore {
         slope_deg,
         worst_roll_deg: worst(&|m| m.max_roll_dev_deg),
         worst_pitch_deg: worst(&|m| m.max_pitch_dev_deg),
-        mean_dev_deg: mean(&|m| m.max_roll_dev_deg.max(m.max_pitch_dev_deg)),
-        worst_drift_pct: worst(&|m| {
-            if m.distance_m > 0.0 { 100.0 * m.lateral_drift_m.abs() / m.distance_m } else { f64::INFINITY }
-        }),
+        mean_dev_deg: mean(&Metrics::largest_dev_deg),
+        worst_drift_pct: worst(&Metrics::drift_pct),
         mean_speed_mps: mean(&|m| m.speed_mps),
         mean_reward: mean(&|m| m.total_reward),
         all_completed: walks.iter().all(Metrics::completed),
