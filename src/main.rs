@@ -62,10 +62,11 @@ struct SelectArgs {
     /// (degrees, one per slope; the paper's 2° on 5° and 3.5° on 11°).
     #[arg(long, value_name = "DEG,DEG,...", value_delimiter = ',', default_values_t = [2.0, 3.5])]
     limits: Vec<f64>,
-    /// Sensor-noise seeds, one walk each per slope (keep them apart from the seeds you
-    /// report on: `spotdog report` and the README's tables use 1-20).
-    #[arg(long, value_name = "N,N,...", value_delimiter = ',', default_values_t = [101, 102, 103, 104, 105, 106, 107, 108, 109, 110])]
-    seeds: Vec<u64>,
+    /// Sensor-noise seeds, one walk each per slope: seeds and ranges, comma-separated
+    /// (keep them apart from the seeds you report on: `spotdog report` and the README's
+    /// tables use 1-20 and 1-40).
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = "101-110")]
+    seeds: Seeds,
     /// How long each walk is (seconds; metrics from second 1).
     #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
     seconds: f64,
@@ -101,6 +102,18 @@ struct ReportArgs {
     /// A run file naming the robot and sim configs (default: the built-in configs/).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Sensor-noise seeds the claims are judged over, one 10 s walk per seed, slope and
+    /// controller: seeds and ranges, comma-separated (e.g. 1-40 or 101-120).
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::report::DEFAULT_CLAIM_SEEDS)]
+    seeds: Seeds,
+}
+
+/// A list of sensor seeds from the command line (`1-20`, `101,103,110-115`).
+#[derive(Debug, Clone)]
+struct Seeds(Vec<u64>);
+
+fn parse_seeds(s: &str) -> Result<Seeds, String> {
+    spotdog::report::parse_seeds(s).map(Seeds)
 }
 
 #[derive(Debug, clap::Args)]
@@ -249,8 +262,8 @@ fn run_report(args: &ReportArgs) -> Result<(), String> {
         Some(path) => spotdog::pid::PidConfig::load(path).map_err(|e| e.to_string())?,
         None => spotdog::pid::PidConfig::builtin(),
     };
-    let r =
-        spotdog::report::report(&setup, &policy, &pid, &args.out, args.run.as_deref()).map_err(|e| e.to_string())?;
+    let r = spotdog::report::report(&setup, &policy, &pid, &args.out, args.run.as_deref(), &args.seeds.0)
+        .map_err(|e| e.to_string())?;
     for f in &r.files {
         outln!("wrote {}", f.display());
     }
@@ -544,7 +557,7 @@ fn run_select(args: &SelectArgs) -> Result<(), String> {
     let spec = select::SelectSpec {
         slopes_deg: args.slopes.clone(),
         limits_deg: args.limits.clone(),
-        seeds: args.seeds.clone(),
+        seeds: args.seeds.0.clone(),
         seconds: args.seconds,
         max_drift_pct: 5.0,
     };

@@ -15,11 +15,56 @@ use crate::plot::{self, Panel, PlotError, Series};
 use crate::policy::{LinearPolicy, PolicyController};
 use crate::sim::terrain::TerrainKind;
 
-/// The sensor-noise seeds each claim is judged over (one 10 s walk per seed, slope and
-/// controller). `spotdog select` and the PID tuning use other seeds (101 and up).
-pub const CLAIM_SEEDS: std::ops::RangeInclusive<u64> = 1..=20;
-// The figures' walks (seed 1) are the first walks of the claims.
-const _: () = assert!(*CLAIM_SEEDS.start() == 1);
+/// The sensor-noise seeds each claim is judged over by default (one 10 s walk per seed,
+/// slope and controller; `spotdog report --seeds` chooses others), in the syntax of
+/// [`parse_seeds`]. `spotdog select` and the PID tuning use other seeds (101 and up).
+pub const DEFAULT_CLAIM_SEEDS: &str = "1-20";
+
+/// Parses a list of sensor seeds: comma-separated seeds and inclusive ranges, e.g.
+/// `1-20`, `101,103,110-115`. Every seed at most once, at most 10 000 of them.
+pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
+    const MAX: usize = 10_000;
+    let allowed = "seeds are whole numbers and ranges FIRST-LAST, comma-separated, e.g. 1-20 or 101,103,110-115";
+    let num = |t: &str| t.trim().parse::<u64>().map_err(|_| format!("`{}` is not a seed: {allowed}", t.trim()));
+    let (mut out, mut seen) = (Vec::new(), std::collections::HashSet::new());
+    for item in text.split(',') {
+        let (first, last) = match item.split_once('-') {
+            Some((a, b)) => (num(a)?, num(b)?),
+            None => {
+                let k = num(item)?;
+                (k, k)
+            }
+        };
+        if first > last {
+            return Err(format!("`{}` is an empty range (FIRST > LAST): {allowed}", item.trim()));
+        }
+        if (last - first) as usize >= MAX || out.len() + (last - first) as usize >= MAX {
+            return Err(format!("`{text}` is more than {MAX} seeds"));
+        }
+        for k in first..=last {
+            if !seen.insert(k) {
+                return Err(format!("seed {k} is given twice in `{text}`: each seed is one walk"));
+            }
+            out.push(k);
+        }
+    }
+    Ok(out)
+}
+
+/// A list of seeds as text, runs of consecutive seeds as ranges: `1–20, 101`.
+pub fn seeds_label(seeds: &[u64]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < seeds.len() {
+        let mut j = i;
+        while j + 1 < seeds.len() && seeds[j + 1] == seeds[j] + 1 {
+            j += 1;
+        }
+        parts.push(if j > i { format!("{}–{}", seeds[i], seeds[j]) } else { seeds[i].to_string() });
+        i = j + 1;
+    }
+    parts.join(", ")
+}
 
 /// Something that went wrong while making figures or the report.
 #[derive(Debug, thiserror::Error)]
@@ -36,6 +81,9 @@ pub enum ReportError {
     /// The robot could not be built.
     #[error("cannot build the robot: {0}")]
     Robot(#[from] crate::kinematics::KinematicsError),
+    /// No seeds to judge the claims over.
+    #[error("the claims need at least one sensor seed")]
+    NoSeeds,
 }
 
 /// The evaluation columns of a run's `log.csv`.
@@ -151,14 +199,19 @@ pub struct Report {
 }
 
 /// Walks the policy, the PID baseline and the open loop, draws Figs. 4–8 into `out` and
-/// writes `out/report.md` with the metrics table beside the paper's claims.
+/// writes `out/report.md` with the metrics table beside the paper's claims, each claim
+/// judged over one 10 s walk per seed of `claim_seeds` (the figures walk seed 1).
 pub fn report(
     setup: &Setup,
     policy: &LinearPolicy,
     pid: &PidConfig,
     out: &Path,
     run_dir: Option<&Path>,
+    claim_seeds: &[u64],
 ) -> Result<Report, ReportError> {
+    if claim_seeds.is_empty() {
+        return Err(ReportError::NoSeeds);
+    }
     std::fs::create_dir_all(out).map_err(|e| ReportError::Log(format!("cannot create {}: {e}", out.display())))?;
     let mut files = Vec::new();
     let pol = || PolicyController { policy: policy.clone() };
@@ -264,12 +317,13 @@ pub fn report(
         Some(dir) => Some(reward_rise(dir)?),
         None => None,
     };
-    // The claims over sensor seeds CLAIM_SEEDS (seed 1 is the walk of the figures): one 10 s
-    // walk is chaotic enough that its largest deviation moves by a degree with the seed, so a
-    // comparison of two controllers needs many walks.
-    let seeds = |slope: f64, walks: &[(Metrics, Vec<StepInfo>)]| -> Result<[Vec<Metrics>; 2], ReportError> {
-        let rest: Vec<(bool, u64)> = CLAIM_SEEDS.skip(1).flat_map(|seed| [(true, seed), (false, seed)]).collect();
-        let more = rest
+    // The claims over `claim_seeds`: one 10 s walk is chaotic enough that its largest
+    // deviation moves by a degree with the seed, so a comparison of two controllers needs
+    // many walks. (Seed 1's walks repeat the figures' walks exactly; walking them again
+    // keeps this simple.)
+    let seeds = |slope: f64| -> Result<[Vec<Metrics>; 2], ReportError> {
+        let jobs: Vec<(bool, u64)> = claim_seeds.iter().flat_map(|&seed| [(true, seed), (false, seed)]).collect();
+        let walks = jobs
             .par_iter()
             .map(|&(is_policy, seed)| {
                 let mut c: Box<dyn Controller> =
@@ -277,15 +331,14 @@ pub fn report(
                 Ok(walk_seeded(setup, TerrainKind::Plane, slope, c.as_mut(), seed)?.0)
             })
             .collect::<Result<Vec<Metrics>, ReportError>>()?;
-        let mut p = vec![walks[0].0.clone()];
-        let mut q = vec![walks[1].0.clone()];
-        for (m, &(is_policy, _)) in more.into_iter().zip(&rest) {
+        let (mut p, mut q) = (Vec::new(), Vec::new());
+        for (m, &(is_policy, _)) in walks.into_iter().zip(&jobs) {
             if is_policy { p.push(m) } else { q.push(m) }
         }
         Ok([p, q])
     };
-    let [p5, q5] = seeds(5.0, &w5)?;
-    let [p11, q11] = seeds(11.0, &w11)?;
+    let [p5, q5] = seeds(5.0)?;
+    let [p11, q11] = seeds(11.0)?;
     let claims = claims_table(&p5, &q5, &p11, &q11, rise);
     let mut rows = Vec::new();
     for (walks, label) in [(&w5, "5° plane"), (&w11, "11° plane"), (&ramp, "11° ramp")] {
@@ -301,7 +354,7 @@ pub fn report(
             files.push(dst);
         }
     }
-    let md = markdown(&claims, &rows, &files, out);
+    let md = markdown(&claims, &rows, &files, out, claim_seeds);
     let md_path = out.join("report.md");
     crate::io::write_atomic(&md_path, md.as_bytes())?;
     files.push(md_path);
@@ -317,9 +370,10 @@ pub fn reward_rise(run_dir: &Path) -> Result<(f64, f64, usize), ReportError> {
 }
 
 /// The paper's claims (and the targets) beside what the policy and the PID did,
-/// each over the walks of [`CLAIM_SEEDS`]: a limit must hold in every walk (the worst is
-/// shown, with how many walks are within it), drift, speed and reward are means, and
-/// "better" compares the means over the same seeds (and counts the seeds each wins).
+/// each over the same seeds' walks: a limit must hold in every walk (the worst is shown,
+/// with how many walks are within it), drift, speed and reward are means, and "better"
+/// compares the means over the same seeds (with the paired difference and its standard
+/// error, and how many seeds each wins).
 fn claims_table(
     p5: &[Metrics],
     q5: &[Metrics],
@@ -383,6 +437,11 @@ fn claims_table(
             n - lower,
             yes(all_walked(p) && mean(p, &dev) < mean(q, &dev) && mean(p, &reward) > mean(q, &reward))
         );
+        s += &format!(
+            "| ARS − PID, {slope}° up: largest deviation; walk reward (mean paired difference ± s.e. over {n} seeds) | < 0; > 0 | {}°; {} | – | – |\n",
+            paired(p, q, &dev, 2),
+            paired(p, q, &reward, 1)
+        );
     }
     match rise {
         Some((first, best, it)) => {
@@ -399,15 +458,27 @@ fn claims_table(
     s
 }
 
-fn markdown(claims: &str, rows: &[(String, Metrics)], files: &[PathBuf], out: &Path) -> String {
+/// The mean of `f(a) − f(b)` over the pairs of `p` and `q` (by seed) ± its standard error
+/// (omitted for a single pair), with `digits` decimals.
+fn paired(p: &[Metrics], q: &[Metrics], f: &dyn Fn(&Metrics) -> f64, digits: usize) -> String {
+    let d: Vec<f64> = p.iter().zip(q).map(|(a, b)| f(a) - f(b)).collect();
+    let n = d.len() as f64;
+    let mean = d.iter().sum::<f64>() / n.max(1.0);
+    if d.len() < 2 {
+        return format!("{mean:+.digits$}");
+    }
+    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    format!("{mean:+.digits$} ± {:.digits$}", (var / n).sqrt())
+}
+
+fn markdown(claims: &str, rows: &[(String, Metrics)], files: &[PathBuf], out: &Path, seeds: &[u64]) -> String {
     let mut s = String::from("# spotdog report\n\n");
     s += "## The paper's claims\n\n";
     s += claims;
     s += &format!(
-        "\nEach claim is judged over {} 10 s walks per slope and controller (sensor seeds {} to {}; seed 1 is the walk of the figures and of the table below). A deviation is the largest over seconds 1–10 of a walk; a limit is met when every walk is within it; 'better' needs both a lower mean largest deviation and a higher mean reward.\n\n## Every walk\n\n",
-        CLAIM_SEEDS.clone().count(),
-        CLAIM_SEEDS.start(),
-        CLAIM_SEEDS.end()
+        "\nEach claim is judged over {} 10 s walks per slope and controller (sensor seeds {}; the figures and the table below walk seed 1). A deviation is the largest over seconds 1–10 of a walk; a limit is met when every walk is within it; 'better' needs both a lower mean largest deviation and a higher mean reward; ± is one standard error of the mean paired difference.\n\n## Every walk\n\n",
+        seeds.len(),
+        seeds_label(seeds)
     );
     s += "All walks are 10 s with the default sensor noise (seed 1); metrics after the first second.\n\n";
     s += "| terrain | controller | walked without falling | distance (m) | speed (m/s) | lateral drift (m) | yaw drift (°) | max roll dev (°) | max pitch dev (°) | rms roll / pitch dev (°) |\n";
@@ -433,4 +504,30 @@ fn markdown(claims: &str, rows: &[(String, Metrics)], files: &[PathBuf], out: &P
         s += &format!("![{}]({})\n\n", rel.display(), rel.display());
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_parse_as_lists_and_ranges_and_print_back_as_ranges() {
+        assert_eq!(parse_seeds("1-20").unwrap(), (1..=20).collect::<Vec<u64>>());
+        assert_eq!(parse_seeds(" 101, 103,110-112 ").unwrap(), [101, 103, 110, 111, 112]);
+        assert_eq!(parse_seeds("4").unwrap(), [4]);
+        assert_eq!(seeds_label(&parse_seeds("1-20,25,30-31").unwrap()), "1–20, 25, 30–31");
+        assert_eq!(seeds_label(&parse_seeds(DEFAULT_CLAIM_SEEDS).unwrap()), "1–20");
+        for (bad, why) in [
+            ("", "`` is not a seed"),
+            ("1,,2", "`` is not a seed"),
+            ("-3", "`` is not a seed"),
+            ("3-1", "empty range"),
+            ("1-3,2", "seed 2 is given twice"),
+            ("0-20000", "more than 10000 seeds"),
+            ("1.5", "`1.5` is not a seed"),
+        ] {
+            let err = parse_seeds(bad).unwrap_err();
+            assert!(err.contains(why), "{bad:?}: {err}");
+        }
+    }
 }

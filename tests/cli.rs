@@ -108,12 +108,17 @@ fn bad_flags_are_refused_with_a_message() {
         (vec!["eval", "--heading", "north"], "not a number"),
         (vec!["eval", "--terrain", "stairs"], "stairs"),
         (vec!["eval", "--config", "no/such/train.toml"], "no/such/train.toml"),
+        (vec!["report", "--out", "never-written", "--seeds", "5-3"], "empty range"),
+        (vec!["report", "--out", "never-written", "--seeds", "1,2,2"], "seed 2 is given twice"),
+        (vec!["report", "--out", "never-written", "--seeds", "1-x"], "`x` is not a seed"),
+        (vec!["select", "--run", "never-read", "--seeds", ""], "is not a seed"),
     ] {
         let (ok, out, err) = spotdog(&args);
         assert!(!ok, "{args:?} was accepted: {out}");
         assert!(err.contains(needle), "{args:?}: message lacks `{needle}`: {err}");
         assert!(out.is_empty(), "{args:?} printed to stdout: {out}");
     }
+    assert!(!std::path::Path::new("never-written").exists(), "a refused report wrote its folder");
 }
 
 #[test]

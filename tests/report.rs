@@ -24,7 +24,15 @@ fn png_size(path: &Path) -> (u32, u32) {
 fn report_writes_every_figure_and_the_markdown() {
     let dir = tempfile::tempdir().unwrap();
     let setup = Setup::builtin();
-    let r = report::report(&setup, &LinearPolicy::zeros(false), &PidConfig::builtin(), dir.path(), None).unwrap();
+    let r = report::report(
+        &setup,
+        &LinearPolicy::zeros(false),
+        &PidConfig::builtin(),
+        dir.path(),
+        None,
+        &report::parse_seeds(report::DEFAULT_CLAIM_SEEDS).unwrap(),
+    )
+    .unwrap();
     for name in [
         "fig4_attitude_0deg",
         "fig5_attitude_5deg",
@@ -55,6 +63,28 @@ fn report_writes_every_figure_and_the_markdown() {
         "{md}"
     );
     assert_eq!(r.rows.len(), 8);
+}
+
+#[test]
+fn the_claims_are_judged_over_the_seeds_asked_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let (setup, pid, zero) = (Setup::builtin(), PidConfig::builtin(), LinearPolicy::zeros(false));
+    let seeds = report::parse_seeds("3,7-8").unwrap();
+    assert_eq!(seeds, [3, 7, 8]);
+    report::report(&setup, &zero, &pid, dir.path(), None, &seeds).unwrap();
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(
+        md.contains("(worst of 3; walks within)")
+            && md.contains("sensor seeds 3, 7–8;")
+            && md.contains("(mean paired difference ± s.e. over 3 seeds)"),
+        "{md}"
+    );
+    // W = 0 is the open loop: its paired difference to the PID on 5° is the open loop's
+    // larger deviation, so the sign of the row is known.
+    let row = md.lines().find(|l| l.starts_with("| ARS − PID, 5° up")).unwrap();
+    assert!(row.contains("| +"), "{row}");
+    let err = report::report(&setup, &zero, &pid, dir.path(), None, &[]).unwrap_err();
+    assert!(err.to_string().contains("at least one sensor seed"), "{err}");
 }
 
 #[test]
