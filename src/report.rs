@@ -38,7 +38,7 @@ pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
         if first > last {
             return Err(format!("`{}` is an empty range (FIRST > LAST): {allowed}", item.trim()));
         }
-        if (last - first) as usize >= MAX || out.len() + (last - first) as usize >= MAX {
+        if out.len() as u64 + (last - first) >= MAX as u64 {
             return Err(format!("`{text}` is more than {MAX} seeds"));
         }
         for k in first..=last {
