@@ -10,7 +10,9 @@ use spotdog::sim::terrain::{Terrain, TerrainKind};
 fn main() {
     let robot = RobotConfig::default_robot();
     let base = SimConfig::default_sim();
-    for (sub, pgs, stab) in [(1, 4, 1), (1, 6, 1), (1, 8, 1), (1, 12, 1), (1, 14, 1), (1, 16, 1), (2, 4, 1), (2, 8, 1), (1, 8, 2)] {
+    for (sub, pgs, stab) in
+        [(1, 4, 1), (1, 6, 1), (1, 8, 1), (1, 12, 1), (1, 14, 1), (1, 16, 1), (2, 4, 1), (2, 8, 1), (1, 8, 2)]
+    {
         let mut sim = base.clone();
         sim.physics.substeps = sub;
         sim.physics.pgs_iterations = pgs;
