@@ -17,7 +17,7 @@ fn scenario(slope_deg: f64) -> Scenario {
 
 /// 250 physics steps (1 s) of a trotting robot, straight on the world (no sensors).
 fn walk_world(robot: &RobotConfig, sim: &SimConfig, steps: usize) -> f64 {
-    let terrain = Terrain::new(TerrainKind::Plane, 0.0, 0.0, &sim.terrain);
+    let terrain = Terrain::new(TerrainKind::Plane, 0.0, 0.0, 0, &sim.terrain);
     let mut world = World::new(robot, sim, terrain).unwrap();
     let mut tg = TrotGenerator::new(&robot.gait, robot.stance_foot());
     let leg = *world.robot.five_bar();
@@ -62,7 +62,7 @@ fn benches(c: &mut Criterion) {
     g.bench_function("env_200_control_steps", |b| b.iter(|| black_box(episode(&robot, &sim, 200))));
     g.throughput(criterion::Throughput::Elements(1));
     g.bench_function("world_construction", |b| {
-        let terrain = Terrain::new(TerrainKind::Plane, 11f64.to_radians(), 0.0, &sim.terrain);
+        let terrain = Terrain::new(TerrainKind::Plane, 11f64.to_radians(), 0.0, 0, &sim.terrain);
         b.iter(|| black_box(World::new(&robot, &sim, terrain).unwrap().steps()))
     });
     g.bench_function("env_reset_with_settle", |b| {

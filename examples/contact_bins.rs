@@ -8,7 +8,7 @@ use spotdog::sim::terrain::{Terrain, TerrainKind};
 fn main() {
     let robot = RobotConfig::default_robot();
     let sim = SimConfig::default_sim();
-    let mut world = World::new(&robot, &sim, Terrain::new(TerrainKind::Plane, 0.0, 0.0, &sim.terrain)).unwrap();
+    let mut world = World::new(&robot, &sim, Terrain::new(TerrainKind::Plane, 0.0, 0.0, 0, &sim.terrain)).unwrap();
     let mut tg = TrotGenerator::new(&robot.gait, robot.stance_foot());
     let leg = *world.robot.five_bar();
     let dt = world.dt_s();

@@ -18,7 +18,7 @@ fn main() {
         sim.physics.pgs_iterations = pgs;
         sim.physics.stabilization_iterations = stab;
         // Walk 10 s on flat.
-        let mut world = World::new(&robot, &sim, Terrain::new(TerrainKind::Plane, 0.0, 0.0, &sim.terrain)).unwrap();
+        let mut world = World::new(&robot, &sim, Terrain::new(TerrainKind::Plane, 0.0, 0.0, 0, &sim.terrain)).unwrap();
         let mut tg = TrotGenerator::new(&robot.gait, robot.stance_foot());
         let leg = *world.robot.five_bar();
         let dt = world.dt_s();
@@ -38,7 +38,7 @@ fn main() {
         let b = world.body_state();
         let yaw = b.euler().yaw_rad.to_degrees();
         // Stand 5 s on 11°.
-        let t11 = Terrain::new(TerrainKind::Plane, 11f64.to_radians(), 0.0, &sim.terrain);
+        let t11 = Terrain::new(TerrainKind::Plane, 11f64.to_radians(), 0.0, 0, &sim.terrain);
         let mut w2 = World::new(&robot, &sim, t11).unwrap();
         let stand = [w2.robot.stand_angles(); 4];
         for _ in 0..50 {

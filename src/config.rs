@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::gait;
 use crate::kinematics::{FiveBar, Point2};
+use crate::sim::terrain::TerrainKind;
 
 /// One thing wrong with a configuration value.
 #[derive(Debug, Clone, PartialEq)]
@@ -489,6 +490,53 @@ pub struct TerrainConfig {
     pub ramp_run_up_m: f64,
     /// Ramp: horizontal length of the incline (m); the plateau follows the crest.
     pub ramp_incline_m: f64,
+    /// The `hills` terrain's height field (`[terrain.hills]`). A config that leaves it
+    /// out, or gives exactly the defaults, resolves to the same text and hash as before
+    /// the section existed, so older run directories and policy files stay valid.
+    #[serde(default, skip_serializing_if = "HillsConfig::is_default")]
+    pub hills: HillsConfig,
+}
+
+/// The `hills` terrain: a smooth random height field, the sum of `waves` plane waves of
+/// random direction, phase and wavelength, scaled so the steepest point of the field is
+/// `max_slope_deg`; seeded by the walk's seed. It lies on top of the incline given by the
+/// walk's slope and heading (slope 0: hills on level ground).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HillsConfig {
+    /// Side of the square field, centred on the start (m); the robot must stay on it.
+    pub size_m: f64,
+    /// Grid spacing of the collider's height samples (m).
+    pub cell_m: f64,
+    /// Steepest local slope anywhere on the field (deg), before the incline is added.
+    pub max_slope_deg: f64,
+    /// Number of plane waves summed (1–16).
+    pub waves: usize,
+    /// Shortest and longest wavelength (m): the roughness (short = bumpier).
+    pub wavelength_m: [f64; 2],
+    /// Half the side of the square whose corner heights define the support plane under
+    /// the robot, the reference of the attitude metrics and rewards (m).
+    pub support_half_span_m: f64,
+}
+
+impl Default for HillsConfig {
+    fn default() -> Self {
+        Self {
+            size_m: 30.0,
+            cell_m: 0.1,
+            max_slope_deg: 12.0,
+            waves: 8,
+            wavelength_m: [2.0, 6.0],
+            support_half_span_m: 0.1,
+        }
+    }
+}
+
+impl HillsConfig {
+    /// True when every value is the default (then it is not written out).
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 /// IMU and encoder noise. Biases are drawn once per episode (normal, std as given).
@@ -617,6 +665,32 @@ impl Validate for SimConfig {
         check.non_negative("push.duration_s", self.push.duration_s);
         check.non_negative("terrain.ramp_run_up_m", t.ramp_run_up_m);
         check.positive("terrain.ramp_incline_m", t.ramp_incline_m);
+        let h = &t.hills;
+        check.within("terrain.hills.size_m", h.size_m, 1.0, 200.0);
+        check.within("terrain.hills.cell_m", h.cell_m, 0.01, 1.0);
+        if h.size_m / h.cell_m > 1000.0 {
+            check.fail(
+                "terrain.hills.cell_m",
+                h.cell_m,
+                format!(
+                    "gives more than 1000 cells along the {} m field: use a coarser grid or a smaller field",
+                    h.size_m
+                ),
+            );
+        }
+        check.within("terrain.hills.max_slope_deg", h.max_slope_deg, 0.0, 30.0);
+        if !(1..=16).contains(&h.waves) {
+            check.fail("terrain.hills.waves", h.waves, "must be between 1 and 16");
+        }
+        let [lo, hi] = h.wavelength_m;
+        if !(lo.is_finite() && hi.is_finite() && lo >= 4.0 * h.cell_m && lo <= hi) {
+            check.fail(
+                "terrain.hills.wavelength_m",
+                format!("[{lo}, {hi}]"),
+                format!("needs 4 cells ({} m) <= shortest <= longest", 4.0 * h.cell_m),
+            );
+        }
+        check.within("terrain.hills.support_half_span_m", h.support_half_span_m, 0.01, 1.0);
         let s = &self.sensors;
         check.non_negative("sensors.gyro_noise_rad_s", s.gyro_noise_rad_s);
         check.non_negative("sensors.gyro_bias_rad_s", s.gyro_bias_rad_s);
@@ -713,6 +787,19 @@ pub struct StageConfig {
     pub slopes_deg: Vec<f64>,
     /// Headings a rollout is drawn from (deg).
     pub headings_deg: Vec<f64>,
+    /// Terrains a rollout is drawn from (`plane`, `ramp`, `hills`; the slope and heading
+    /// above lie under hills too). Left out, or `["plane"]`, it is not written to the
+    /// resolved config, so older runs keep their hash.
+    #[serde(default = "plane_only", skip_serializing_if = "is_plane_only")]
+    pub terrains: Vec<TerrainKind>,
+}
+
+fn plane_only() -> Vec<TerrainKind> {
+    vec![TerrainKind::Plane]
+}
+
+fn is_plane_only(t: &[TerrainKind]) -> bool {
+    t == [TerrainKind::Plane]
 }
 
 /// Domain randomisation of the training rollouts: each direction (both of its signs)
@@ -873,6 +960,9 @@ impl Validate for TrainSettings {
             check_slopes(check, &format!("stage[{i}].slopes_deg"), &s.slopes_deg);
             if s.headings_deg.is_empty() {
                 check.fail(&format!("stage[{i}].headings_deg"), "[]", "needs at least one heading (e.g. [0.0])");
+            }
+            if s.terrains.is_empty() {
+                check.fail(&format!("stage[{i}].terrains"), "[]", "needs at least one terrain (e.g. [\"plane\"])");
             }
             for h in &s.headings_deg {
                 check.within(&format!("stage[{i}].headings_deg"), *h, -360.0, 360.0);

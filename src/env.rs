@@ -150,7 +150,8 @@ impl Env {
     /// Builds the world for `scenario`, stands the robot and lets it settle for
     /// [`SETTLE_S`]; the trot starts with the first [`Env::step`].
     pub fn new(robot_cfg: &RobotConfig, sim: &SimConfig, scenario: Scenario) -> Result<Self, KinematicsError> {
-        let terrain = Terrain::new(scenario.terrain, scenario.slope_rad, scenario.heading_rad, &sim.terrain);
+        let terrain =
+            Terrain::new(scenario.terrain, scenario.slope_rad, scenario.heading_rad, scenario.seed, &sim.terrain);
         let world = World::new(robot_cfg, sim, terrain)?;
         let g = sim.physics.gravity_mps2;
         let mut imu = Imu::new(&sim.sensors, g, scenario.seed);

@@ -1,5 +1,5 @@
-//! The evaluation grid: every controller walked on every slope × heading, in parallel,
-//! as a text table, CSV and JSON.
+//! The evaluation grid: every controller walked on every slope × heading (× sensor seed),
+//! on a plane or on hills, in parallel, as a text table, CSV and JSON.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -107,6 +107,8 @@ pub struct Cell {
     pub slope_deg: f64,
     /// Heading (deg).
     pub heading_deg: f64,
+    /// Sensor seed (on hills also the seed of the field).
+    pub seed: u64,
     /// Walked the whole time without falling.
     pub completed: bool,
     /// Completed, at least [`PASS_DISTANCE_M`] forward and the heading held within
@@ -138,32 +140,41 @@ pub struct Grid<'a> {
     pub headings_deg: &'a [f64],
     /// Length of each walk (s).
     pub seconds: f64,
-    /// Seed of the sensor noise.
-    pub seed: u64,
+    /// Seeds of the sensor noise (and of the hills); every cell is walked with each.
+    pub seeds: &'a [u64],
+    /// The terrain (plane or hills; the ramp has its own walks).
+    pub terrain: TerrainKind,
 }
 
-/// Walks the grid (plane terrain) in parallel; cells come in controller, condition,
-/// slope, heading order whatever the thread count.
+/// Whether a walk passes: completed, at least [`PASS_DISTANCE_M`] forward after the first
+/// second and the heading held within [`PASS_YAW_DRIFT_DEG`].
+pub fn passes(m: &Metrics) -> bool {
+    m.completed() && m.distance_m >= PASS_DISTANCE_M && m.yaw_drift_deg.abs() <= PASS_YAW_DRIFT_DEG
+}
+
+/// Walks the grid in parallel; cells come in controller, condition, slope, heading, seed
+/// order whatever the thread count.
 pub fn run(robot: &RobotConfig, sim: &SimConfig, grid: &Grid) -> Result<Vec<Cell>, KinematicsError> {
     let seconds = grid.seconds;
-    let seed = grid.seed;
     let configs: Vec<(RobotConfig, SimConfig)> = grid.conditions.iter().map(|c| c.apply(robot, sim, seconds)).collect();
-    let mut jobs: Vec<(usize, usize, f64, f64)> = Vec::new();
+    let mut jobs: Vec<(usize, usize, f64, f64, u64)> = Vec::new();
     for c in 0..grid.controllers.len() {
         for k in 0..grid.conditions.len() {
             for &s in grid.slopes_deg {
                 for &h in grid.headings_deg {
-                    jobs.push((c, k, s, h));
+                    for &seed in grid.seeds {
+                        jobs.push((c, k, s, h, seed));
+                    }
                 }
             }
         }
     }
     let controllers = grid.controllers;
     jobs.par_iter()
-        .map(|&(c, k, slope, heading)| {
+        .map(|&(c, k, slope, heading, seed)| {
             let (robot, sim) = (&configs[k].0, &configs[k].1);
             let scenario = Scenario {
-                terrain: TerrainKind::Plane,
+                terrain: grid.terrain,
                 slope_rad: slope.to_radians(),
                 heading_rad: heading.to_radians(),
                 seed,
@@ -176,8 +187,9 @@ pub fn run(robot: &RobotConfig, sim: &SimConfig, grid: &Grid) -> Result<Vec<Cell
                 condition: grid.conditions[k].name(),
                 slope_deg: slope,
                 heading_deg: heading,
+                seed,
                 completed,
-                passed: completed && m.distance_m >= PASS_DISTANCE_M && m.yaw_drift_deg.abs() <= PASS_YAW_DRIFT_DEG,
+                passed: passes(&m),
                 metrics: m,
             })
         })
@@ -185,7 +197,8 @@ pub fn run(robot: &RobotConfig, sim: &SimConfig, grid: &Grid) -> Result<Vec<Cell
 }
 
 /// A text table per controller and condition: rows are slopes, columns headings; a cell
-/// is the distance walked after the first second, or where it fell. With more than one
+/// is the distance walked after the first second, or where it fell (with several seeds:
+/// the walks passed of the cell's seeds, and the shortest distance). With more than one
 /// condition, a summary of the walks passed per condition and controller follows.
 pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> String {
     let mut out = String::new();
@@ -206,11 +219,17 @@ pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> S
     for (name, condition) in groups {
         let mine: Vec<&Cell> = cells.iter().filter(|c| c.controller == name && c.condition == condition).collect();
         let walked = mine.iter().filter(|c| c.completed).count();
+        let passed = mine.iter().filter(|c| c.passed).count();
         let label = if conditions.len() > 1 { format!("{name} [{condition}]") } else { name.to_string() };
-        out += &format!(
-            "{label}: walked the whole time in {walked} of {} walks (cell: metres forward after 1 s, or FELL at s)\n",
-            mine.len()
-        );
+        let seeds =
+            mine.iter().filter(|c| c.slope_deg == mine[0].slope_deg && c.heading_deg == mine[0].heading_deg).count();
+        let what = if seeds > 1 {
+            format!("cell: walks passed of {seeds} seeds; shortest distance after 1 s, m")
+        } else {
+            "cell: metres forward after 1 s, or FELL at s".to_string()
+        };
+        out +=
+            &format!("{label}: passed {passed} of {} walks, walked the whole time in {walked} ({what})\n", mine.len());
         out += "  slope  ";
         for h in headings_deg {
             out += &format!("| heading {:>5.0}° ", h);
@@ -219,11 +238,16 @@ pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> S
         for s in slopes_deg {
             out += &format!("  {:>+5.0}° ", s);
             for h in headings_deg {
-                let cell = mine.iter().find(|c| c.slope_deg == *s && c.heading_deg == *h);
-                let text = match cell {
-                    Some(c) if c.completed => format!("{:>7.2} m", c.metrics.distance_m),
-                    Some(c) => format!("FELL {:>4.1} s", c.metrics.fall_time_s.unwrap_or(c.metrics.walked_s)),
-                    None => "-".to_string(),
+                let here: Vec<&&Cell> = mine.iter().filter(|c| c.slope_deg == *s && c.heading_deg == *h).collect();
+                let text = match here.as_slice() {
+                    [] => "-".to_string(),
+                    [c] if c.completed => format!("{:>7.2} m", c.metrics.distance_m),
+                    [c] => format!("FELL {:>4.1} s", c.metrics.fall_time_s.unwrap_or(c.metrics.walked_s)),
+                    many => {
+                        let ok = many.iter().filter(|c| c.passed).count();
+                        let shortest = many.iter().map(|c| c.metrics.distance_m).fold(f64::INFINITY, f64::min);
+                        format!("{ok}/{} {shortest:>5.2}", many.len())
+                    }
                 };
                 out += &format!("| {text:>14} ");
             }
@@ -260,8 +284,10 @@ pub fn csv(cells: &[Cell]) -> Result<Vec<u8>, csv::Error> {
     w.write_record([
         "controller",
         "condition",
+        "terrain",
         "slope_deg",
         "heading_deg",
+        "seed",
         "completed",
         "passed",
         "distance_m",
@@ -280,8 +306,10 @@ pub fn csv(cells: &[Cell]) -> Result<Vec<u8>, csv::Error> {
         w.write_record([
             c.controller.clone(),
             c.condition.clone(),
+            m.terrain.clone(),
             format!("{}", c.slope_deg),
             format!("{}", c.heading_deg),
+            c.seed.to_string(),
             c.completed.to_string(),
             c.passed.to_string(),
             format!("{:.4}", m.distance_m),

@@ -155,6 +155,9 @@ enum TerrainArg {
     Plane,
     /// Flat run-up, incline, crest and plateau (paper Fig. 6).
     Ramp,
+    /// Smooth random hills (seeded by --seed; shape in the sim config's [terrain.hills])
+    /// on top of the incline of --slope and --heading.
+    Hills,
 }
 
 #[derive(Debug, clap::Args)]
@@ -172,7 +175,8 @@ struct EvalArgs {
     /// How long to walk (seconds, more than 0 and at most 3600).
     #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
     seconds: f64,
-    /// What chooses the actions (default: `policy`, the shipped one unless --policy).
+    /// What chooses the actions (default: `policy`, the shipped one unless --policy;
+    /// with --grid, all three unless this names one).
     #[arg(long, value_enum)]
     controller: Option<ControllerArg>,
     /// A trained policy file (policy_best.toml of a run; default: the shipped
@@ -199,7 +203,7 @@ struct EvalArgs {
     animate: Option<PathBuf>,
     /// Walk a grid of slopes × headings with the policy, PID and open loop,
     /// in parallel; print a table and write grid.csv and grid.json to --out.
-    #[arg(long, conflicts_with_all = ["trace", "controller", "animate"])]
+    #[arg(long, conflicts_with_all = ["trace", "animate"])]
     grid: bool,
     /// Slopes of the grid (degrees, comma-separated, e.g. `--grid-slopes=-11,0,11`;
     /// default -15 to 15 by 2).
@@ -208,6 +212,10 @@ struct EvalArgs {
     /// Headings of the grid (degrees, comma-separated; default 0,45,90,180).
     #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_heading, value_delimiter = ',', allow_negative_numbers = true, requires = "grid")]
     grid_headings: Vec<f64>,
+    /// Sensor seeds of the grid (on hills also the field's seed), each cell walked with
+    /// each: seeds and ranges, comma-separated, e.g. 1-20 (default: --seed).
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, requires = "grid")]
+    grid_seeds: Option<Seeds>,
     /// Conditions to walk the grid under (comma-separated, or `all`): nominal, imu-x2,
     /// friction-0.5, friction-1.0, payload+20%, torque-20%, push-5N (default: nominal).
     #[arg(long, value_name = "NAME,NAME,...", value_delimiter = ',', requires = "grid")]
@@ -295,12 +303,28 @@ fn run_grid(args: &EvalArgs, setup: &Setup) -> Result<(), String> {
     let headings =
         if args.grid_headings.is_empty() { grid::default_headings_deg() } else { args.grid_headings.clone() };
     let conditions = parse_conditions(&args.conditions)?;
+    let terrain = match args.terrain {
+        TerrainArg::Plane => TerrainKind::Plane,
+        TerrainArg::Hills => TerrainKind::Hills,
+        TerrainArg::Ramp => {
+            return Err("--grid walks a plane or hills (--terrain plane or hills); walk the ramp without --grid".into());
+        }
+    };
+    let seeds = args.grid_seeds.as_ref().map_or_else(|| vec![args.seed], |s| s.0.clone());
+    // With --controller, only that one; otherwise the policy, the PID and the open loop.
+    let wanted = |c: ControllerArg| args.controller.is_none_or(|k| k == c);
     let mut controllers: Vec<(String, ControllerFactory)> = Vec::new();
-    let (policy, _) = policy::load_or_shipped(args.policy.as_deref()).map_err(|e| e.to_string())?;
-    controllers.push(("policy".into(), Box::new(move || Box::new(PolicyController { policy: policy.clone() }))));
-    let pid = load_pid(args.pid.as_deref())?;
-    controllers.push(("pid".into(), Box::new(move || Box::new(spotdog::pid::Pid::new(pid.clone())))));
-    controllers.push(("open-loop".into(), Box::new(|| Box::new(OpenLoop))));
+    if wanted(ControllerArg::Policy) {
+        let (policy, _) = policy::load_or_shipped(args.policy.as_deref()).map_err(|e| e.to_string())?;
+        controllers.push(("policy".into(), Box::new(move || Box::new(PolicyController { policy: policy.clone() }))));
+    }
+    if wanted(ControllerArg::Pid) {
+        let pid = load_pid(args.pid.as_deref())?;
+        controllers.push(("pid".into(), Box::new(move || Box::new(spotdog::pid::Pid::new(pid.clone())))));
+    }
+    if wanted(ControllerArg::OpenLoop) {
+        controllers.push(("open-loop".into(), Box::new(|| Box::new(OpenLoop))));
+    }
     let started = std::time::Instant::now();
     let walks = grid::Grid {
         controllers: &controllers,
@@ -308,7 +332,8 @@ fn run_grid(args: &EvalArgs, setup: &Setup) -> Result<(), String> {
         slopes_deg: &slopes,
         headings_deg: &headings,
         seconds: args.seconds,
-        seed: args.seed,
+        seeds: &seeds,
+        terrain,
     };
     let cells = grid::run(&setup.robot, &setup.sim, &walks).map_err(|e| format!("cannot build the robot: {e}"))?;
     std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
@@ -341,6 +366,7 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
         terrain: match args.terrain {
             TerrainArg::Plane => TerrainKind::Plane,
             TerrainArg::Ramp => TerrainKind::Ramp,
+            TerrainArg::Hills => TerrainKind::Hills,
         },
         slope_rad: args.slope.to_radians(),
         heading_rad: args.heading.to_radians(),
@@ -367,6 +393,7 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
             scenario.terrain,
             scenario.slope_rad,
             scenario.heading_rad,
+            scenario.seed,
             &setup.sim.terrain,
         );
         spotdog::replay::animate(path, &setup.robot, &terrain, &outcome.trace).map_err(|e| e.to_string())?;

@@ -24,6 +24,7 @@ const SALT_FRICTION: u64 = 4;
 const SALT_MASS: u64 = 5;
 const SALT_TORQUE: u64 = 6;
 const SALT_RAMP: u64 = 7;
+const SALT_TERRAIN: u64 = 8;
 
 /// A training run that could not go on.
 #[derive(Debug, thiserror::Error)]
@@ -211,7 +212,7 @@ fn direction_scenario(setup: &Setup, it: usize, k: usize) -> Scenario {
     let stage = &setup.stage[stage_of(&setup.stage, it)];
     let (s, i, k) = (setup.seed, it as u64, k as u64);
     Scenario {
-        terrain: TerrainKind::Plane,
+        terrain: stage.terrains[ars::keyed_index(s, i, k, SALT_TERRAIN, stage.terrains.len())],
         slope_rad: stage.slopes_deg[ars::keyed_index(s, i, k, SALT_SLOPE, stage.slopes_deg.len())].to_radians(),
         heading_rad: stage.headings_deg[ars::keyed_index(s, i, k, SALT_HEADING, stage.headings_deg.len())].to_radians(),
         seed: ars::keyed_u64(s, i, k, SALT_SENSOR),

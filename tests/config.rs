@@ -95,3 +95,65 @@ fn several_problems_are_all_reported() {
     let keys: Vec<_> = err.problems().iter().map(|p| p.key.as_str()).collect();
     assert_eq!(keys, ["body.mass_kg", "servo.max_torque_nm"]);
 }
+
+/// Writes the default configs into a temporary folder with the sim and run files edited.
+fn setup_with(
+    sim_edit: impl Fn(&str) -> String,
+    train_edit: impl Fn(&str) -> String,
+) -> Result<config::Setup, ConfigError> {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("robot.toml"), DEFAULT_ROBOT_TOML).unwrap();
+    std::fs::write(dir.path().join("sim.toml"), sim_edit(config::DEFAULT_SIM_TOML)).unwrap();
+    std::fs::write(dir.path().join("train.toml"), train_edit(config::DEFAULT_TRAIN_TOML)).unwrap();
+    config::Setup::load(&dir.path().join("train.toml"))
+}
+
+#[test]
+fn hills_and_stage_terrains_at_their_defaults_keep_the_config_hash() {
+    let default = config::Setup::builtin().hash();
+    let same = |s: &str| s.to_string();
+    assert_eq!(setup_with(same, same).unwrap().hash(), default);
+    // configs/sim.toml spells the hills defaults out; a sim file without them is the same.
+    assert!(config::DEFAULT_SIM_TOML.contains("[terrain.hills]"));
+    let spelled_out = setup_with(
+        |s| {
+            let (head, tail) = s.split_once("[terrain.hills]").unwrap();
+            format!("{head}{}", &tail[tail.find("[sensors]").unwrap()..])
+        },
+        |s| s.replace("headings_deg = [0.0]\n", "headings_deg = [0.0]\nterrains = [\"plane\"]\n"),
+    )
+    .unwrap();
+    assert_eq!(spelled_out.hash(), default, "defaults written out are the same config");
+    // A real change is part of the config, and survives the resolved round trip.
+    let hills = setup_with(
+        |s| s.replace("max_slope_deg = 12.0", "max_slope_deg = 8.0"),
+        |s| s.replacen("headings_deg = [0.0]\n", "headings_deg = [0.0]\nterrains = [\"plane\", \"hills\"]\n", 1),
+    )
+    .unwrap();
+    assert_ne!(hills.hash(), default);
+    let text = hills.to_toml();
+    assert!(text.contains("terrains = [\"plane\", \"hills\"]") && text.contains("max_slope_deg = 8.0"), "{text}");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("config.toml"), &text).unwrap();
+    assert_eq!(config::Setup::load_resolved(&dir.path().join("config.toml")).unwrap().hash(), hills.hash());
+}
+
+#[test]
+fn bad_hills_and_terrains_are_refused_by_name() {
+    let same = |s: &str| s.to_string();
+    let err = setup_with(|s| s.replace("waves = 8 ", "waves = 40 "), same).unwrap_err().to_string();
+    assert!(err.contains("terrain.hills.waves") && err.contains("40") && err.contains("between 1 and 16"), "{err}");
+    let err = setup_with(|s| s.replace("wavelength_m = [2.0, 6.0]", "wavelength_m = [3.0, 1.0]"), same)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("terrain.hills.wavelength_m") && err.contains("[3, 1]"), "{err}");
+    let err =
+        setup_with(same, |s| s.replacen("headings_deg = [0.0]\n", "headings_deg = [0.0]\nterrains = [\"mud\"]\n", 1))
+            .unwrap_err()
+            .to_string();
+    assert!(err.contains("mud") && err.contains("hills"), "{err}");
+    let err = setup_with(same, |s| s.replacen("headings_deg = [0.0]\n", "headings_deg = [0.0]\nterrains = []\n", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("stage[0].terrains"), "{err}");
+}

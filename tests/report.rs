@@ -138,6 +138,7 @@ fn replay_is_an_animated_gif_of_the_walk() {
         scenario.terrain,
         scenario.slope_rad,
         scenario.heading_rad,
+        scenario.seed,
         &setup.sim.terrain,
     );
     let path = dir.path().join("walk.gif");

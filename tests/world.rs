@@ -20,7 +20,7 @@ fn defaults() -> (RobotConfig, SimConfig) {
 /// worst loop gap), all in metres, measured after a 0.2 s settle.
 fn stand(slope_deg: f64) -> (f64, f64, f64) {
     let (robot, sim) = defaults();
-    let terrain = Terrain::new(TerrainKind::Plane, slope_deg.to_radians(), 0.0, &sim.terrain);
+    let terrain = Terrain::new(TerrainKind::Plane, slope_deg.to_radians(), 0.0, 0, &sim.terrain);
     let mut world = World::new(&robot, &sim, terrain).unwrap();
     let stand = [world.robot.stand_angles(); 4];
     for _ in 0..50 {
@@ -58,7 +58,7 @@ fn robot_stands_still_on_eleven_degrees() {
 #[test]
 fn standing_pose_is_the_kinematic_standing_pose() {
     let (robot, sim) = defaults();
-    let world = World::new(&robot, &sim, Terrain::new(TerrainKind::Plane, 0.0, 0.0, &sim.terrain)).unwrap();
+    let world = World::new(&robot, &sim, Terrain::new(TerrainKind::Plane, 0.0, 0.0, 0, &sim.terrain)).unwrap();
     let q = world.robot.joint_angles(&world.physics);
     let stand = robot.five_bar().unwrap().inverse(robot.stance_foot()).unwrap();
     for j in q {

@@ -1,11 +1,14 @@
-//! Terrain: an inclined plane of any slope and heading, or the paper's ramp (flat run-up,
-//! incline, crest, plateau). The robot always starts at the origin walking along +x;
-//! the terrain is turned so the walking direction makes `heading` with the fall line.
+//! Terrain: an inclined plane of any slope and heading, the paper's ramp (flat run-up,
+//! incline, crest, plateau), or seeded hills (a smooth random height field, on top of the
+//! incline). The robot always starts at the origin walking along +x; the terrain is
+//! turned so the walking direction makes `heading` with the fall line.
 
 use nalgebra::{UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::*;
 
-use crate::config::TerrainConfig;
+use crate::config::{HillsConfig, TerrainConfig};
 
 /// Which surface.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -15,6 +18,8 @@ pub enum TerrainKind {
     Plane,
     /// Flat run-up, incline, crest, plateau (paper Fig. 6).
     Ramp,
+    /// A smooth random height field (seeded by the walk's seed) on top of the incline.
+    Hills,
 }
 
 impl std::str::FromStr for TerrainKind {
@@ -23,7 +28,8 @@ impl std::str::FromStr for TerrainKind {
         match s {
             "plane" => Ok(Self::Plane),
             "ramp" => Ok(Self::Ramp),
-            other => Err(format!("unknown terrain `{other}`: expected `plane` or `ramp`")),
+            "hills" => Ok(Self::Hills),
+            other => Err(format!("unknown terrain `{other}`: expected `plane`, `ramp` or `hills`")),
         }
     }
 }
@@ -33,6 +39,7 @@ impl std::fmt::Display for TerrainKind {
         f.write_str(match self {
             Self::Plane => "plane",
             Self::Ramp => "ramp",
+            Self::Hills => "hills",
         })
     }
 }
@@ -40,15 +47,122 @@ impl std::fmt::Display for TerrainKind {
 /// The largest slope magnitude a terrain accepts (deg).
 pub const MAX_SLOPE_DEG: f64 = 45.0;
 
+/// The most plane waves a hills field sums.
+pub const MAX_WAVES: usize = 16;
+
+/// One plane wave of a hills field: height `amplitude · sin(kx x + ky y + phase)`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Wave {
+    /// Wave vector (rad/m).
+    kx: f64,
+    ky: f64,
+    /// Phase (rad).
+    phase: f64,
+}
+
+/// The height field of the `hills` terrain: a sum of plane waves, drawn from a seed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hills {
+    waves: [Wave; MAX_WAVES],
+    count: usize,
+    /// Height of each wave (m), set so the steepest grid point has the configured slope.
+    amplitude_m: f64,
+    /// Side of the square field (m).
+    pub size_m: f64,
+    /// Grid spacing of the collider (m).
+    pub cell_m: f64,
+    /// Half side of the support-plane square (m).
+    pub support_half_span_m: f64,
+}
+
+impl Hills {
+    /// The field of `seed` with the shape in `cfg`.
+    pub fn new(cfg: &HillsConfig, seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6869_6c6c_735f_7631); // "hills_v1"
+        let mut waves = [Wave::default(); MAX_WAVES];
+        let count = cfg.waves.clamp(1, MAX_WAVES);
+        let [lo, hi] = cfg.wavelength_m;
+        for w in waves.iter_mut().take(count) {
+            let dir = rng.random::<f64>() * std::f64::consts::TAU;
+            let lambda = lo + rng.random::<f64>() * (hi - lo);
+            let k = std::f64::consts::TAU / lambda;
+            *w = Wave { kx: k * dir.cos(), ky: k * dir.sin(), phase: rng.random::<f64>() * std::f64::consts::TAU };
+        }
+        let mut hills = Self {
+            waves,
+            count,
+            amplitude_m: 1.0,
+            size_m: cfg.size_m,
+            cell_m: cfg.cell_m,
+            support_half_span_m: cfg.support_half_span_m,
+        };
+        // Scale so the steepest grid point of the unit field has the configured slope.
+        let n = hills.samples();
+        let mut steepest: f64 = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let (x, y) = hills.sample_xy(i, j);
+                let (gx, gy) = hills.gradient(x, y);
+                steepest = steepest.max(gx.hypot(gy));
+            }
+        }
+        hills.amplitude_m = if steepest > 0.0 { cfg.max_slope_deg.to_radians().tan() / steepest } else { 0.0 };
+        hills
+    }
+
+    /// Height samples along each side of the grid.
+    pub fn samples(&self) -> usize {
+        (self.size_m / self.cell_m).round() as usize + 1
+    }
+
+    /// World (x, y) of grid sample (row i, column j): columns run along +x, rows along −y
+    /// (the order of the collider's height matrix once it is turned z-up).
+    fn sample_xy(&self, i: usize, j: usize) -> (f64, f64) {
+        let half = (self.samples() - 1) as f64 * self.cell_m / 2.0;
+        (-half + j as f64 * self.cell_m, half - i as f64 * self.cell_m)
+    }
+
+    /// Height of the field (m).
+    pub fn height_at(&self, x: f64, y: f64) -> f64 {
+        self.amplitude_m * self.waves[..self.count].iter().map(|w| (w.kx * x + w.ky * y + w.phase).sin()).sum::<f64>()
+    }
+
+    /// Gradient (∂h/∂x, ∂h/∂y) of the field.
+    pub fn gradient(&self, x: f64, y: f64) -> (f64, f64) {
+        let (mut gx, mut gy) = (0.0, 0.0);
+        for w in &self.waves[..self.count] {
+            let c = (w.kx * x + w.ky * y + w.phase).cos();
+            gx += w.kx * c;
+            gy += w.ky * c;
+        }
+        (self.amplitude_m * gx, self.amplitude_m * gy)
+    }
+
+    /// The support-plane gradient under (x, y): the plane through the mean heights of the
+    /// square's opposite sides, i.e. central differences over ± the half span.
+    pub fn support_gradient(&self, x: f64, y: f64) -> (f64, f64) {
+        let d = self.support_half_span_m;
+        let gx = (self.height_at(x + d, y) - self.height_at(x - d, y)) / (2.0 * d);
+        let gy = (self.height_at(x, y + d) - self.height_at(x, y - d)) / (2.0 * d);
+        (gx, gy)
+    }
+
+    /// True when (x, y) lies on the field.
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        let half = self.size_m / 2.0;
+        x.abs() <= half && y.abs() <= half
+    }
+}
+
 /// A terrain instance.
 ///
 /// Slope α > 0 rises along the walking direction when the heading ψ is 0 (α < 0 falls);
 /// ψ = 90° walks across the fall line with the uphill side on the robot's right; ψ = 180°
 /// walks straight down. In world coordinates the surface of a plane is
-/// z = tan α · (x cos ψ − y sin ψ).
+/// z = tan α · (x cos ψ − y sin ψ); hills add their height field to it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Terrain {
-    /// Plane or ramp.
+    /// Plane, ramp or hills.
     pub kind: TerrainKind,
     /// Slope of the incline (rad).
     pub slope_rad: f64,
@@ -58,12 +172,16 @@ pub struct Terrain {
     pub run_up_m: f64,
     /// Ramp: horizontal length of the incline (m).
     pub incline_m: f64,
+    /// Hills: the height field.
+    pub hills: Option<Hills>,
 }
 
 impl Terrain {
-    /// A terrain from its kind, slope and heading (rad) and the ramp geometry in `cfg`.
-    pub fn new(kind: TerrainKind, slope_rad: f64, heading_rad: f64, cfg: &TerrainConfig) -> Self {
-        Self { kind, slope_rad, heading_rad, run_up_m: cfg.ramp_run_up_m, incline_m: cfg.ramp_incline_m }
+    /// A terrain from its kind, slope and heading (rad), the seed of a hills field, and
+    /// the ramp and hills geometry in `cfg`.
+    pub fn new(kind: TerrainKind, slope_rad: f64, heading_rad: f64, seed: u64, cfg: &TerrainConfig) -> Self {
+        let hills = (kind == TerrainKind::Hills).then(|| Hills::new(&cfg.hills, seed));
+        Self { kind, slope_rad, heading_rad, run_up_m: cfg.ramp_run_up_m, incline_m: cfg.ramp_incline_m, hills }
     }
 
     /// Horizontal unit vector pointing uphill (world x, y).
@@ -78,13 +196,17 @@ impl Terrain {
     }
 
     /// The local incline (rad) under horizontal point (x, y): α on the incline, 0 on the
-    /// ramp's run-up and plateau.
+    /// ramp's run-up and plateau; on hills the steepness of the support plane.
     pub fn local_slope_rad(&self, x: f64, y: f64) -> f64 {
         match self.kind {
             TerrainKind::Plane => self.slope_rad,
             TerrainKind::Ramp => {
                 let s = self.along(x, y);
                 if s < self.run_up_m || s >= self.run_up_m + self.incline_m { 0.0 } else { self.slope_rad }
+            }
+            TerrainKind::Hills => {
+                let n = self.normal_at(x, y);
+                n.z.clamp(-1.0, 1.0).acos()
             }
         }
     }
@@ -96,14 +218,26 @@ impl Terrain {
         match self.kind {
             TerrainKind::Plane => t * s,
             TerrainKind::Ramp => t * (s - self.run_up_m).clamp(0.0, self.incline_m),
+            TerrainKind::Hills => t * s + self.hills.as_ref().map_or(0.0, |h| h.height_at(x, y)),
         }
     }
 
-    /// Upward unit normal of the surface at horizontal point (x, y).
+    /// Upward unit normal of the surface at horizontal point (x, y); on hills, of the
+    /// support plane under it (see [`Hills::support_gradient`]).
     pub fn normal_at(&self, x: f64, y: f64) -> Vector3<f64> {
-        let t = self.local_slope_rad(x, y).tan();
         let (ux, uy) = self.uphill();
+        if let (TerrainKind::Hills, Some(h)) = (self.kind, self.hills.as_ref()) {
+            let t = self.slope_rad.tan();
+            let (gx, gy) = h.support_gradient(x, y);
+            return Vector3::new(-(t * ux + gx), -(t * uy + gy), 1.0).normalize();
+        }
+        let t = self.local_slope_rad(x, y).tan();
         Vector3::new(-t * ux, -t * uy, 1.0).normalize()
+    }
+
+    /// True when (x, y) is on the terrain (hills end at the edge of their field).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        self.hills.as_ref().is_none_or(|h| h.contains(x, y))
     }
 
     /// Height of point `p` above the surface, measured along the local normal (m).
@@ -169,6 +303,28 @@ impl Terrain {
                     Err(e) => panic!("ramp mesh rejected by rapier: {e:?}"),
                 }
             }
+            TerrainKind::Hills => {
+                let h = self.hills.unwrap_or_else(|| Hills::new(&HillsConfig::default(), 0));
+                // parry's height field is y-up with columns along x and rows along z;
+                // turned +90° about x, its z axis points along world −y, which is the
+                // order of `Hills::sample_xy`. Heights are stored column by column.
+                let n = h.samples();
+                let mut heights = Vec::with_capacity(n * n);
+                for j in 0..n {
+                    for i in 0..n {
+                        let (x, y) = h.sample_xy(i, j);
+                        heights.push(self.height_at(x, y) as Real);
+                    }
+                }
+                let side = ((n - 1) as f64 * h.cell_m) as Real;
+                let rot = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+                ColliderBuilder::heightfield_with_flags(
+                    rapier3d::parry::utils::Array2::new(n, n, heights),
+                    Vector::new(side, 1.0, side),
+                    HeightFieldFlags::FIX_INTERNAL_EDGES,
+                )
+                .position(pose_from(Vector3::zeros(), rot))
+            }
         };
         let collider = collider.friction(friction as f32).restitution(0.0).collision_groups(groups);
         world.insert_collider(collider, Some(ground))
@@ -189,14 +345,14 @@ mod tests {
     use super::*;
 
     fn cfg() -> TerrainConfig {
-        TerrainConfig { friction: 0.8, ramp_run_up_m: 0.4, ramp_incline_m: 1.0 }
+        TerrainConfig { friction: 0.8, ramp_run_up_m: 0.4, ramp_incline_m: 1.0, hills: HillsConfig::default() }
     }
 
     #[test]
     fn plane_rises_along_heading_zero_and_sideways_at_ninety() {
-        let up = Terrain::new(TerrainKind::Plane, 10f64.to_radians(), 0.0, &cfg());
+        let up = Terrain::new(TerrainKind::Plane, 10f64.to_radians(), 0.0, 0, &cfg());
         assert!((up.height_at(1.0, 0.0) - 10f64.to_radians().tan()).abs() < 1e-12);
-        let across = Terrain::new(TerrainKind::Plane, 10f64.to_radians(), 90f64.to_radians(), &cfg());
+        let across = Terrain::new(TerrainKind::Plane, 10f64.to_radians(), 90f64.to_radians(), 0, &cfg());
         assert!(across.height_at(1.0, 0.0).abs() < 1e-12);
         assert!(across.height_at(0.0, -1.0) > 0.17, "uphill is on the right at heading 90°");
         let n = up.normal_at(0.0, 0.0);
@@ -205,7 +361,7 @@ mod tests {
 
     #[test]
     fn ramp_has_run_up_incline_and_plateau() {
-        let r = Terrain::new(TerrainKind::Ramp, 11f64.to_radians(), 0.0, &cfg());
+        let r = Terrain::new(TerrainKind::Ramp, 11f64.to_radians(), 0.0, 0, &cfg());
         assert_eq!(r.height_at(0.2, 0.0), 0.0);
         assert_eq!(r.local_slope_rad(0.2, 0.0), 0.0);
         assert!((r.local_slope_rad(0.9, 0.0) - 11f64.to_radians()).abs() < 1e-12);
@@ -216,11 +372,83 @@ mod tests {
 
     #[test]
     fn surface_frame_is_on_the_surface() {
-        let t = Terrain::new(TerrainKind::Plane, -12f64.to_radians(), 30f64.to_radians(), &cfg());
+        let t = Terrain::new(TerrainKind::Plane, -12f64.to_radians(), 30f64.to_radians(), 0, &cfg());
         let q = t.surface_frame_at(0.0, 0.0);
         let z = q * Vector3::z();
         assert!((z - t.normal_at(0.0, 0.0)).norm() < 1e-12);
         let x = q * Vector3::x();
         assert!(x.y.abs() < 1e-12 && x.x > 0.0);
+    }
+
+    fn hills(seed: u64) -> Terrain {
+        Terrain::new(TerrainKind::Hills, 0.0, 0.0, seed, &cfg())
+    }
+
+    #[test]
+    fn hills_collider_is_the_height_field() {
+        // The collider's surface (a ray straight down) lies on `height_at` to within the
+        // error of its 0.1 m triangles (well under a millimetre for these wavelengths).
+        for (seed, slope_deg, heading_deg) in [(1, 0.0, 0.0), (7, 6.0, 40.0)] {
+            let t = Terrain::new(
+                TerrainKind::Hills,
+                f64::to_radians(slope_deg),
+                f64::to_radians(heading_deg),
+                seed,
+                &cfg(),
+            );
+            let mut world = PhysicsWorld::new();
+            let h = t.build(&mut world, 0.8, InteractionGroups::all());
+            let c = &world.colliders[h];
+            for k in 0..200 {
+                // Off the grid lines: parry's ray misses a vertical ray through an edge.
+                let (x, y) = (((k * 37) % 100) as f64 * 0.12 - 5.987, ((k * 61) % 100) as f64 * 0.12 - 6.013);
+                let top = 50.0;
+                let ray = Ray::new(Vector::new(x as f32, y as f32, top as f32), Vector::new(0.0, 0.0, -1.0));
+                let toi = c.shape().cast_ray(c.position(), &ray, 100.0, true);
+                let z = top - f64::from(toi.unwrap_or(f32::NAN));
+                assert!(
+                    (z - t.height_at(x, y)).abs() < 2e-3,
+                    "seed {seed} at ({x}, {y}): collider {z} vs field {}",
+                    t.height_at(x, y)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn hills_are_seeded_and_as_steep_as_configured() {
+        assert_eq!(hills(3), hills(3));
+        assert_ne!(hills(3).height_at(1.0, 2.0), hills(4).height_at(1.0, 2.0));
+        for seed in 1..6 {
+            let t = hills(seed);
+            let (mut steepest, mut tilt_dirs) = (0.0f64, [false; 4]);
+            for i in -40..=40 {
+                for j in -40..=40 {
+                    let (x, y) = (f64::from(i) * 0.15, f64::from(j) * 0.15);
+                    let s = t.local_slope_rad(x, y).to_degrees();
+                    steepest = steepest.max(s);
+                    let n = t.normal_at(x, y);
+                    if s > 6.0 {
+                        tilt_dirs[usize::from(n.x > 0.0) + 2 * usize::from(n.y > 0.0)] = true;
+                    }
+                }
+            }
+            // The support plane smooths the steepest point (12°) a little.
+            assert!((9.0..=12.0).contains(&steepest), "seed {seed}: steepest support plane {steepest}°");
+            assert!(tilt_dirs.iter().all(|&d| d), "seed {seed}: slopes face every quadrant");
+        }
+    }
+
+    #[test]
+    fn hills_add_to_the_incline() {
+        let c = cfg();
+        let incline = Terrain::new(TerrainKind::Plane, 8f64.to_radians(), 0.5, 1, &c);
+        let flat = hills(2);
+        let both = Terrain::new(TerrainKind::Hills, 8f64.to_radians(), 0.5, 2, &c);
+        for (x, y) in [(0.0, 0.0), (3.0, -2.0), (-4.5, 1.0)] {
+            let sum = incline.height_at(x, y) + flat.height_at(x, y);
+            assert!((both.height_at(x, y) - sum).abs() < 1e-12);
+        }
+        assert!(both.contains(14.0, -14.0) && !both.contains(15.5, 0.0) && incline.contains(1e3, 1e3));
     }
 }
