@@ -122,43 +122,67 @@ where
         .collect()
 }
 
+/// The settings of one ARS iteration.
+#[derive(Debug, Clone, Copy)]
+pub struct Step<'a> {
+    /// Run seed: with `iteration` and the direction index it keys every perturbation.
+    pub seed: u64,
+    /// 0-based index of the update being made.
+    pub iteration: u64,
+    /// Directions N (2N rollouts).
+    pub directions: usize,
+    /// Top directions b used in the update.
+    pub top: usize,
+    /// Step size α.
+    pub step_size: f64,
+    /// Exploration noise ν.
+    pub noise: f64,
+    /// The parameters explored and updated (`None`: all); the others are left exactly as
+    /// they are. The perturbations are drawn in full either way, then masked, so a mask
+    /// changes nothing else.
+    pub mask: Option<&'a [bool]>,
+}
+
 /// One whole ARS iteration on a parameter vector: perturb, roll out in parallel (the
 /// closure gets the perturbed parameters and the direction index and returns the return
 /// and anything else the caller wants back from the rollout), update. The extras come back
 /// as (plus, minus) in direction order. A failed rollout fails the iteration, and `theta`
 /// is left unchanged.
-#[allow(clippy::too_many_arguments)]
-pub fn iterate<T, E, F>(
-    theta: &mut [f64],
-    seed: u64,
-    iteration: u64,
-    directions: usize,
-    top: usize,
-    step_size: f64,
-    noise: f64,
-    rollout: F,
-) -> Result<(IterationStats, Vec<(T, T)>), E>
+pub fn iterate<T, E, F>(theta: &mut [f64], step: &Step, rollout: F) -> Result<(IterationStats, Vec<(T, T)>), E>
 where
     T: Send,
     E: Send,
     F: Fn(&[f64], usize) -> Result<(f64, T), E> + Sync,
 {
-    let deltas: Vec<Vec<f64>> = (0..directions).map(|k| perturbation(seed, iteration, k as u64, theta.len())).collect();
+    let deltas: Vec<Vec<f64>> = (0..step.directions)
+        .map(|k| {
+            let mut d = perturbation(step.seed, step.iteration, k as u64, theta.len());
+            if let Some(mask) = step.mask {
+                for (d, &keep) in d.iter_mut().zip(mask) {
+                    if !keep {
+                        *d = 0.0;
+                    }
+                }
+            }
+            d
+        })
+        .collect();
     let base: &[f64] = theta;
-    let results = run_directions(directions, |k, sign| {
+    let noise = step.noise;
+    let results = run_directions(step.directions, |k, sign| {
         let p: Vec<f64> = base.iter().zip(&deltas[k]).map(|(t, d)| t + sign * noise * d).collect();
         rollout(&p, k)
     });
-    let mut r_plus = Vec::with_capacity(directions);
-    let mut r_minus = Vec::with_capacity(directions);
-    let mut extras = Vec::with_capacity(directions);
+    let mut r_plus = Vec::with_capacity(step.directions);
+    let mut r_minus = Vec::with_capacity(step.directions);
+    let mut extras = Vec::with_capacity(step.directions);
     for (p, m) in results {
         let ((rp, xp), (rm, xm)) = (p?, m?);
         r_plus.push(rp);
         r_minus.push(rm);
         extras.push((xp, xm));
     }
-    let (sigma_r, update_norm) = update(theta, &deltas, &r_plus, &r_minus, step_size, top);
+    let (sigma_r, update_norm) = update(theta, &deltas, &r_plus, &r_minus, step.step_size, step.top);
     Ok((stats(r_plus, r_minus, sigma_r, update_norm), extras))
 }
 

@@ -792,6 +792,11 @@ pub struct StageConfig {
     /// resolved config, so older runs keep their hash.
     #[serde(default = "plane_only", skip_serializing_if = "is_plane_only")]
     pub terrains: Vec<TerrainKind>,
+    /// The observation components (names of the policy file's `observation`) whose
+    /// columns of W this stage trains, and whose normaliser statistics it updates; the
+    /// rest of the policy is frozen exactly. Empty (the default): all of them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub train_observations: Vec<String>,
 }
 
 fn plane_only() -> Vec<TerrainKind> {
@@ -960,6 +965,15 @@ impl Validate for TrainSettings {
             check_slopes(check, &format!("stage[{i}].slopes_deg"), &s.slopes_deg);
             if s.headings_deg.is_empty() {
                 check.fail(&format!("stage[{i}].headings_deg"), "[]", "needs at least one heading (e.g. [0.0])");
+            }
+            for name in &s.train_observations {
+                if !crate::env::OBS_NAMES.contains(&name.as_str()) {
+                    check.fail(
+                        &format!("stage[{i}].train_observations"),
+                        format!("{name:?}"),
+                        format!("must name observation components: {}", crate::env::OBS_NAMES.join(", ")),
+                    );
+                }
             }
             if s.terrains.is_empty() {
                 check.fail(&format!("stage[{i}].terrains"), "[]", "needs at least one terrain (e.g. [\"plane\"])");

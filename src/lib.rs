@@ -3,7 +3,7 @@
 //! The pieces, in data-flow order: [`config`] (the robot and every setting as TOML),
 //! [`kinematics`] (five-bar FK and IK), [`gait`] (trot phase and semi-elliptical foot
 //! trajectories shaped by the 12-D action), [`sim`] (the rapier world: terrain, robot,
-//! servos, sensors), [`estimate`] (attitude filter and slope estimate), [`env`]
+//! servos, sensors), [`estimate`] (attitude filter and slope estimate), [`env`](mod@env)
 //! (observation, reward, termination), [`policy`] (the linear policy and its file),
 //! [`ars`] (Augmented Random Search), [`train`] (curriculum, checkpoints, logs) and
 //! [`eval`] (metrics and controllers), [`select`] (choosing the policy to ship from a run's

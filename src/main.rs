@@ -76,6 +76,11 @@ struct SelectArgs {
     /// Consider iterations up to this one (default: the last).
     #[arg(long)]
     to: Option<usize>,
+    /// Also require, of a candidate within the limits, every walk of the slope × heading
+    /// grid (−11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180°, the first of --seeds) and a walk
+    /// on hills per seed of --seeds to pass (complete, ≥ 1 m forward, heading within 20°).
+    #[arg(long)]
+    any_heading: bool,
     /// Where to write the chosen policy (default: RUN/policy_selected.toml).
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
@@ -106,6 +111,10 @@ struct ReportArgs {
     /// controller: seeds and ranges, comma-separated (e.g. 1-40 or 101-120).
     #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::report::DEFAULT_CLAIM_SEEDS)]
     seeds: Seeds,
+    /// Only the paper's figures and claims: skip the slope × heading grids and the hills
+    /// walks (about 600 more 10 s walks).
+    #[arg(long)]
+    paper_only: bool,
 }
 
 /// A list of sensor seeds from the command line (`1-20`, `101,103,110-115`).
@@ -270,7 +279,9 @@ fn run_report(args: &ReportArgs) -> Result<(), String> {
         Some(path) => spotdog::pid::PidConfig::load(path).map_err(|e| e.to_string())?,
         None => spotdog::pid::PidConfig::builtin(),
     };
-    let r = spotdog::report::report(&setup, &policy, &pid, &args.out, args.run.as_deref(), &args.seeds.0)
+    let beyond = spotdog::report::BeyondWalks::default();
+    let beyond = (!args.paper_only).then_some(&beyond);
+    let r = spotdog::report::report(&setup, &policy, &pid, &args.out, args.run.as_deref(), &args.seeds.0, beyond)
         .map_err(|e| e.to_string())?;
     for f in &r.files {
         outln!("wrote {}", f.display());
@@ -587,6 +598,11 @@ fn run_select(args: &SelectArgs) -> Result<(), String> {
         seeds: args.seeds.0.clone(),
         seconds: args.seconds,
         max_drift_pct: 5.0,
+        any_heading: args.any_heading.then(|| select::AnyHeading {
+            slopes_deg: vec![-11.0, -7.0, -3.0, 3.0, 7.0, 11.0],
+            headings_deg: vec![0.0, 45.0, 90.0, 135.0, 180.0],
+            hills_seeds: args.seeds.0.clone(),
+        }),
     };
     let candidates: Vec<_> = select::history(&args.run)
         .map_err(|e| e.to_string())?
@@ -606,7 +622,11 @@ fn run_select(args: &SelectArgs) -> Result<(), String> {
     let csv_path = args.run.join("select.csv");
     spotdog::io::write_atomic(&csv_path, select::csv(&spec, &judged).as_bytes()).map_err(|e| e.to_string())?;
     let mut ranked: Vec<&select::Candidate> = judged.iter().collect();
-    ranked.sort_by(|a, b| b.passes.cmp(&a.passes).then(a.score_deg.total_cmp(&b.score_deg)));
+    // Passing first; then, with --any-heading, the most heading and hills walks passed.
+    let any_passed = |c: &select::Candidate| c.any_heading.map_or(0, |(p, _)| p + 1);
+    ranked.sort_by(|a, b| {
+        b.passes.cmp(&a.passes).then(any_passed(b).cmp(&any_passed(a))).then(a.score_deg.total_cmp(&b.score_deg))
+    });
     let slopes = spec.slopes_deg.iter().map(|s| format!("{s}°")).collect::<Vec<_>>().join(", ");
     outln!(
         "walked {} policies × {} slopes ({slopes}) × {} seeds in {:.0} s; the best ten (worst roll / pitch per slope, score = mean largest deviation):",
@@ -622,16 +642,17 @@ fn run_select(args: &SelectArgs) -> Result<(), String> {
             .map(|s| format!("{}°: {:.2} / {:.2}°", s.slope_deg, s.worst_roll_deg, s.worst_pitch_deg))
             .collect::<Vec<_>>()
             .join("  ");
-        outln!(
-            "  iteration {:4}  score {:.2}°  {per}  {}",
-            c.iteration,
-            c.score_deg,
-            if c.passes { "within the limits" } else { "misses a limit" }
-        );
+        let verdict = match (c.passes, c.any_heading) {
+            (true, Some((p, n))) => format!("within the limits, every heading and hills ({p}/{n})"),
+            (true, None) => "within the limits".to_string(),
+            (false, Some((p, n))) => format!("within the limits, but passes {p} of {n} heading and hills walks"),
+            (false, None) => "misses a limit".to_string(),
+        };
+        outln!("  iteration {:4}  score {:.2}°  {per}  {verdict}", c.iteration, c.score_deg);
     }
     let Some(best) = select::choose(&judged) else {
         return Err(format!(
-            "no iteration of {} meets the limits ({}); nothing written but {}",
+            "no iteration of {} meets the limits ({}){}; nothing written but {}",
             args.run.display(),
             spec.slopes_deg
                 .iter()
@@ -639,6 +660,7 @@ fn run_select(args: &SelectArgs) -> Result<(), String> {
                 .map(|(s, l)| format!("{s}°: {l}°"))
                 .collect::<Vec<_>>()
                 .join(", "),
+            if args.any_heading { " and passes every heading and hills walk" } else { "" },
             csv_path.display()
         ));
     };

@@ -165,3 +165,122 @@ pub fn figure(base: &Path, panels: &[Panel]) -> Result<[PathBuf; 2], PlotError> 
     std::fs::rename(&tmp_svg, &svg).map_err(|e| err(&svg, e.to_string()))?;
     Ok([png, svg])
 }
+
+/// One heat map: a value per (row, column) cell, and whether the cell passed.
+#[derive(Debug, Clone)]
+pub struct HeatPanel {
+    /// Title.
+    pub title: String,
+    /// Column labels (left to right) and the axis label under them.
+    pub columns: Vec<String>,
+    /// x-axis label.
+    pub x_label: String,
+    /// Row labels (bottom to top) and the axis label beside them.
+    pub rows: Vec<String>,
+    /// y-axis label.
+    pub y_label: String,
+    /// `cells[row][column]`: the value shown (colour and number) and whether it passed;
+    /// `None` is an empty cell.
+    pub cells: Vec<Vec<Option<(f64, bool)>>>,
+    /// The value at which the colour scale is fully red (values above it stay red).
+    pub scale_max: f64,
+}
+
+/// Green (0) through yellow to red (`max`).
+fn heat_color(v: f64, max: f64) -> RGBColor {
+    let t = (v / max).clamp(0.0, 1.0);
+    let (r, g) = if t < 0.5 { (2.0 * t, 1.0) } else { (1.0, 2.0 * (1.0 - t)) };
+    RGBColor((60.0 + 190.0 * r) as u8, (60.0 + 160.0 * g) as u8, 70)
+}
+
+fn draw_heat<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &HeatPanel) -> Result<(), String> {
+    let (nx, ny) = (panel.columns.len().max(1), panel.rows.len().max(1));
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(46)
+        .y_label_area_size(64)
+        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .disable_y_axis()
+        .x_desc(&panel.x_label)
+        .y_desc(&panel.y_label)
+        .axis_desc_style(("sans-serif", 16))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    // Row and column labels at the cell centres, just outside the plotting area.
+    let base = area.get_base_pixel();
+    let centred = |size| {
+        TextStyle::from(("sans-serif", size).into_font()).color(&BLACK).pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Center,
+        ))
+    };
+    for (i, label) in panel.columns.iter().enumerate() {
+        let (px, py) = chart.backend_coord(&(i as f64 + 0.5, 0.0));
+        area.draw(&Text::new(label.clone(), (px - base.0, py - base.1 + 12), centred(14)))
+            .map_err(|e| e.to_string())?;
+    }
+    for (i, label) in panel.rows.iter().enumerate() {
+        let (px, py) = chart.backend_coord(&(0.0, i as f64 + 0.5));
+        area.draw(&Text::new(label.clone(), (px - base.0 - 22, py - base.1), centred(14)))
+            .map_err(|e| e.to_string())?;
+    }
+    for (r, row) in panel.cells.iter().enumerate() {
+        for (c, cell) in row.iter().enumerate() {
+            let Some((v, passed)) = cell else { continue };
+            let (x, y) = (c as f64, r as f64);
+            let fill = if v.is_finite() { heat_color(*v, panel.scale_max) } else { RGBColor(90, 90, 90) };
+            chart
+                .draw_series(std::iter::once(Rectangle::new([(x, y), (x + 1.0, y + 1.0)], fill.filled())))
+                .map_err(|e| e.to_string())?;
+            if !passed {
+                // A walk that did not pass: a thick black frame inside the cell.
+                let frame = [(x + 0.06, y + 0.06), (x + 0.94, y + 0.94)];
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(frame, BLACK.stroke_width(3))))
+                    .map_err(|e| e.to_string())?;
+            }
+            let text = if v.is_finite() { format!("{v:.1}") } else { "–".into() };
+            let style = TextStyle::from(("sans-serif", 13).into_font()).color(&BLACK).pos(
+                plotters::style::text_anchor::Pos::new(
+                    plotters::style::text_anchor::HPos::Center,
+                    plotters::style::text_anchor::VPos::Center,
+                ),
+            );
+            chart
+                .draw_series(std::iter::once(Text::new(text, (x + 0.5, y + 0.5), style)))
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(())
+}
+
+/// Draws heat maps side by side into `<base>.png` and `<base>.svg`; returns both paths.
+pub fn heatmaps(base: &Path, panels: &[HeatPanel]) -> Result<[PathBuf; 2], PlotError> {
+    register_font();
+    let n = panels.len().max(1) as u32;
+    let size = (SIZE.0 * n * 2 / 3, SIZE.1 + 60);
+    let png = base.with_extension("png");
+    let svg = base.with_extension("svg");
+    let err = |path: &Path, message: String| PlotError { path: path.to_path_buf(), message };
+    fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[HeatPanel]) -> Result<(), String> {
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for (a, p) in areas.iter().zip(panels) {
+            draw_heat(a, p)?;
+        }
+        root.present().map_err(|e| e.to_string())
+    }
+    let tmp_png = png.with_extension("png.tmp.png");
+    let tmp_svg = png.with_extension("svg.tmp.svg");
+    draw(BitMapBackend::new(&tmp_png, size).into_drawing_area(), panels).map_err(|m| err(&png, m))?;
+    draw(SVGBackend::new(&tmp_svg, size).into_drawing_area(), panels).map_err(|m| err(&svg, m))?;
+    std::fs::rename(&tmp_png, &png).map_err(|e| err(&png, e.to_string()))?;
+    std::fs::rename(&tmp_svg, &svg).map_err(|e| err(&svg, e.to_string()))?;
+    Ok([png, svg])
+}

@@ -22,16 +22,24 @@ pub struct Normalizer {
     pub mean: Vec<f64>,
     /// Running sum of squared deviations (Welford's M2) of each component.
     pub m2: Vec<f64>,
+    /// States seen per component, once a stage that trains only some components has
+    /// frozen the statistics of the others ([`Normalizer::push_only`]); empty while every
+    /// component has seen `count`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub counts: Vec<u64>,
 }
 
 impl Normalizer {
     /// A normaliser that has seen nothing (identity transform).
     pub fn new() -> Self {
-        Self { count: 0, mean: vec![0.0; OBS_DIM], m2: vec![0.0; OBS_DIM] }
+        Self { count: 0, mean: vec![0.0; OBS_DIM], m2: vec![0.0; OBS_DIM], counts: Vec::new() }
     }
 
     /// Adds one state.
     pub fn push(&mut self, s: &[f64; OBS_DIM]) {
+        if !self.counts.is_empty() {
+            return self.push_only(s, &[true; OBS_DIM]);
+        }
         self.count += 1;
         let n = self.count as f64;
         for ((x, mean), m2) in s.iter().zip(&mut self.mean).zip(&mut self.m2) {
@@ -41,13 +49,35 @@ impl Normalizer {
         }
     }
 
+    /// Adds one state to the statistics of the components where `which` is true; the
+    /// others keep their mean and variance exactly (their own count stops).
+    pub fn push_only(&mut self, s: &[f64; OBS_DIM], which: &[bool; OBS_DIM]) {
+        if self.counts.is_empty() {
+            self.counts = vec![self.count; OBS_DIM];
+        }
+        self.count += 1;
+        for i in (0..OBS_DIM).filter(|&i| which[i]) {
+            self.counts[i] += 1;
+            let n = self.counts[i] as f64;
+            let d = s[i] - self.mean[i];
+            self.mean[i] += d / n;
+            self.m2[i] += d * (s[i] - self.mean[i]);
+        }
+    }
+
+    /// States seen by component `i`.
+    pub fn count_of(&self, i: usize) -> u64 {
+        self.counts.get(i).copied().unwrap_or(self.count)
+    }
+
     /// Standard deviation of component `i`, floored so a constant component is not
     /// blown up (1 until two states have been seen).
     pub fn std(&self, i: usize) -> f64 {
-        if self.count < 2 {
+        let count = self.count_of(i);
+        if count < 2 {
             return 1.0;
         }
-        (self.m2[i] / (self.count - 1) as f64).sqrt().max(1e-2)
+        (self.m2[i] / (count - 1) as f64).sqrt().max(1e-2)
     }
 
     /// (s − mean) / std.
@@ -200,7 +230,7 @@ pub fn to_toml(policy: &LinearPolicy, provenance: &Provenance) -> String {
     if let Some(n) = &file.normalizer {
         let norm = toml::to_string(n).unwrap_or_default();
         out += &format!(
-            "\n# running state normaliser (V2-t): s' = (s - mean) / std, std from m2 / (count - 1)\n[normalizer]\n{norm}"
+            "\n# running state normaliser (V2-t): s' = (s - mean) / std, std from m2 / (count - 1), per component from counts when given\n[normalizer]\n{norm}"
         );
     }
     out
@@ -248,6 +278,12 @@ pub fn from_toml(text: &str, path: &str) -> Result<(LinearPolicy, Provenance), P
         }
         if n.m2.iter().any(|v| *v < 0.0) {
             return Err(bad("`normalizer.m2` has a negative entry: it is a sum of squares".into()));
+        }
+        if !n.counts.is_empty() && (n.counts.len() != OBS_DIM || n.counts.iter().any(|c| *c > n.count)) {
+            return Err(bad(format!(
+                "`normalizer.counts` = {:?}: expected none or {OBS_DIM} counts, each at most `count` ({})",
+                n.counts, n.count
+            )));
         }
     }
     Ok((LinearPolicy { w, normalizer: file.normalizer }, file.provenance))

@@ -1,7 +1,8 @@
 //! The paper's figures and a Markdown report: the reward curve of a run (Fig. 3), roll
 //! and pitch on 0° (raw IMU, estimate, truth; Fig. 4), roll and pitch on 5° and on the 11°
 //! ramp (policy, PID, truth; Figs. 5–6), and the distance of the centre of mass over 10 s
-//! on 5° and 11° (Figs. 7–8).
+//! on 5° and 11° (Figs. 7–8); beyond the paper, the slope × heading grids (pass counts and
+//! a heat map of the largest deviation) and walks on hills.
 
 use std::path::{Path, PathBuf};
 
@@ -10,8 +11,9 @@ use rayon::prelude::*;
 use crate::config::Setup;
 use crate::env::{Scenario, StepInfo};
 use crate::eval::{self, Controller, Metrics, OpenLoop};
+use crate::grid::{self, Condition, ControllerFactory};
 use crate::pid::{Pid, PidConfig};
-use crate::plot::{self, Panel, PlotError, Series};
+use crate::plot::{self, HeatPanel, Panel, PlotError, Series};
 use crate::policy::{LinearPolicy, PolicyController};
 use crate::sim::terrain::TerrainKind;
 
@@ -198,6 +200,202 @@ pub struct Report {
     pub rows: Vec<(String, Metrics)>,
 }
 
+/// The walks of the report beyond the paper: a coarse and a fine slope × heading grid
+/// (plane, sensor seed 1) and walks on hills (slope 0, one field per seed).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeyondWalks {
+    /// Coarse grid: slopes and headings (deg).
+    pub coarse: (Vec<f64>, Vec<f64>),
+    /// Fine grid: slopes and headings (deg); drawn as the heat map.
+    pub fine: (Vec<f64>, Vec<f64>),
+    /// Seeds of the hills walks.
+    pub hills_seeds: Vec<u64>,
+}
+
+impl Default for BeyondWalks {
+    /// Coarse: −11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180°; fine: −11…11° by 2° × every
+    /// 30°; hills: seeds 1–20.
+    fn default() -> Self {
+        Self {
+            coarse: (vec![-11.0, -7.0, -3.0, 3.0, 7.0, 11.0], vec![0.0, 45.0, 90.0, 135.0, 180.0]),
+            fine: (
+                (0..12).map(|i| -11.0 + 2.0 * f64::from(i)).collect(),
+                (0..12).map(|i| 30.0 * f64::from(i)).collect(),
+            ),
+            hills_seeds: (1..=20).collect(),
+        }
+    }
+}
+
+/// Walks the grids and hills of `walks` with the policy, PID and open loop; draws the
+/// heat map and the hills figure into `out`; returns the report's Markdown section.
+fn beyond_the_paper(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    pid: &PidConfig,
+    out: &Path,
+    walks: &BeyondWalks,
+    files: &mut Vec<PathBuf>,
+) -> Result<String, ReportError> {
+    let names = ["policy", "pid", "open-loop"];
+    let controllers: Vec<(String, ControllerFactory)> = {
+        let (p, q) = (policy.clone(), pid.clone());
+        vec![
+            (names[0].into(), Box::new(move || Box::new(PolicyController { policy: p.clone() }))),
+            (names[1].into(), Box::new(move || Box::new(Pid::new(q.clone())))),
+            (names[2].into(), Box::new(|| Box::new(OpenLoop))),
+        ]
+    };
+    let run = |slopes: &[f64], headings: &[f64], seeds: &[u64], terrain| {
+        grid::run(
+            &setup.robot,
+            &setup.sim,
+            &grid::Grid {
+                controllers: &controllers,
+                conditions: &[Condition::Nominal],
+                slopes_deg: slopes,
+                headings_deg: headings,
+                seconds: 10.0,
+                seeds,
+                terrain,
+            },
+        )
+    };
+    let coarse = run(&walks.coarse.0, &walks.coarse.1, &[1], TerrainKind::Plane)?;
+    let fine = run(&walks.fine.0, &walks.fine.1, &[1], TerrainKind::Plane)?;
+    let hills = run(&[0.0], &[0.0], &walks.hills_seeds, TerrainKind::Hills)?;
+    let dev = |m: &Metrics| m.max_roll_dev_deg.max(m.max_pitch_dev_deg);
+    let count = |cells: &[grid::Cell], name: &str| {
+        let mine: Vec<&grid::Cell> = cells.iter().filter(|c| c.controller == name).collect();
+        format!("{}/{}", mine.iter().filter(|c| c.passed).count(), mine.len())
+    };
+    let label = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ");
+    let mut s = String::from("## Beyond the paper: every heading, and hills\n\n");
+    s += &format!(
+        "A walk passes when it completes 10 s without falling, goes at least {} m forward after the first second and holds its heading within {}°. Plane walks use sensor seed 1; on hills each seed is also a different field (slope 0, the `[terrain.hills]` of the sim config).\n\n",
+        grid::PASS_DISTANCE_M,
+        grid::PASS_YAW_DRIFT_DEG
+    );
+    s += "| walks | policy | PID | open loop |\n|---|---|---|---|\n";
+    for (what, cells) in [
+        (format!("coarse grid: slopes {}° × headings {}°", label(&walks.coarse.0), label(&walks.coarse.1)), &coarse),
+        (format!("fine grid: slopes {}° × headings {}°", label(&walks.fine.0), label(&walks.fine.1)), &fine),
+        (format!("hills, seeds {}", seeds_label(&walks.hills_seeds)), &hills),
+    ] {
+        s += &format!(
+            "| {what} | {} | {} | {} |\n",
+            count(cells, names[0]),
+            count(cells, names[1]),
+            count(cells, names[2])
+        );
+    }
+    s += "\nWalks of the coarse grid and on hills that did not pass (slope°/heading°, or hills seed: what happened; the fine grid is the heat map below):\n\n";
+    for name in names {
+        let failed: Vec<String> = coarse
+            .iter()
+            .chain(&hills)
+            .filter(|c| c.controller == name && !c.passed)
+            .map(|c| {
+                let m = &c.metrics;
+                let place = if m.terrain == "hills" {
+                    format!("hills {}", c.seed)
+                } else {
+                    format!("{}°/{}°", c.slope_deg, c.heading_deg)
+                };
+                let what = if !c.completed {
+                    format!("fell at {:.1} s", m.fall_time_s.unwrap_or(m.walked_s))
+                } else if m.yaw_drift_deg.abs() > grid::PASS_YAW_DRIFT_DEG {
+                    format!("turned {:+.0}°", m.yaw_drift_deg)
+                } else {
+                    format!("{:.2} m", m.distance_m)
+                };
+                format!("{place}: {what}")
+            })
+            .collect();
+        s += &format!("- {name}: {}\n", if failed.is_empty() { "none".to_string() } else { failed.join("; ") });
+    }
+    // The heat map of the fine grid: rows are slopes (bottom −), columns headings.
+    let (slopes, headings) = (&walks.fine.0, &walks.fine.1);
+    let panels: Vec<HeatPanel> = names
+        .iter()
+        .map(|name| HeatPanel {
+            title: format!("{name}: {} passed; largest roll/pitch dev (°)", count(&fine, name)),
+            columns: headings.iter().map(|h| format!("{h}")).collect(),
+            x_label: "heading from the uphill fall line (°)".into(),
+            rows: slopes.iter().map(|v| format!("{v:+}")).collect(),
+            y_label: "slope (°)".into(),
+            cells: slopes
+                .iter()
+                .map(|sl| {
+                    headings
+                        .iter()
+                        .map(|h| {
+                            fine.iter()
+                                .find(|c| c.controller == *name && c.slope_deg == *sl && c.heading_deg == *h)
+                                .map(|c| (if c.completed { dev(&c.metrics) } else { f64::NAN }, c.passed))
+                        })
+                        .collect()
+                })
+                .collect(),
+            scale_max: 10.0,
+        })
+        .collect();
+    files.extend(plot::heatmaps(&out.join("fig_heading_grid"), &panels)?);
+    s += "\n![heading grid](fig_heading_grid.png)\n\nEach cell: the largest roll or pitch deviation from the slope after the first second (green 0°, red 10° or more); a black frame marks a walk that did not pass, – one that fell.\n\n";
+
+    // Hills, seed of the first hills walk: the path seen from above and the deviation.
+    if let Some(&seed) = walks.hills_seeds.first() {
+        let mut traces = Vec::new();
+        for (k, name) in names.iter().enumerate() {
+            let mut c: Box<dyn Controller> = (controllers[k].1)();
+            let scenario = Scenario { terrain: TerrainKind::Hills, slope_rad: 0.0, heading_rad: 0.0, seed };
+            let o = eval::evaluate(&setup.robot, &setup.sim, scenario, 10.0, c.as_mut(), true)?;
+            traces.push((name.to_string(), o.trace));
+        }
+        let deg = f64::to_degrees;
+        let path = Panel {
+            title: format!("Hills (seed {seed}): the path from above, starting at the origin walking along +x"),
+            x_label: "x (m)".into(),
+            y_label: "y (m, left +)".into(),
+            series: traces
+                .iter()
+                .enumerate()
+                .map(|(k, (name, t))| Series {
+                    name: name.clone(),
+                    points: t.iter().map(|s| (s.body.position_m.x, s.body.position_m.y)).collect(),
+                    color: k,
+                    dashed: false,
+                })
+                .collect(),
+            markers: vec![],
+        };
+        let roll = Panel {
+            title: format!("Hills (seed {seed}): roll of the trunk minus roll of the support plane under it"),
+            x_label: "time (s)".into(),
+            y_label: "roll deviation (°)".into(),
+            series: traces
+                .iter()
+                .enumerate()
+                .map(|(k, (name, t))| line(name, t, k, false, |s| deg(s.roll_dev_rad)))
+                .collect(),
+            markers: vec![],
+        };
+        let slope = Panel {
+            title: format!("Hills (seed {seed}): the support plane under the policy's trunk"),
+            x_label: "time (s)".into(),
+            y_label: "slope (°)".into(),
+            series: vec![
+                line("slope roll", &traces[0].1, 0, false, |s| deg(s.true_slope_rad.0)),
+                line("slope pitch (nose down +)", &traces[0].1, 1, false, |s| deg(s.true_slope_rad.1)),
+            ],
+            markers: vec![],
+        };
+        files.extend(plot::figure(&out.join("fig_hills"), &[path, roll, slope])?);
+        s += "![hills](fig_hills.png)\n\n";
+    }
+    Ok(s)
+}
+
 /// Walks the policy, the PID baseline and the open loop, draws Figs. 4–8 into `out` and
 /// writes `out/report.md` with the metrics table beside the paper's claims, each claim
 /// judged over one 10 s walk per seed of `claim_seeds` (the figures walk seed 1).
@@ -208,6 +406,7 @@ pub fn report(
     out: &Path,
     run_dir: Option<&Path>,
     claim_seeds: &[u64],
+    beyond: Option<&BeyondWalks>,
 ) -> Result<Report, ReportError> {
     if claim_seeds.is_empty() {
         return Err(ReportError::NoSeeds);
@@ -354,7 +553,11 @@ pub fn report(
             files.push(dst);
         }
     }
-    let md = markdown(&claims, &rows, &files, out, claim_seeds);
+    let section = match beyond {
+        Some(w) => beyond_the_paper(setup, policy, pid, out, w, &mut files)?,
+        None => String::new(),
+    };
+    let md = markdown(&claims, &section, &rows, &files, out, claim_seeds);
     let md_path = out.join("report.md");
     crate::io::write_atomic(&md_path, md.as_bytes())?;
     files.push(md_path);
@@ -471,7 +674,14 @@ fn paired(p: &[Metrics], q: &[Metrics], f: &dyn Fn(&Metrics) -> f64, digits: usi
     format!("{mean:+.digits$} ± {:.digits$}", (var / n).sqrt())
 }
 
-fn markdown(claims: &str, rows: &[(String, Metrics)], files: &[PathBuf], out: &Path, seeds: &[u64]) -> String {
+fn markdown(
+    claims: &str,
+    beyond: &str,
+    rows: &[(String, Metrics)],
+    files: &[PathBuf],
+    out: &Path,
+    seeds: &[u64],
+) -> String {
     let mut s = String::from("# spotdog report\n\n");
     s += "## The paper's claims\n\n";
     s += claims;
@@ -498,8 +708,11 @@ fn markdown(claims: &str, rows: &[(String, Metrics)], files: &[PathBuf], out: &P
             m.rms_pitch_dev_deg
         );
     }
-    s += "\n## Figures\n\n";
-    for f in files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")) {
+    s += "\n";
+    s += beyond;
+    s += "## Figures\n\n";
+    let in_section = |f: &&PathBuf| beyond.contains(&*f.file_name().unwrap_or_default().to_string_lossy());
+    for f in files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")).filter(|f| !in_section(f)) {
         let rel = f.strip_prefix(out).unwrap_or(f);
         s += &format!("![{}]({})\n\n", rel.display(), rel.display());
     }

@@ -8,6 +8,8 @@
 //! the reward's best is not always the steadiest walk. Selection walks each policy on
 //! `slopes_deg` with each of `seeds` (metrics over seconds 1 to the end, as `spotdog eval`)
 //! and ranks them by the mean over slopes of the mean over seeds of max(roll, pitch).
+//! With [`AnyHeading`], a candidate within the limits must also pass every walk of a
+//! slope × heading grid and of hills (walked only for the candidates within the limits).
 
 use std::path::{Path, PathBuf};
 
@@ -16,6 +18,7 @@ use rayon::prelude::*;
 use crate::config::Setup;
 use crate::env::Scenario;
 use crate::eval::{self, Metrics};
+use crate::grid;
 use crate::kinematics::KinematicsError;
 use crate::policy::{self, LinearPolicy, PolicyController, PolicyError};
 use crate::sim::terrain::TerrainKind;
@@ -51,6 +54,19 @@ pub struct SelectSpec {
     pub seconds: f64,
     /// Largest allowed sideways drift, in percent of the distance walked.
     pub max_drift_pct: f64,
+    /// Also require every heading and hills (`None`: the fall line only).
+    pub any_heading: Option<AnyHeading>,
+}
+
+/// The walks beyond the fall line a candidate must pass ([`grid::passes`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnyHeading {
+    /// Slopes of the plane grid (deg).
+    pub slopes_deg: Vec<f64>,
+    /// Headings of the plane grid (deg); walked with the first of the spec's seeds.
+    pub headings_deg: Vec<f64>,
+    /// Hills walks (slope 0): one field per seed.
+    pub hills_seeds: Vec<u64>,
 }
 
 impl SelectSpec {
@@ -108,8 +124,11 @@ pub struct Candidate {
     pub per_slope: Vec<SlopeScore>,
     /// Mean over slopes of `mean_dev_deg` (deg): lower is better.
     pub score_deg: f64,
-    /// Completed every walk, within every limit and the drift bound.
+    /// Completed every walk, within every limit and the drift bound (and, with
+    /// [`AnyHeading`], passed every grid and hills walk).
     pub passes: bool,
+    /// With [`AnyHeading`], for a candidate within the limits: (walks passed, walks).
+    pub any_heading: Option<(usize, usize)>,
 }
 
 /// The history files of a run directory, by iteration.
@@ -175,9 +194,50 @@ pub fn judge(setup: &Setup, candidates: &[(usize, PathBuf)], spec: &SelectSpec) 
                     && s.worst_roll_deg.max(s.worst_pitch_deg) <= limit
                     && s.worst_drift_pct < spec.max_drift_pct
             });
-            Candidate { iteration: *it, path: path.clone(), per_slope, score_deg, passes }
+            Candidate { iteration: *it, path: path.clone(), per_slope, score_deg, passes, any_heading: None }
         })
-        .collect())
+        .collect::<Vec<_>>())
+    .and_then(|mut judged| {
+        if let Some(any) = &spec.any_heading {
+            // `judged` is in the order of `policies`.
+            for (c, (_, _, policy)) in judged.iter_mut().zip(&policies).filter(|(c, _)| c.passes) {
+                let (passed, walked) = any_heading_walks(setup, policy, any, spec)?;
+                c.any_heading = Some((passed, walked));
+                c.passes = passed == walked;
+            }
+        }
+        Ok(judged)
+    })
+}
+
+/// Walks one policy on the grid and hills of `any`: (walks passed, walks).
+fn any_heading_walks(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    any: &AnyHeading,
+    spec: &SelectSpec,
+) -> Result<(usize, usize), SelectError> {
+    let p = policy.clone();
+    let controllers: Vec<(String, grid::ControllerFactory)> =
+        vec![("policy".into(), Box::new(move || Box::new(PolicyController { policy: p.clone() })))];
+    let walk = |slopes: &[f64], headings: &[f64], seeds: &[u64], terrain| {
+        grid::run(
+            &setup.robot,
+            &setup.sim,
+            &grid::Grid {
+                controllers: &controllers,
+                conditions: &[grid::Condition::Nominal],
+                slopes_deg: slopes,
+                headings_deg: headings,
+                seconds: spec.seconds,
+                seeds,
+                terrain,
+            },
+        )
+    };
+    let mut cells = walk(&any.slopes_deg, &any.headings_deg, &spec.seeds[..1], TerrainKind::Plane)?;
+    cells.extend(walk(&[0.0], &[0.0], &any.hills_seeds, TerrainKind::Hills)?);
+    Ok((cells.iter().filter(|c| c.passed).count(), cells.len()))
 }
 
 fn slope_score(slope_deg: f64, walks: &[Metrics]) -> SlopeScore {
@@ -207,7 +267,7 @@ pub fn choose(candidates: &[Candidate]) -> Option<&Candidate> {
 
 /// The judgement as CSV: one row per candidate, the per-slope columns named by slope.
 pub fn csv(spec: &SelectSpec, candidates: &[Candidate]) -> String {
-    let mut head = vec!["iteration".to_string(), "score_deg".into(), "passes".into()];
+    let mut head = vec!["iteration".to_string(), "score_deg".into(), "passes".into(), "any_heading_passed".into()];
     for s in &spec.slopes_deg {
         for col in
             ["worst_roll_deg", "worst_pitch_deg", "mean_dev_deg", "worst_drift_pct", "speed_mps", "reward", "completed"]
@@ -217,7 +277,8 @@ pub fn csv(spec: &SelectSpec, candidates: &[Candidate]) -> String {
     }
     let mut out = head.join(",") + "\n";
     for c in candidates {
-        let mut row = vec![c.iteration.to_string(), format!("{:.4}", c.score_deg), c.passes.to_string()];
+        let any = c.any_heading.map(|(p, n)| format!("{p}/{n}")).unwrap_or_default();
+        let mut row = vec![c.iteration.to_string(), format!("{:.4}", c.score_deg), c.passes.to_string(), any];
         for s in &c.per_slope {
             row.extend([
                 format!("{:.4}", s.worst_roll_deg),

@@ -9,8 +9,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::ars;
-use crate::config::{Algorithm, ConfigError, RobotConfig, Setup, SimConfig, stage_of};
-use crate::env::{Env, OBS_DIM, Scenario};
+use crate::config::{Algorithm, ConfigError, RobotConfig, Setup, SimConfig, StageConfig, stage_of};
+use crate::env::{Env, OBS_DIM, OBS_NAMES, Scenario};
 use crate::eval::{self, Metrics};
 use crate::io::write_atomic;
 use crate::policy::{self, LinearPolicy, PolicyController, PolicyError, Provenance};
@@ -205,6 +205,14 @@ fn rollout(
         }
     }
     Ok((total, env.control_steps() as u64))
+}
+
+/// Which observation components a stage trains (`None`: all).
+fn trained_components(stage: &StageConfig) -> Option<[bool; OBS_DIM]> {
+    if stage.train_observations.is_empty() {
+        return None;
+    }
+    Some(std::array::from_fn(|i| stage.train_observations.iter().any(|n| n == OBS_NAMES[i])))
 }
 
 /// The scenario of direction `k` at iteration `it` (both signs share it).
@@ -413,31 +421,37 @@ pub fn run(
         let it = st.iteration; // 0-based index of the update being made
         let stage = &setup.stage[stage_of(&setup.stage, it)];
         let mut theta = st.policy.flat();
-        let (stats, extras) = ars::iterate(
-            &mut theta,
-            setup.seed,
-            it as u64,
-            setup.ars.directions,
-            setup.ars.top_directions,
-            setup.ars.step_size,
-            setup.ars.noise,
-            |perturbed, k| {
-                let mut p = st.policy.clone();
-                p.set_flat(perturbed);
-                let mut states = normalized.then(Vec::new);
-                let (robot, sim) = direction_world(setup, it, k);
-                let scenario = direction_scenario(setup, it, k);
-                let (ret, steps) = rollout(setup, &p, &robot, sim, scenario, states.as_mut())?;
-                Ok::<_, TrainError>((ret, (steps, states.unwrap_or_default())))
-            },
-        )?;
+        // A stage that trains only some observation components: their columns of W.
+        let trained = trained_components(stage);
+        let mask: Option<Vec<bool>> = trained.map(|c| (0..theta.len()).map(|j| c[j % OBS_DIM]).collect());
+        let step = ars::Step {
+            seed: setup.seed,
+            iteration: it as u64,
+            directions: setup.ars.directions,
+            top: setup.ars.top_directions,
+            step_size: setup.ars.step_size,
+            noise: setup.ars.noise,
+            mask: mask.as_deref(),
+        };
+        let (stats, extras) = ars::iterate(&mut theta, &step, |perturbed, k| {
+            let mut p = st.policy.clone();
+            p.set_flat(perturbed);
+            let mut states = normalized.then(Vec::new);
+            let (robot, sim) = direction_world(setup, it, k);
+            let scenario = direction_scenario(setup, it, k);
+            let (ret, steps) = rollout(setup, &p, &robot, sim, scenario, states.as_mut())?;
+            Ok::<_, TrainError>((ret, (steps, states.unwrap_or_default())))
+        })?;
         st.policy.set_flat(&theta);
         let mut steps = 0;
         for ((sp, xp), (sm, xm)) in &extras {
             steps += sp + sm;
             if let Some(n) = st.policy.normalizer.as_mut() {
                 for s in xp.iter().chain(xm) {
-                    n.push(s);
+                    match &trained {
+                        Some(c) => n.push_only(s, c),
+                        None => n.push(s),
+                    }
                 }
             }
         }

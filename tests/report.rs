@@ -31,6 +31,12 @@ fn report_writes_every_figure_and_the_markdown() {
         dir.path(),
         None,
         &report::parse_seeds(report::DEFAULT_CLAIM_SEEDS).unwrap(),
+        // A small grid and two hills: the section and its figures, not their numbers.
+        Some(&report::BeyondWalks {
+            coarse: (vec![-7.0, 7.0], vec![0.0, 90.0]),
+            fine: (vec![-5.0, 5.0, 9.0], vec![0.0, 120.0, 240.0]),
+            hills_seeds: vec![1, 2],
+        }),
     )
     .unwrap();
     for name in [
@@ -63,6 +69,21 @@ fn report_writes_every_figure_and_the_markdown() {
         "{md}"
     );
     assert_eq!(r.rows.len(), 8);
+    // Beyond the paper: pass counts of every controller, the heat map and the hills walk.
+    assert!(
+        md.contains("## Beyond the paper")
+            && md.contains("| coarse grid: slopes -7, 7° × headings 0, 90° | ")
+            && md.contains("| hills, seeds 1–2 | ")
+            && md.contains("![heading grid](fig_heading_grid.png)")
+            && md.contains("![hills](fig_hills.png)"),
+        "{md}"
+    );
+    let row = md.lines().find(|l| l.starts_with("| fine grid:")).unwrap();
+    assert_eq!(row.matches("/9 |").count(), 3, "three controllers × 9 fine walks: {row}");
+    assert_eq!(png_size(&dir.path().join("fig_hills.png")), (SIZE.0, SIZE.1 * 3));
+    let heat = std::fs::read_to_string(dir.path().join("fig_heading_grid.svg")).unwrap();
+    assert!(heat.contains("heading from the uphill fall line") && heat.contains("open-loop:"), "heat map labels");
+    assert_eq!(md.matches("fig_hills.png").count(), 1, "each figure shown once");
 }
 
 #[test]
@@ -71,7 +92,7 @@ fn the_claims_are_judged_over_the_seeds_asked_for() {
     let (setup, pid, zero) = (Setup::builtin(), PidConfig::builtin(), LinearPolicy::zeros(false));
     let seeds = report::parse_seeds("3,7-8").unwrap();
     assert_eq!(seeds, [3, 7, 8]);
-    report::report(&setup, &zero, &pid, dir.path(), None, &seeds).unwrap();
+    report::report(&setup, &zero, &pid, dir.path(), None, &seeds, None).unwrap();
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(
         md.contains("(worst of 3; walks within)")
@@ -83,7 +104,7 @@ fn the_claims_are_judged_over_the_seeds_asked_for() {
     // larger deviation, so the sign of the row is known.
     let row = md.lines().find(|l| l.starts_with("| ARS − PID, 5° up")).unwrap();
     assert!(row.contains("| +"), "{row}");
-    let err = report::report(&setup, &zero, &pid, dir.path(), None, &[]).unwrap_err();
+    let err = report::report(&setup, &zero, &pid, dir.path(), None, &[], None).unwrap_err();
     assert!(err.to_string().contains("at least one sensor seed"), "{err}");
 }
 

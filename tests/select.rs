@@ -90,3 +90,22 @@ fn select_refuses_what_it_cannot_judge_and_writes_no_policy() {
     assert!(!ok && err.contains("iteration_0002.toml"), "{err}");
     assert!(!out.exists());
 }
+
+#[test]
+fn select_any_heading_also_requires_the_heading_grid_and_hills() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    smoke_run(&run);
+    let r = run.to_str().unwrap();
+    // Walks of 2 s are within generous limits but cannot go 1 m forward after the first
+    // second: every grid and hills walk fails, so nothing may be chosen.
+    let walk = ["--slopes", "5", "--limits", "20", "--seeds", "101,102", "--seconds", "2", "--any-heading"];
+    let (ok, out, err) = spotdog(&[&["select", "--run", r, "--from", "2"][..], &walk].concat());
+    assert!(!ok, "{out}");
+    assert!(err.contains("every heading and hills") && err.contains("select.csv"), "{err}");
+    assert!(out.contains("passes 0 of 32 heading and hills walks"), "30 grid walks and 2 on hills: {out}");
+    let csv = std::fs::read_to_string(run.join("select.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().starts_with("iteration,score_deg,passes,any_heading_passed,"), "{csv}");
+    assert!(csv.lines().skip(1).all(|l| l.contains(",false,0/32,")), "{csv}");
+    assert!(!run.join("policy_selected.toml").exists());
+}

@@ -44,10 +44,50 @@ fn ars_converges_on_a_quadratic_with_a_known_optimum() {
     let mut theta = vec![0.0; 20];
     let start = -reward(&theta);
     for it in 0..300 {
-        ars::iterate(&mut theta, 5, it, 8, 4, 0.05, 0.05, |p, _| Ok::<_, ()>((reward(p), ()))).unwrap();
+        let step =
+            ars::Step { seed: 5, iteration: it, directions: 8, top: 4, step_size: 0.05, noise: 0.05, mask: None };
+        ars::iterate(&mut theta, &step, |p, _| Ok::<_, ()>((reward(p), ()))).unwrap();
     }
     let end = -reward(&theta);
     assert!(end < 0.01 * start, "squared distance to the optimum went from {start} to {end}");
+}
+
+#[test]
+fn ars_with_a_mask_trains_only_the_unmasked_parameters() {
+    let optimum: Vec<f64> = (0..20).map(|i| (i as f64 * 0.37).sin()).collect();
+    let reward = |theta: &[f64]| -theta.iter().zip(&optimum).map(|(t, o)| (t - o).powi(2)).sum::<f64>();
+    let mask: Vec<bool> = (0..20).map(|i| i % 3 == 0).collect();
+    let start: Vec<f64> = (0..20).map(|i| 0.1 * i as f64).collect();
+    let mut theta = start.clone();
+    for it in 0..300 {
+        let step = ars::Step {
+            seed: 5,
+            iteration: it,
+            directions: 8,
+            top: 4,
+            step_size: 0.05,
+            noise: 0.05,
+            mask: Some(&mask),
+        };
+        ars::iterate(&mut theta, &step, |p, _| {
+            // Every rollout sees the frozen parameters exactly as they were.
+            for i in (0..20).filter(|i| !mask[*i]) {
+                assert_eq!(p[i].to_bits(), start[i].to_bits());
+            }
+            Ok::<_, ()>((reward(p), ()))
+        })
+        .unwrap();
+    }
+    let trained_gap = |th: &[f64]| (0..20).filter(|i| mask[*i]).map(|i| (th[i] - optimum[i]).powi(2)).sum::<f64>();
+    assert!(
+        trained_gap(&theta) < 0.02 * trained_gap(&start),
+        "the trained parameters went from {} to {} off the optimum",
+        trained_gap(&start),
+        trained_gap(&theta)
+    );
+    for i in (0..20).filter(|i| !mask[*i]) {
+        assert_eq!(theta[i].to_bits(), start[i].to_bits(), "frozen parameter {i} moved");
+    }
 }
 
 #[test]
@@ -299,4 +339,45 @@ fn cutting_the_curriculum_keeps_a_valid_resolved_config() {
     let mut longer = Setup::builtin().settings();
     longer.set_total_iterations(250);
     assert_eq!(longer.stage.iter().map(|s| s.iterations).collect::<Vec<_>>(), [40, 210]);
+}
+
+#[test]
+fn a_stage_that_trains_some_observations_leaves_the_rest_of_the_policy_exactly() {
+    let mut setup = smoke();
+    setup.ars.algorithm = Algorithm::V2t;
+    // The second stage walks every heading on hills too, and trains only the slope roll.
+    setup.stage[1].headings_deg = vec![0.0, 90.0, 225.0];
+    setup.stage[1].terrains =
+        vec![spotdog::sim::terrain::TerrainKind::Plane, spotdog::sim::terrain::TerrainKind::Hills];
+    setup.stage[1].train_observations = vec!["slope_roll_t".into()];
+    let dir = tempfile::tempdir().unwrap();
+    train_in(&setup, dir.path(), 2, None);
+    let (after_first, _) = policy::load(&dir.path().join("history/iteration_0001.toml")).unwrap();
+    let (last, _) = policy::load(&dir.path().join("policy_latest.toml")).unwrap();
+    let (n1, n3) = (after_first.normalizer.unwrap(), last.normalizer.unwrap());
+    let roll = spotdog::env::OBS_NAMES.iter().position(|n| *n == "slope_roll_t").unwrap();
+    for i in 0..spotdog::env::OBS_DIM {
+        let same = (0..12).all(|a| after_first.w[a][i].to_bits() == last.w[a][i].to_bits())
+            && n1.mean[i].to_bits() == n3.mean[i].to_bits()
+            && n1.std(i).to_bits() == n3.std(i).to_bits();
+        assert_eq!(same, i != roll, "observation component {i}: frozen {}", i != roll);
+    }
+    assert_eq!(n3.count_of(roll), n3.count);
+    assert!(n3.count_of(0) < n3.count, "frozen components stop counting");
+    // Saved and reloaded, the per-component counts come back.
+    let text = read(dir.path(), "policy_latest.toml");
+    assert!(text.contains("counts = ["), "{text}");
+}
+
+#[test]
+fn a_stage_naming_an_unknown_observation_is_refused() {
+    refused(
+        |t| {
+            t.replace(
+                "headings_deg = [0.0]\n\n[[stage]]\nname = \"steep\"",
+                "headings_deg = [0.0]\ntrain_observations = [\"slope_yaw\"]\n\n[[stage]]\nname = \"steep\"",
+            )
+        },
+        &["stage[0].train_observations", "slope_yaw", "slope_roll_t"],
+    );
 }
