@@ -151,16 +151,26 @@ fn draw_all<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Panel]) 
 /// Draws `panels` stacked vertically into `<base>.png` and `<base>.svg`; returns both
 /// paths. Each panel is `SIZE` tall.
 pub fn figure(base: &Path, panels: &[Panel]) -> Result<[PathBuf; 2], PlotError> {
-    register_font();
     let size = (SIZE.0, SIZE.1 * panels.len().max(1) as u32);
+    write_png_and_svg(base, size, |a| draw_all(a, panels), |a| draw_all(a, panels))
+}
+
+/// Draws one picture twice, as `<base>.png` and `<base>.svg` of `size` px, each into a
+/// temporary file renamed into place, so a figure is never half written.
+fn write_png_and_svg(
+    base: &Path,
+    size: (u32, u32),
+    png_draw: impl FnOnce(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
+    svg_draw: impl FnOnce(DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
+) -> Result<[PathBuf; 2], PlotError> {
+    register_font();
     let png = base.with_extension("png");
     let svg = base.with_extension("svg");
     let err = |path: &Path, message: String| PlotError { path: path.to_path_buf(), message };
-    // Draw to temporary files, then rename: a figure is never half written.
     let tmp_png = png.with_extension("png.tmp.png");
     let tmp_svg = png.with_extension("svg.tmp.svg");
-    draw_all(BitMapBackend::new(&tmp_png, size).into_drawing_area(), panels).map_err(|m| err(&png, m))?;
-    draw_all(SVGBackend::new(&tmp_svg, size).into_drawing_area(), panels).map_err(|m| err(&svg, m))?;
+    png_draw(BitMapBackend::new(&tmp_png, size).into_drawing_area()).map_err(|m| err(&png, m))?;
+    svg_draw(SVGBackend::new(&tmp_svg, size).into_drawing_area()).map_err(|m| err(&svg, m))?;
     std::fs::rename(&tmp_png, &png).map_err(|e| err(&png, e.to_string()))?;
     std::fs::rename(&tmp_svg, &svg).map_err(|e| err(&svg, e.to_string()))?;
     Ok([png, svg])
@@ -262,12 +272,6 @@ fn draw_heat<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &HeatPane
 
 /// Draws heat maps side by side into `<base>.png` and `<base>.svg`; returns both paths.
 pub fn heatmaps(base: &Path, panels: &[HeatPanel]) -> Result<[PathBuf; 2], PlotError> {
-    register_font();
-    let n = panels.len().max(1) as u32;
-    let size = (SIZE.0 * n * 2 / 3, SIZE.1 + 60);
-    let png = base.with_extension("png");
-    let svg = base.with_extension("svg");
-    let err = |path: &Path, message: String| PlotError { path: path.to_path_buf(), message };
     fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[HeatPanel]) -> Result<(), String> {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let areas = root.split_evenly((1, panels.len().max(1)));
@@ -276,11 +280,7 @@ pub fn heatmaps(base: &Path, panels: &[HeatPanel]) -> Result<[PathBuf; 2], PlotE
         }
         root.present().map_err(|e| e.to_string())
     }
-    let tmp_png = png.with_extension("png.tmp.png");
-    let tmp_svg = png.with_extension("svg.tmp.svg");
-    draw(BitMapBackend::new(&tmp_png, size).into_drawing_area(), panels).map_err(|m| err(&png, m))?;
-    draw(SVGBackend::new(&tmp_svg, size).into_drawing_area(), panels).map_err(|m| err(&svg, m))?;
-    std::fs::rename(&tmp_png, &png).map_err(|e| err(&png, e.to_string()))?;
-    std::fs::rename(&tmp_svg, &svg).map_err(|e| err(&svg, e.to_string()))?;
-    Ok([png, svg])
+    let n = panels.len().max(1) as u32;
+    let size = (SIZE.0 * n * 2 / 3, SIZE.1 + 60);
+    write_png_and_svg(base, size, |a| draw(a, panels), |a| draw(a, panels))
 }
