@@ -50,6 +50,24 @@ pub enum ConfigError {
         /// The parser's message, which names the key and line.
         message: String,
     },
+    /// A file named by a run file that is not there.
+    #[error(
+        "cannot read the {key} file {} named by {} ({key} = {name:?}; paths are relative to the folder of the run file, so copy robot.toml and sim.toml beside it or give their paths): {source}",
+        path.display(),
+        run_file.display()
+    )]
+    Named {
+        /// `robot` or `sim`.
+        key: String,
+        /// The value in the run file.
+        name: String,
+        /// The run file.
+        run_file: PathBuf,
+        /// The file looked for.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
     /// Values that parse but are not allowed.
     #[error("config file {}: {}", path.display(), problems.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("; "))]
     Invalid {
@@ -1053,6 +1071,8 @@ impl Validate for Setup {
 
 /// The built-in default run file, `configs/train.toml`.
 pub const DEFAULT_TRAIN_TOML: &str = include_str!("../configs/train.toml");
+/// The smoke run file, `configs/smoke.toml` (a few tiny iterations), compiled in.
+pub const DEFAULT_SMOKE_TOML: &str = include_str!("../configs/smoke.toml");
 
 impl Setup {
     /// The built-in defaults (`configs/train.toml` with `configs/robot.toml` and
@@ -1084,7 +1104,20 @@ impl Setup {
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let run: TrainFile = load(path)?;
         let base = path.parent().unwrap_or(Path::new("."));
-        Ok(Self::from_parts(run.settings(), load(&base.join(&run.robot))?, load(&base.join(&run.sim))?))
+        // A missing robot or sim file: say where it was looked for and why there.
+        let named = |key: &str, name: &Path, e: ConfigError| match e {
+            ConfigError::Io { path: p, source } => ConfigError::Named {
+                key: key.to_string(),
+                name: name.display().to_string(),
+                run_file: path.to_path_buf(),
+                path: p,
+                source,
+            },
+            other => other,
+        };
+        let robot = load(&base.join(&run.robot)).map_err(|e| named("robot", &run.robot, e))?;
+        let sim = load(&base.join(&run.sim)).map_err(|e| named("sim", &run.sim, e))?;
+        Ok(Self::from_parts(run.settings(), robot, sim))
     }
 
     /// Loads a resolved config (a run directory's `config.toml`).

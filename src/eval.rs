@@ -75,6 +75,13 @@ pub struct Metrics {
     /// How the walk ended: `completed`, `fell`, `body-contact`, `non-finite-state` or
     /// `non-finite-action`.
     pub ending: String,
+    /// What happened, in words: `completed`, `fell at 2.4 s`, `turned round`, `slid back`,
+    /// `stopped` or `turned` (see [`outcome`]).
+    pub outcome: String,
+    /// The metrics above are taken from this time on (s): [`WARMUP_S`], or 0 for a walk
+    /// shorter than twice that (a short walk, or one that ended early: then they cover the
+    /// whole walk).
+    pub metrics_from_s: f64,
     /// Largest loop-closure gap of any leg during the walk (mm).
     pub max_loop_gap_mm: f64,
     /// Mean |estimated − true slope roll| after two seconds (deg).
@@ -140,7 +147,9 @@ pub fn evaluate(
     let physics_before = env.world().steps();
     let mut obs = env.observation();
     let mut trace = Vec::new();
-    let mut acc = Accumulator::default();
+    let mut acc = Accumulator { warmup_s: WARMUP_S, ..Default::default() };
+    // The same from the start: what is reported of a walk that ends within WARMUP_S.
+    let mut from_start = Accumulator::default();
     let mut ending = "completed";
     let mut fall_time_s = None;
     let mut total_reward = 0.0;
@@ -150,6 +159,7 @@ pub fn evaluate(
         obs = step.obs;
         total_reward += step.reward;
         acc.add(&step.info);
+        from_start.add(&step.info);
         if keep_trace {
             trace.push(step.info);
         }
@@ -171,8 +181,12 @@ pub fn evaluate(
     let wall_s = started.elapsed().as_secs_f64().max(1e-9);
     let physics_steps = env.world().steps() - physics_before;
     let sim_s = physics_steps as f64 * env.world().dt_s();
-    let m = acc.finish();
-    let metrics = Metrics {
+    // After the first second when at least a second of walking follows it; otherwise (a
+    // short walk, or one that ended early) over the whole walk.
+    let walked_s = env.control_steps() as f64 * sim.control_dt_s();
+    let (m, metrics_from_s) =
+        if walked_s >= 2.0 * WARMUP_S { (acc.finish(), WARMUP_S) } else { (from_start.finish(), 0.0) };
+    let mut metrics = Metrics {
         terrain: scenario.terrain.to_string(),
         slope_deg: scenario.slope_rad.to_degrees(),
         heading_deg: scenario.heading_rad.to_degrees(),
@@ -190,6 +204,8 @@ pub fn evaluate(
         fell: fall_time_s.is_some(),
         fall_time_s,
         ending: ending.to_string(),
+        outcome: String::new(),
+        metrics_from_s,
         max_loop_gap_mm: m.max_loop_gap_m * 1e3,
         slope_roll_err_deg: m.slope_roll_err_rad.to_degrees(),
         slope_pitch_err_deg: m.slope_pitch_err_rad.to_degrees(),
@@ -200,12 +216,43 @@ pub fn evaluate(
         realtime_factor: sim_s / wall_s,
         physics_steps_per_s: physics_steps as f64 / wall_s,
     };
+    metrics.outcome = outcome(&metrics);
     Ok(Outcome { metrics, trace })
+}
+
+/// Below this mean forward speed (m/s) a walk that completed has `stopped` (the trot
+/// walks at about 0.3 m/s).
+pub const STOPPED_SPEED_MPS: f64 = 0.05;
+
+/// What happened on a walk, worst first: `fell at T s` (or `ended at T s (why)` for an
+/// early end that is not a fall), `turned round` (heading changed by more than 90°), `slid
+/// back` (net distance backwards), `stopped` (slower than [`STOPPED_SPEED_MPS`]), `turned`
+/// (heading changed by more than the grid's 20°), else `completed`.
+pub fn outcome(m: &Metrics) -> String {
+    if let Some(t) = m.fall_time_s {
+        return format!("fell at {t:.1} s");
+    }
+    if m.ending != "completed" {
+        return format!("ended at {:.1} s ({})", m.walked_s, m.ending);
+    }
+    if m.yaw_drift_deg.abs() > 90.0 {
+        "turned round".into()
+    } else if m.distance_m < 0.0 {
+        "slid back".into()
+    } else if m.speed_mps < STOPPED_SPEED_MPS {
+        "stopped".into()
+    } else if m.yaw_drift_deg.abs() > crate::grid::PASS_YAW_DRIFT_DEG {
+        "turned".into()
+    } else {
+        "completed".into()
+    }
 }
 
 /// Running sums of the metrics.
 #[derive(Debug, Default)]
 struct Accumulator {
+    /// Steps before this time (s) are left out of the attitude and distance metrics.
+    warmup_s: f64,
     start: Option<StepInfo>,
     last: Option<StepInfo>,
     distance_m: f64,
@@ -248,7 +295,7 @@ impl Accumulator {
             self.est_pitch += ep;
             self.est_max = self.est_max.max(er).max(ep);
         }
-        if s.time_s < WARMUP_S {
+        if s.time_s < self.warmup_s {
             return;
         }
         if self.start.is_none() {
@@ -362,17 +409,17 @@ pub fn trace_csv(trace: &[StepInfo]) -> Result<Vec<u8>, csv::Error> {
 
 /// A short, readable summary of the metrics.
 pub fn summary(m: &Metrics) -> String {
-    let fell = match m.fall_time_s {
-        Some(t) => format!("yes, at {t:.2} s ({})", m.ending),
-        None if m.ending == "completed" => "no".to_string(),
-        None => format!("no, but the walk ended early ({})", m.ending),
+    let walked_s = m.walked_s - m.metrics_from_s;
+    let after = if m.metrics_from_s > 0.0 {
+        "after the first second"
+    } else {
+        "from the start (it ended within the first second)"
     };
-    let walked_s = m.walked_s - WARMUP_S;
     format!(
         "spotdog eval: {} {:.1}° heading {:.1}°, {}, {:.1} s, seed {}\n\
-         \x20 walked        {:.3} m forward after the first second ({:.3} m/s); lateral drift {:+.3} m, yaw drift {:+.1}°\n\
+         \x20 outcome       {}\n\
+         \x20 walked        {:.3} m forward {after} ({:.3} m/s); lateral drift {:+.3} m, yaw drift {:+.1}°\n\
          \x20 vs the slope  roll max {:.2}° rms {:.2}°, pitch max {:.2}° rms {:.2}°  (over {:.1} s)\n\
-         \x20 fell          {}\n\
          \x20 loops         largest closure gap {:.3} mm\n\
          \x20 slope est.    mean error roll {:.2}°, pitch {:.2}°, largest {:.2}° (after {:.0} s)\n\
          \x20 reward        {:.1} over {} control steps\n\
@@ -383,6 +430,7 @@ pub fn summary(m: &Metrics) -> String {
         m.controller,
         m.seconds,
         m.seed,
+        m.outcome,
         m.distance_m,
         m.speed_mps,
         m.lateral_drift_m,
@@ -392,7 +440,6 @@ pub fn summary(m: &Metrics) -> String {
         m.max_pitch_dev_deg,
         m.rms_pitch_dev_deg,
         walked_s.max(0.0),
-        fell,
         m.max_loop_gap_mm,
         m.slope_roll_err_deg,
         m.slope_pitch_err_deg,
@@ -403,4 +450,45 @@ pub fn summary(m: &Metrics) -> String {
         m.physics_steps_per_s,
         m.realtime_factor,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::Scenario;
+    use crate::sim::terrain::TerrainKind;
+
+    #[test]
+    fn the_outcome_names_what_went_wrong_worst_first() {
+        let setup = crate::config::Setup::builtin();
+        let scenario = Scenario { terrain: TerrainKind::Plane, slope_rad: 0.0, heading_rad: 0.0, seed: 1 };
+        let mut m = evaluate(&setup.robot, &setup.sim, scenario, 2.0, &mut OpenLoop, false).unwrap().metrics;
+        assert_eq!(m.outcome, "completed");
+        let with = |f: &dyn Fn(&mut Metrics)| {
+            let mut n = m.clone();
+            f(&mut n);
+            outcome(&n)
+        };
+        assert_eq!(with(&|n| n.yaw_drift_deg = -120.0), "turned round");
+        assert_eq!(with(&|n| n.yaw_drift_deg = 25.0), "turned");
+        assert_eq!(with(&|n| n.distance_m = -0.4), "slid back");
+        assert_eq!(with(&|n| n.speed_mps = 0.01), "stopped");
+        assert_eq!(with(&|n| n.ending = "body-contact".into()), "ended at 2.0 s (body-contact)");
+        m.fall_time_s = Some(2.44);
+        m.fell = true;
+        assert_eq!(outcome(&m), "fell at 2.4 s", "a fall comes first");
+    }
+
+    #[test]
+    fn a_walk_that_ends_within_the_first_second_reports_what_it_did() {
+        let setup = crate::config::Setup::builtin();
+        let steep = Scenario { terrain: TerrainKind::Plane, slope_rad: 40f64.to_radians(), heading_rad: 0.0, seed: 1 };
+        let m = evaluate(&setup.robot, &setup.sim, steep, 10.0, &mut OpenLoop, false).unwrap().metrics;
+        assert!(m.fell && m.walked_s < 2.0 * WARMUP_S, "40° knocks it over at once: {m:?}");
+        assert!(m.outcome.starts_with("fell at "), "{}", m.outcome);
+        assert_eq!(m.metrics_from_s, 0.0);
+        assert!(m.max_pitch_dev_deg > 10.0 && m.distance_m != 0.0, "metrics up to the fall: {m:?}");
+        let text = summary(&m);
+        assert!(text.contains("outcome       fell at") && text.contains("from the start"), "{text}");
+    }
 }

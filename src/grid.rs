@@ -300,6 +300,7 @@ pub fn csv(cells: &[Cell]) -> Result<Vec<u8>, csv::Error> {
         "rms_pitch_dev_deg",
         "fall_time_s",
         "total_reward",
+        "outcome",
     ])?;
     for c in cells {
         let m = &c.metrics;
@@ -322,6 +323,7 @@ pub fn csv(cells: &[Cell]) -> Result<Vec<u8>, csv::Error> {
             format!("{:.3}", m.rms_pitch_dev_deg),
             m.fall_time_s.map(|t| format!("{t:.2}")).unwrap_or_default(),
             format!("{:.2}", m.total_reward),
+            m.outcome.clone(),
         ])?;
     }
     w.into_inner().map_err(|e| csv::Error::from(e.into_error()))

@@ -45,9 +45,23 @@ enum Command {
     },
     /// Walk the policy, PID and open loop; draw the paper's figures and write a report.
     Report(ReportArgs),
+    /// The built-in configs: `spotdog config dump --out DIR` writes them for editing.
+    #[command(subcommand)]
+    Config(ConfigCommand),
     /// Choose the policy to ship from a run: walk every iteration's policy (RUN/history/)
     /// on held-out sensor seeds and keep the steadiest one within the deviation limits.
     Select(SelectArgs),
+}
+
+#[derive(Debug, Subcommand)]
+enum ConfigCommand {
+    /// Write the built-in train.toml, robot.toml, sim.toml, pid.toml and smoke.toml into
+    /// a folder (refusing to overwrite), to edit and pass to `train --config`.
+    Dump {
+        /// The folder to write into (created if missing).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
 }
 
 #[derive(Debug, clap::Args)]
@@ -127,9 +141,10 @@ fn parse_seeds(s: &str) -> Result<Seeds, String> {
 
 #[derive(Debug, clap::Args)]
 struct TrainArgs {
-    /// The run file (robot, sim, ARS and curriculum).
-    #[arg(long, default_value = "configs/train.toml", conflicts_with = "resume")]
-    config: PathBuf,
+    /// The run file (robot, sim, ARS and curriculum; default: the built-in
+    /// configs/train.toml, which `spotdog config dump` writes out for editing).
+    #[arg(long, conflicts_with = "resume")]
+    config: Option<PathBuf>,
     /// The run directory to create (default: runs/<timestamp>).
     #[arg(long, conflicts_with = "resume")]
     out: Option<PathBuf>,
@@ -214,9 +229,9 @@ struct EvalArgs {
     /// in parallel; print a table and write grid.csv and grid.json to --out.
     #[arg(long, conflicts_with_all = ["trace", "animate"])]
     grid: bool,
-    /// Slopes of the grid (degrees, comma-separated, e.g. `--grid-slopes=-11,0,11`;
+    /// Slopes of the grid (degrees, comma-separated, e.g. `--grid-slopes -11,0,11`;
     /// default -15 to 15 by 2).
-    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_slope, value_delimiter = ',', allow_negative_numbers = true, requires = "grid")]
+    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_slope, value_delimiter = ',', allow_hyphen_values = true, requires = "grid")]
     grid_slopes: Vec<f64>,
     /// Headings of the grid (degrees, comma-separated; default 0,45,90,180).
     #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_heading, value_delimiter = ',', allow_negative_numbers = true, requires = "grid")]
@@ -252,7 +267,12 @@ fn parse_slope(s: &str) -> Result<f64, String> {
 }
 
 fn parse_heading(s: &str) -> Result<f64, String> {
-    finite(s, "the heading is an angle in degrees, e.g. 0, 45, 90 or 180")
+    let what = "the heading is an angle in degrees between -360 and 360, e.g. 0, 45, 90 or 180";
+    let v = finite(s, what)?;
+    if !(-360.0..=360.0).contains(&v) {
+        return Err(format!("{v}°: {what}"));
+    }
+    Ok(v)
 }
 
 fn parse_seconds(s: &str) -> Result<f64, String> {
@@ -274,18 +294,54 @@ fn run_report(args: &ReportArgs) -> Result<(), String> {
         (None, Some(run)) => Some(run.join("policy_best.toml")),
         (None, None) => None,
     };
-    let (policy, _) = policy::load_or_shipped(policy_path.as_deref()).map_err(|e| e.to_string())?;
+    let (policy, prov) = policy::load_or_shipped(policy_path.as_deref()).map_err(|e| e.to_string())?;
+    let policy_name = policy::describe(policy_path.as_deref(), &policy, &prov);
     let pid = match &args.pid {
         Some(path) => spotdog::pid::PidConfig::load(path).map_err(|e| e.to_string())?,
         None => spotdog::pid::PidConfig::builtin(),
     };
     let beyond = spotdog::report::BeyondWalks::default();
     let beyond = (!args.paper_only).then_some(&beyond);
-    let r = spotdog::report::report(&setup, &policy, &pid, &args.out, args.run.as_deref(), &args.seeds.0, beyond)
-        .map_err(|e| e.to_string())?;
+    let r = spotdog::report::report(
+        &setup,
+        spotdog::report::NamedPolicy { policy: &policy, name: &policy_name },
+        &pid,
+        &args.out,
+        args.run.as_deref(),
+        &args.seeds.0,
+        beyond,
+    )
+    .map_err(|e| e.to_string())?;
     for f in &r.files {
         outln!("wrote {}", f.display());
     }
+    Ok(())
+}
+
+/// `spotdog config dump`: the built-in configs as files, never over an existing one.
+fn run_config_dump(out: &Path) -> Result<(), String> {
+    let files = [
+        ("train.toml", spotdog::config::DEFAULT_TRAIN_TOML),
+        ("robot.toml", spotdog::config::DEFAULT_ROBOT_TOML),
+        ("sim.toml", spotdog::config::DEFAULT_SIM_TOML),
+        ("pid.toml", spotdog::pid::DEFAULT_PID_TOML),
+        ("smoke.toml", spotdog::config::DEFAULT_SMOKE_TOML),
+    ];
+    if let Some((name, _)) = files.iter().find(|(name, _)| out.join(name).exists()) {
+        return Err(format!(
+            "{} already exists: nothing written; choose an empty folder for --out",
+            out.join(name).display()
+        ));
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    for (name, text) in files {
+        spotdog::io::write_atomic(&out.join(name), text.as_bytes()).map_err(|e| e.to_string())?;
+        outln!("wrote {}", out.join(name).display());
+    }
+    outln!(
+        "train from them with `spotdog train --config {}` (robot.toml and sim.toml are found beside it)",
+        out.join("train.toml").display()
+    );
     Ok(())
 }
 
@@ -441,6 +497,12 @@ fn timestamp_dir() -> PathBuf {
 fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
     let (setup, dir) = match &args.resume {
         Some(dir) => {
+            if !dir.join("config.toml").exists() {
+                return Err(format!(
+                    "{} is not a run directory (it has no config.toml): --resume takes a folder that `spotdog train --out` made",
+                    dir.display()
+                ));
+            }
             let mut setup =
                 spotdog::config::Setup::load_resolved(&dir.join("config.toml")).map_err(|e| e.to_string())?;
             if let Some(n) = args.iterations {
@@ -459,7 +521,10 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
             (setup, dir.clone())
         }
         None => {
-            let mut setup = Setup::load(&args.config).map_err(|e| e.to_string())?;
+            let mut setup = match &args.config {
+                Some(path) => Setup::load(path).map_err(|e| e.to_string())?,
+                None => Setup::builtin(),
+            };
             let mut t = setup.settings();
             if let Some(seed) = args.seed {
                 t.seed = seed;
@@ -496,7 +561,11 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
     let total = setup.settings().total_iterations();
     outln!(
         "spotdog train: {} -> {} ({} iterations, N = {}, b = {}, {} steps, {} thread{}, seed {}{})",
-        args.resume.as_deref().unwrap_or(&args.config).display(),
+        match (&args.resume, &args.config) {
+            (Some(dir), _) => dir.display().to_string(),
+            (None, Some(file)) => file.display().to_string(),
+            (None, None) => "built-in configs/train.toml".to_string(),
+        },
         dir.display(),
         total,
         setup.ars.directions,
@@ -528,11 +597,15 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
                 b.set_message(msg);
             }
             None => outln!(
-                "iteration {:>4}/{} [{}] rollouts {:.1}  {msg}  {:.0} s",
+                "iteration {:>4}/{} [{}] rollouts {}  {msg}  {:.0} s",
                 r.iteration,
                 v.total,
                 r.stage,
-                r.rollout_mean,
+                if r.rollout_mean.is_nan() {
+                    "   –  (the initial policy)".to_string()
+                } else {
+                    format!("{:.1}", r.rollout_mean)
+                },
                 r.elapsed_s
             ),
         }
@@ -689,6 +762,7 @@ fn main() -> ExitCode {
             })
             .map_err(|e| e.to_string()),
         Command::Report(args) => run_report(args).map(|()| ExitCode::SUCCESS),
+        Command::Config(ConfigCommand::Dump { out }) => run_config_dump(out).map(|()| ExitCode::SUCCESS),
         Command::Select(args) => run_select(args).map(|()| ExitCode::SUCCESS),
     };
     match result {

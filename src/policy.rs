@@ -292,6 +292,14 @@ pub fn from_toml(text: &str, path: &str) -> Result<(LinearPolicy, Provenance), P
 /// Reads a policy file.
 pub fn load(path: &Path) -> Result<(LinearPolicy, Provenance), PolicyError> {
     let p = path.display().to_string();
+    if path.is_dir() {
+        let hint = if path.join("policy_best.toml").exists() {
+            format!("a run directory: give one of its policies, e.g. {}", path.join("policy_best.toml").display())
+        } else {
+            "a directory: give a policy file (policy_best.toml of a run, or one of its history/)".to_string()
+        };
+        return Err(PolicyError::Invalid { path: p, message: hint });
+    }
     let text = std::fs::read_to_string(path).map_err(|source| PolicyError::Io { path: p.clone(), source })?;
     from_toml(&text, &p)
 }
@@ -310,6 +318,43 @@ pub fn shipped() -> (LinearPolicy, Provenance) {
 }
 
 /// The policy in `path`, or the shipped one when `path` is `None`.
+/// A 64-bit FNV-1a hash (hex) of what the policy computes: W and the normaliser, bit for
+/// bit. Two files with the same fingerprint walk the same.
+pub fn fingerprint(policy: &LinearPolicy) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: u64| {
+        for b in v.to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    policy.w.iter().flatten().for_each(|v| eat(v.to_bits()));
+    if let Some(n) = &policy.normalizer {
+        eat(n.count);
+        n.mean.iter().chain(&n.m2).for_each(|v| eat(v.to_bits()));
+        n.counts.iter().for_each(|c| eat(*c));
+    }
+    format!("{h:016x}")
+}
+
+/// One line naming a policy for reports: where it came from, its training provenance and
+/// its [`fingerprint`].
+pub fn describe(path: Option<&Path>, policy: &LinearPolicy, prov: &Provenance) -> String {
+    let source = match path {
+        Some(p) => format!("`{}`", p.display()),
+        None => "the shipped `policies/spotdog.toml` (built in)".to_string(),
+    };
+    format!(
+        "{source}: iteration {} of a {} run with seed {}, config hash {}, weights hash {}",
+        prov.iteration,
+        prov.algorithm,
+        prov.seed,
+        prov.config_hash,
+        fingerprint(policy)
+    )
+}
+
+/// Loads `path`, or the shipped policy when there is none.
 pub fn load_or_shipped(path: Option<&Path>) -> Result<(LinearPolicy, Provenance), PolicyError> {
     match path {
         Some(p) => load(p),

@@ -73,6 +73,9 @@ fn body_edges(robot: &RobotConfig, s: &StepInfo) -> Vec<[Vector3<f64>; 2]> {
 pub fn animate(path: &Path, robot: &RobotConfig, terrain: &Terrain, trace: &[StepInfo]) -> Result<(), PlotError> {
     crate::plot::register_font();
     let err = |message: String| PlotError { path: path.to_path_buf(), message };
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
+        return Err(err(format!("the folder {} does not exist: create it or choose another path", dir.display())));
+    }
     let tmp = path.with_extension("gif.tmp");
     {
         let root = BitMapBackend::gif(&tmp, FRAME, 40).map_err(|e| err(e.to_string()))?.into_drawing_area();

@@ -159,7 +159,14 @@ pub fn reward_curve(run_dir: &Path) -> Result<[PathBuf; 2], ReportError> {
     let panel = Panel {
         title: "Evaluation reward during training (paper Fig. 3)".into(),
         x_label: "ARS iteration".into(),
-        y_label: "reward per 500-step walk (sum)".into(),
+        y_label: match crate::config::Setup::load_resolved(&run_dir.join("config.toml")) {
+            Ok(s) => format!(
+                "reward per {:.0} s walk (sum of {} steps)",
+                s.eval.episode_steps as f64 * s.sim.control_dt_s(),
+                s.eval.episode_steps
+            ),
+            Err(_) => "reward per evaluation walk (sum)".into(),
+        },
         series,
         markers,
     };
@@ -396,18 +403,28 @@ fn beyond_the_paper(
     Ok(s)
 }
 
+/// The policy a report walks, and the line that names it in `report.md`.
+#[derive(Debug, Clone, Copy)]
+pub struct NamedPolicy<'a> {
+    /// The policy.
+    pub policy: &'a LinearPolicy,
+    /// Where it came from (e.g. [`crate::policy::describe`]).
+    pub name: &'a str,
+}
+
 /// Walks the policy, the PID baseline and the open loop, draws Figs. 4–8 into `out` and
 /// writes `out/report.md` with the metrics table beside the paper's claims, each claim
 /// judged over one 10 s walk per seed of `claim_seeds` (the figures walk seed 1).
 pub fn report(
     setup: &Setup,
-    policy: &LinearPolicy,
+    named: NamedPolicy,
     pid: &PidConfig,
     out: &Path,
     run_dir: Option<&Path>,
     claim_seeds: &[u64],
     beyond: Option<&BeyondWalks>,
 ) -> Result<Report, ReportError> {
+    let (policy, policy_name) = (named.policy, named.name);
     if claim_seeds.is_empty() {
         return Err(ReportError::NoSeeds);
     }
@@ -557,7 +574,7 @@ pub fn report(
         Some(w) => beyond_the_paper(setup, policy, pid, out, w, &mut files)?,
         None => String::new(),
     };
-    let md = markdown(&claims, &section, &rows, &files, out, claim_seeds);
+    let md = markdown(policy_name, &claims, &section, &rows, &files, out, claim_seeds);
     let md_path = out.join("report.md");
     crate::io::write_atomic(&md_path, md.as_bytes())?;
     files.push(md_path);
@@ -675,6 +692,7 @@ fn paired(p: &[Metrics], q: &[Metrics], f: &dyn Fn(&Metrics) -> f64, digits: usi
 }
 
 fn markdown(
+    policy_name: &str,
     claims: &str,
     beyond: &str,
     rows: &[(String, Metrics)],
@@ -683,6 +701,7 @@ fn markdown(
     seeds: &[u64],
 ) -> String {
     let mut s = String::from("# spotdog report\n\n");
+    s += &format!("The policy walked: {policy_name}.\n\n");
     s += "## The paper's claims\n\n";
     s += claims;
     s += &format!(
@@ -691,13 +710,13 @@ fn markdown(
         seeds_label(seeds)
     );
     s += "All walks are 10 s with the default sensor noise (seed 1); metrics after the first second.\n\n";
-    s += "| terrain | controller | walked without falling | distance (m) | speed (m/s) | lateral drift (m) | yaw drift (°) | max roll dev (°) | max pitch dev (°) | rms roll / pitch dev (°) |\n";
+    s += "| terrain | controller | outcome | distance (m) | speed (m/s) | lateral drift (m) | yaw drift (°) | max roll dev (°) | max pitch dev (°) | rms roll / pitch dev (°) |\n";
     s += "|---|---|---|---|---|---|---|---|---|---|\n";
     for (t, m) in rows {
         s += &format!(
             "| {t} | {} | {} | {:.2} | {:.3} | {:+.3} | {:+.1} | {:.2} | {:.2} | {:.2} / {:.2} |\n",
             m.controller,
-            if m.fell { "no" } else { "yes" },
+            m.outcome,
             m.distance_m,
             m.speed_mps,
             m.lateral_drift_m,

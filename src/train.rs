@@ -88,14 +88,19 @@ fn log_header(setup: &Setup) -> String {
     h.join(",")
 }
 
+/// A number for the log: empty when there is none (iteration 0 has no rollouts).
+fn field(x: f64) -> String {
+    if x.is_nan() { String::new() } else { format!("{x}") }
+}
+
 fn log_line(r: &LogRow) -> String {
     let mut v = vec![
         r.iteration.to_string(),
         r.stage.clone(),
-        format!("{}", r.rollout_mean),
-        format!("{}", r.rollout_max),
-        format!("{}", r.rollout_min),
-        format!("{}", r.sigma_r),
+        field(r.rollout_mean),
+        field(r.rollout_max),
+        field(r.rollout_min),
+        field(r.sigma_r),
         format!("{}", r.update_norm),
         format!("{}", r.eval_mean),
     ];
@@ -115,13 +120,15 @@ fn parse_log_line(line: &str, n_slopes: usize) -> Option<LogRow> {
         return None;
     }
     let num = |i: usize| f[i].parse::<f64>().ok();
+    // The rollout columns are empty on iteration 0 (and "NaN" in logs of older versions).
+    let rollout = |i: usize| if f[i].is_empty() { Some(f64::NAN) } else { num(i) };
     Some(LogRow {
         iteration: f[0].parse().ok()?,
         stage: f[1].to_string(),
-        rollout_mean: num(2)?,
-        rollout_max: num(3)?,
-        rollout_min: num(4)?,
-        sigma_r: num(5)?,
+        rollout_mean: rollout(2)?,
+        rollout_max: rollout(3)?,
+        rollout_min: rollout(4)?,
+        sigma_r: rollout(5)?,
         update_norm: num(6)?,
         eval_mean: num(7)?,
         eval_per_slope: (0..n_slopes).map(|i| num(8 + i)).collect::<Option<Vec<_>>>()?,

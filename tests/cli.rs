@@ -1,6 +1,7 @@
 //! The command line as a user meets it: `--help`, `eval` with its summary, `--json`,
 //! `--trace`, and bad flags refused with a message that says what is allowed.
 
+use std::path::Path;
 use std::process::Command;
 
 fn spotdog(args: &[&str]) -> (bool, String, String) {
@@ -67,7 +68,92 @@ fn a_closed_pipe_ends_the_output_quietly() {
 fn eval_summary_is_readable() {
     let (ok, out, err) = spotdog(&["eval", "--slope", "-5", "--heading", "45", "--seconds", "2"]);
     assert!(ok, "{err}");
-    assert!(out.contains("-5.0°") && out.contains("heading 45.0°") && out.contains("fell"), "{out}");
+    assert!(out.contains("-5.0°") && out.contains("heading 45.0°") && out.contains("outcome"), "{out}");
+}
+
+#[test]
+fn a_fall_is_the_outcome_and_its_metrics_cover_the_walk_up_to_it() {
+    let (ok, out, err) = spotdog(&["eval", "--slope", "40", "--controller", "open-loop"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("outcome       fell at") && out.contains("from the start"), "{out}");
+    assert!(!out.contains("roll max 0.00°"), "metrics up to the fall, not zeros: {out}");
+    let (ok, json, _) = spotdog(&["eval", "--slope", "40", "--controller", "open-loop", "--json"]);
+    assert!(ok);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(v["outcome"].as_str().unwrap().starts_with("fell at "), "{json}");
+    assert_eq!(v["metrics_from_s"], 0.0);
+}
+
+#[test]
+fn messages_name_the_thing_and_the_fix() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let gif = dir.path().join("missing/walk.gif");
+    let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
+        (vec!["eval", "--seconds", "1", "--animate", gif.to_str().unwrap()], vec!["does not exist", "missing"]),
+        (vec!["eval", "--policy", d], vec![d, "a directory", "policy_best.toml"]),
+        (vec!["train", "--resume", d], vec![d, "not a run directory", "config.toml"]),
+        (vec!["eval", "--heading", "400"], vec!["400", "between -360 and 360"]),
+    ];
+    for (args, needles) in cases {
+        let (ok, _, err) = spotdog(&args);
+        assert!(!ok, "{args:?} was accepted");
+        assert!(!err.contains("Os {") && !err.contains("panicked"), "{args:?}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: `{n}` missing from: {err}");
+        }
+    }
+    // A run file copied alone: the message says where robot.toml was looked for, and why.
+    std::fs::copy("configs/train.toml", dir.path().join("train.toml")).unwrap();
+    let run = dir.path().join("train.toml");
+    let (ok, _, err) = spotdog(&["train", "--config", run.to_str().unwrap(), "--out", &format!("{d}/r")]);
+    assert!(!ok);
+    assert!(err.contains("robot.toml") && err.contains("relative to the folder of the run file"), "{err}");
+    assert!(!dir.path().join("r").exists(), "nothing written for a bad config");
+    // Negative slope lists work without the `=` form.
+    let (ok, out, err) = spotdog(&[
+        "eval",
+        "--grid",
+        "--grid-slopes",
+        "-11,0",
+        "--grid-headings",
+        "0",
+        "--controller",
+        "open-loop",
+        "--seconds",
+        "2",
+        "--out",
+        &format!("{d}/g"),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("-11°"), "{out}");
+}
+
+#[test]
+fn config_dump_writes_the_built_in_configs_that_train_from_anywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("my-configs");
+    let (ok, text, err) = spotdog(&["config", "dump", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    for f in ["train.toml", "robot.toml", "sim.toml", "pid.toml", "smoke.toml"] {
+        let written = std::fs::read_to_string(out.join(f)).unwrap();
+        assert_eq!(written, std::fs::read_to_string(Path::new("configs").join(f)).unwrap(), "{f}");
+    }
+    assert!(text.contains("spotdog train --config"), "{text}");
+    // Never over an existing file.
+    let (ok, _, err) = spotdog(&["config", "dump", "--out", out.to_str().unwrap()]);
+    assert!(!ok && err.contains("already exists") && err.contains("nothing written"), "{err}");
+    // The dumped smoke run trains, from another working directory.
+    let run = dir.path().join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_spotdog"))
+        .current_dir(dir.path())
+        .args(["train", "--config", "my-configs/smoke.toml", "--out", "run", "--threads", "2"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(run.join("policy_best.toml").exists());
+    let log = std::fs::read_to_string(run.join("log.csv")).unwrap();
+    assert!(log.lines().nth(1).unwrap().starts_with("0,gentle,,,,,0,"), "no NaN on iteration 0: {log}");
 }
 
 #[test]

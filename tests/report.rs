@@ -26,7 +26,7 @@ fn report_writes_every_figure_and_the_markdown() {
     let setup = Setup::builtin();
     let r = report::report(
         &setup,
-        &LinearPolicy::zeros(false),
+        report::NamedPolicy { policy: &LinearPolicy::zeros(false), name: "W = 0 (the open loop)" },
         &PidConfig::builtin(),
         dir.path(),
         None,
@@ -58,6 +58,7 @@ fn report_writes_every_figure_and_the_markdown() {
         md.contains("| 5° plane | policy |")
             && md.contains("| 11° ramp | pid |")
             && md.contains("fig5_attitude_5deg.png")
+            && md.contains("The policy walked: W = 0 (the open loop).")
     );
     // The claims table puts the paper's numbers beside ours, one row per claim.
     assert!(
@@ -92,7 +93,8 @@ fn the_claims_are_judged_over_the_seeds_asked_for() {
     let (setup, pid, zero) = (Setup::builtin(), PidConfig::builtin(), LinearPolicy::zeros(false));
     let seeds = report::parse_seeds("3,7-8").unwrap();
     assert_eq!(seeds, [3, 7, 8]);
-    report::report(&setup, &zero, &pid, dir.path(), None, &seeds, None).unwrap();
+    report::report(&setup, report::NamedPolicy { policy: &zero, name: "W = 0" }, &pid, dir.path(), None, &seeds, None)
+        .unwrap();
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(
         md.contains("(worst of 3; walks within)")
@@ -104,7 +106,9 @@ fn the_claims_are_judged_over_the_seeds_asked_for() {
     // larger deviation, so the sign of the row is known.
     let row = md.lines().find(|l| l.starts_with("| ARS − PID, 5° up")).unwrap();
     assert!(row.contains("| +"), "{row}");
-    let err = report::report(&setup, &zero, &pid, dir.path(), None, &[], None).unwrap_err();
+    let err =
+        report::report(&setup, report::NamedPolicy { policy: &zero, name: "W = 0" }, &pid, dir.path(), None, &[], None)
+            .unwrap_err();
     assert!(err.to_string().contains("at least one sensor seed"), "{err}");
 }
 
