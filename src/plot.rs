@@ -35,7 +35,7 @@ pub struct PlotError {
 }
 
 /// One line of a chart.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Series {
     /// Legend entry.
     pub name: String,
@@ -45,10 +45,13 @@ pub struct Series {
     pub color: usize,
     /// Dashed (e.g. for ground truth).
     pub dashed: bool,
+    /// Drawn thin and pale behind the others, and left out of the axis range (clipped to
+    /// it): context such as a raw sensor signal.
+    pub faint: bool,
 }
 
 /// One panel: title, axis labels (with units) and lines.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Panel {
     /// Title.
     pub title: String,
@@ -60,6 +63,11 @@ pub struct Panel {
     pub series: Vec<Series>,
     /// x positions of vertical markers (e.g. curriculum stage changes), with labels.
     pub markers: Vec<(f64, String)>,
+    /// A grey band from the left edge to this x, with its label (e.g. the first second,
+    /// which the metrics leave out).
+    pub shade_until: Option<(f64, String)>,
+    /// Whole-number x tick labels only (e.g. iterations).
+    pub integer_x: bool,
 }
 
 const PALETTE: [RGBColor; 6] = [
@@ -72,7 +80,12 @@ const PALETTE: [RGBColor; 6] = [
 ];
 
 fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
-    let pts = panel.series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
+    let pts = panel
+        .series
+        .iter()
+        .filter(|s| !s.faint)
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, y) in pts {
         x0 = x0.min(x);
@@ -86,28 +99,67 @@ fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
     if x1 - x0 < 1e-9 {
         x1 = x0 + 1.0;
     }
-    let pad = ((y1 - y0) * 0.08).max(1e-3);
-    ((x0, x1), (y0 - pad, y1 + pad))
+    // Head room above the data for the legend, so it covers none of it.
+    let span = (y1 - y0).max(1e-3);
+    ((x0, x1), (y0 - 0.08 * span, y1 + 0.08 * span + LEGEND_ROOM * span))
 }
+
+/// Fraction of the data's height left free above it for the legend (per legend entry).
+const LEGEND_ROOM: f64 = 0.12;
 
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) -> Result<(), String> {
     let ((x0, x1), (y0, y1)) = bounds(panel);
+    // The legend's entries stack from the top: room for them (the bounds leave room for
+    // about three; more entries take more).
+    let entries = panel.series.iter().filter(|s| !s.name.is_empty()).count().max(1) as f64;
+    let y1 = y1 + (entries - 3.0).max(0.0) * LEGEND_ROOM * (y1 - y0) / (1.0 + 3.0 * LEGEND_ROOM);
+    let integer_x = panel.integer_x;
+    let x_fmt = move |x: &f64| if integer_x { format!("{:.0}", x) } else { format!("{x:.1}") };
+    let y_fmt = |y: &f64| {
+        let a = y.abs();
+        if a >= 100.0 {
+            format!("{y:.0}")
+        } else if a >= 10.0 {
+            format!("{y:.1}")
+        } else {
+            format!("{y:.2}")
+        }
+    };
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 22))
         .margin(12)
+        .margin_right(28)
         .x_label_area_size(42)
-        .y_label_area_size(64)
+        .y_label_area_size(84)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
+    let span_x = x1 - x0;
+    let x_ticks = if integer_x { (span_x.round() as usize + 1).clamp(2, 11) } else { 11 };
     chart
         .configure_mesh()
         .x_desc(&panel.x_label)
         .y_desc(&panel.y_label)
+        .x_labels(x_ticks)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| e.to_string())?;
+    if let Some((until, label)) = &panel.shade_until {
+        let band = [(x0, y0), (until.min(x1), y1)];
+        chart
+            .draw_series(std::iter::once(Rectangle::new(band, RGBColor(225, 225, 225).mix(0.6).filled())))
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                label.clone(),
+                (x0 + 0.01 * span_x, y0 + 0.04 * (y1 - y0)),
+                ("sans-serif", 13).into_font(),
+            )))
+            .map_err(|e| e.to_string())?;
+    }
     for (x, label) in &panel.markers {
         let style = ShapeStyle::from(&RGBColor(150, 150, 150)).stroke_width(1);
         chart.draw_series(LineSeries::new([(*x, y0), (*x, y1)], style)).map_err(|e| e.to_string())?;
@@ -115,10 +167,21 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
             .draw_series(std::iter::once(Text::new(label.clone(), (*x, y1), ("sans-serif", 14).into_font())))
             .map_err(|e| e.to_string())?;
     }
-    for s in &panel.series {
+    // Faint series first, behind the others.
+    let ordered = panel.series.iter().filter(|s| s.faint).chain(panel.series.iter().filter(|s| !s.faint));
+    for s in ordered {
         let color = PALETTE[s.color % PALETTE.len()];
-        let style = ShapeStyle::from(&color).stroke_width(2);
-        let pts = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite());
+        let style = if s.faint {
+            ShapeStyle::from(&color.mix(0.35)).stroke_width(1)
+        } else {
+            ShapeStyle::from(&color).stroke_width(2)
+        };
+        let pts = s
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .map(move |(x, y)| (x, if s.faint { y.clamp(y0, y1) } else { y }));
         let drawn = if s.dashed {
             chart.draw_series(DashedLineSeries::new(pts, 8, 5, style)).map_err(|e| e.to_string())?
         } else {
@@ -133,7 +196,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 15))
-        .position(SeriesLabelPosition::LowerRight)
+        .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(|e| e.to_string())?;
     Ok(())

@@ -19,16 +19,33 @@ pub const FRAME: (u32, u32) = (720, 720);
 const VIEW_M: f64 = 0.35;
 
 /// The links of a leg as world-frame segments, from one step's servo angles.
-fn leg_segments(robot: &RobotConfig, s: &StepInfo) -> Vec<[Vector3<f64>; 2]> {
+fn leg_segments(robot: &RobotConfig, s: &StepInfo) -> Vec<(usize, [Vector3<f64>; 2])> {
     let Ok(five_bar) = robot.five_bar() else { return Vec::new() };
     let mut out = Vec::new();
     for (i, q) in s.servo_angles.iter().enumerate() {
         let Ok(pose) = five_bar.forward(*q) else { continue };
         let w = |p| s.body.position_m + s.body.rotation * leg_point_in_body(robot, i, p);
         let (a, f, b, e, c, d) = (w(pose.a), w(pose.f), w(pose.b), w(pose.e), w(pose.c), w(pose.d));
-        out.extend([[a, f], [a, b], [b, c], [c, d], [f, e], [e, c]]);
+        out.extend([[a, f], [a, b], [b, c], [c, d], [f, e], [e, c]].map(|seg| (i, seg)));
     }
     out
+}
+
+/// FL and RL are on the left.
+fn is_left(leg: usize) -> bool {
+    crate::gait::LEG_NAMES.get(leg).is_some_and(|n| n.ends_with('L'))
+}
+
+/// Left legs red, right legs green; in the side view (seen from the left) the right legs
+/// are behind, so paler.
+fn leg_style(leg: usize, side_view: bool) -> ShapeStyle {
+    if is_left(leg) {
+        ShapeStyle::from(&RGBColor(214, 39, 40)).stroke_width(2)
+    } else if side_view {
+        ShapeStyle::from(&RGBColor(44, 160, 44).mix(0.55)).stroke_width(2)
+    } else {
+        ShapeStyle::from(&RGBColor(44, 160, 44)).stroke_width(2)
+    }
 }
 
 /// The feet in world coordinates (from the servo angles).
@@ -98,13 +115,16 @@ fn draw_frame<DB: DrawingBackend>(
     let p = s.body.position_m;
     let legs = leg_segments(robot, s);
     let body = body_edges(robot, s);
+    // Body and slope in the same convention (the slope as a body lying on it would have
+    // it): roll left side up +, pitch nose down +, so walking uphill both pitches are −.
     let title = format!(
-        "t = {:.2} s   x = {:.2} m   roll {:+.1}°  pitch {:+.1}°  (slope {:+.1}°)",
+        "t = {:.2} s   x = {:.2} m   roll {:+.1}° (slope {:+.1}°)   pitch {:+.1}° (slope {:+.1}°; nose down +)",
         s.time_s,
         p.x,
         s.true_euler.roll_rad.to_degrees(),
+        s.true_slope_rad.0.to_degrees(),
         s.true_euler.pitch_rad.to_degrees(),
-        -s.true_slope_rad.1.to_degrees()
+        s.true_slope_rad.1.to_degrees()
     );
     // Side view: x forward, z up, following the robot.
     let mut chart = ChartBuilder::on(&side)
@@ -122,18 +142,25 @@ fn draw_frame<DB: DrawingBackend>(
         .label_style(("sans-serif", 12))
         .draw()
         .map_err(e)?;
-    let ground: Vec<(f64, f64)> = (0..=60)
-        .map(|k| p.x - VIEW_M + 2.0 * VIEW_M * k as f64 / 60.0)
-        .map(|x| (x, terrain.height_at(x, p.y)))
-        .collect();
-    chart.draw_series(LineSeries::new(ground, ShapeStyle::from(&RGBColor(120, 90, 60)).stroke_width(3))).map_err(e)?;
+    // The ground under each side's feet (they differ across a slope), along x at the
+    // mean y of that side's two feet: the right side is behind, pale.
+    let foot = feet(robot, s);
+    for (left, color) in [(false, RGBColor(120, 90, 60).mix(0.45)), (true, RGBColor(120, 90, 60).mix(1.0))] {
+        let ys: Vec<f64> = foot.iter().enumerate().filter(|(i, _)| is_left(*i) == left).map(|(_, d)| d.y).collect();
+        let y = if ys.is_empty() { p.y } else { ys.iter().sum::<f64>() / ys.len() as f64 };
+        let ground: Vec<(f64, f64)> = (0..=60)
+            .map(|k| p.x - VIEW_M + 2.0 * VIEW_M * k as f64 / 60.0)
+            .map(|x| (x, terrain.height_at(x, y)))
+            .collect();
+        chart.draw_series(LineSeries::new(ground, ShapeStyle::from(&color).stroke_width(3))).map_err(e)?;
+    }
     let body_style = ShapeStyle::from(&RGBColor(31, 119, 180)).stroke_width(2);
-    let leg_style = ShapeStyle::from(&RGBColor(214, 39, 40)).stroke_width(2);
+    // Right legs first: they are behind.
+    for (leg, [a, b]) in legs.iter().filter(|(l, _)| !is_left(*l)).chain(legs.iter().filter(|(l, _)| is_left(*l))) {
+        chart.draw_series(LineSeries::new([(a.x, a.z), (b.x, b.z)], leg_style(*leg, true))).map_err(e)?;
+    }
     for [a, b] in &body {
         chart.draw_series(LineSeries::new([(a.x, a.z), (b.x, b.z)], body_style)).map_err(e)?;
-    }
-    for [a, b] in &legs {
-        chart.draw_series(LineSeries::new([(a.x, a.z), (b.x, b.z)], leg_style)).map_err(e)?;
     }
     // Top view: x forward, y left.
     let mut chart = ChartBuilder::on(&top)
@@ -152,8 +179,8 @@ fn draw_frame<DB: DrawingBackend>(
     for [a, b] in &body {
         chart.draw_series(LineSeries::new([(a.x, a.y), (b.x, b.y)], body_style)).map_err(e)?;
     }
-    for [a, b] in &legs {
-        chart.draw_series(LineSeries::new([(a.x, a.y), (b.x, b.y)], leg_style)).map_err(e)?;
+    for (leg, [a, b]) in &legs {
+        chart.draw_series(LineSeries::new([(a.x, a.y), (b.x, b.y)], leg_style(*leg, false))).map_err(e)?;
     }
     for (i, d) in feet(robot, s).iter().enumerate() {
         let color = if s.contacts[i] { BLACK } else { RGBColor(170, 170, 170) };

@@ -152,12 +152,27 @@ pub fn reward_curve(run_dir: &Path) -> Result<[PathBuf; 2], ReportError> {
     let mut series: Vec<Series> = per_slope
         .into_iter()
         .enumerate()
-        .map(|(k, (name, points))| Series { name: format!("{name}°"), points, color: k + 1, dashed: true })
+        .map(|(k, (name, points))| Series {
+            name: format!("{name}°"),
+            points,
+            color: k + 1,
+            dashed: true,
+            faint: false,
+        })
         .collect();
-    series
-        .insert(0, Series { name: "mean of the evaluation slopes".into(), points: mean_pts, color: 0, dashed: false });
+    series.insert(
+        0,
+        Series {
+            name: "mean of the evaluation slopes".into(),
+            points: mean_pts,
+            color: 0,
+            dashed: false,
+            faint: false,
+        },
+    );
     let panel = Panel {
         title: "Evaluation reward during training (paper Fig. 3)".into(),
+        integer_x: true,
         x_label: "ARS iteration".into(),
         y_label: match crate::config::Setup::load_resolved(&run_dir.join("config.toml")) {
             Ok(s) => format!(
@@ -169,6 +184,7 @@ pub fn reward_curve(run_dir: &Path) -> Result<[PathBuf; 2], ReportError> {
         },
         series,
         markers,
+        ..Default::default()
     };
     Ok(plot::figure(&run_dir.join("reward"), &[panel])?)
 }
@@ -195,7 +211,7 @@ fn walk_seeded(
 }
 
 fn line(name: &str, trace: &[StepInfo], color: usize, dashed: bool, f: impl Fn(&StepInfo) -> f64) -> Series {
-    Series { name: name.into(), points: trace.iter().map(|s| (s.time_s, f(s))).collect(), color, dashed }
+    Series { name: name.into(), points: trace.iter().map(|s| (s.time_s, f(s))).collect(), color, dashed, faint: false }
 }
 
 /// The figures and report produced.
@@ -372,9 +388,11 @@ fn beyond_the_paper(
                     points: t.iter().map(|s| (s.body.position_m.x, s.body.position_m.y)).collect(),
                     color: k,
                     dashed: false,
+                    faint: false,
                 })
                 .collect(),
             markers: vec![],
+            ..Default::default()
         };
         let roll = Panel {
             title: format!("Hills (seed {seed}): roll of the trunk minus roll of the support plane under it"),
@@ -386,6 +404,7 @@ fn beyond_the_paper(
                 .map(|(k, (name, t))| line(name, t, k, false, |s| deg(s.roll_dev_rad)))
                 .collect(),
             markers: vec![],
+            ..Default::default()
         };
         let slope = Panel {
             title: format!("Hills (seed {seed}): the support plane under the policy's trunk"),
@@ -396,6 +415,7 @@ fn beyond_the_paper(
                 line("slope pitch (nose down +)", &traces[0].1, 1, false, |s| deg(s.true_slope_rad.1)),
             ],
             markers: vec![],
+            ..Default::default()
         };
         files.extend(plot::figure(&out.join("fig_hills"), &[path, roll, slope])?);
         s += "![hills](fig_hills.png)\n\n";
@@ -441,26 +461,34 @@ pub fn report(
             x_label: "time (s)".into(),
             y_label: "roll (°)".into(),
             series: vec![
-                line("raw IMU (accelerometer tilt, clipped at ±20°)", &t0, 0, false, |s| {
-                    deg(s.raw_imu_rad.0).clamp(-20.0, 20.0)
-                }),
+                Series {
+                    faint: true,
+                    ..line("raw IMU (accelerometer tilt; pale, off the scale at times)", &t0, 0, false, |s| {
+                        deg(s.raw_imu_rad.0)
+                    })
+                },
                 line("estimate (Mahony + leg odometry)", &t0, 1, false, |s| deg(s.est_euler.roll_rad)),
                 line("truth", &t0, 2, true, |s| deg(s.true_euler.roll_rad)),
             ],
             markers: vec![],
+            ..Default::default()
         },
         Panel {
             title: "Pitch on a 0° slope (paper Fig. 4)".into(),
             x_label: "time (s)".into(),
             y_label: "pitch (°, nose down +)".into(),
             series: vec![
-                line("raw IMU (accelerometer tilt, clipped at ±20°)", &t0, 0, false, |s| {
-                    deg(s.raw_imu_rad.1).clamp(-20.0, 20.0)
-                }),
+                Series {
+                    faint: true,
+                    ..line("raw IMU (accelerometer tilt; pale, off the scale at times)", &t0, 0, false, |s| {
+                        deg(s.raw_imu_rad.1)
+                    })
+                },
                 line("estimate (Mahony + leg odometry)", &t0, 1, false, |s| deg(s.est_euler.pitch_rad)),
                 line("truth", &t0, 2, true, |s| deg(s.true_euler.pitch_rad)),
             ],
             markers: vec![],
+            ..Default::default()
         },
     ];
     files.extend(plot::figure(&out.join("fig4_attitude_0deg"), &fig4)?);
@@ -479,6 +507,7 @@ pub fn report(
         walk(setup, TerrainKind::Ramp, 11.0, &mut pol())?,
         walk(setup, TerrainKind::Ramp, 11.0, &mut Pid::new(pid.clone()))?,
     ];
+    let first_second = Some((eval::WARMUP_S, " first second: not in the metrics".to_string()));
     for (walks, fig, title) in [
         (&w5, "fig5_attitude_5deg", "a 5° slope (paper Fig. 5)"),
         (&ramp, "fig6_attitude_11deg_ramp", "the 11° ramp: run-up, incline, crest (paper Fig. 6)"),
@@ -495,6 +524,8 @@ pub fn report(
                     line("slope under the body (truth)", tp, 2, true, |s| deg(s.true_slope_rad.0)),
                 ],
                 markers: vec![],
+                shade_until: first_second.clone(),
+                ..Default::default()
             },
             Panel {
                 title: format!("Pitch on {title}"),
@@ -506,6 +537,8 @@ pub fn report(
                     line("slope under the body (truth)", tp, 2, true, |s| deg(s.true_slope_rad.1)),
                 ],
                 markers: vec![],
+                shade_until: first_second.clone(),
+                ..Default::default()
             },
         ];
         files.extend(plot::figure(&out.join(fig), &panels)?);
@@ -526,6 +559,7 @@ pub fn report(
             y_label: "forward distance, horizontal (m)".into(),
             series,
             markers: vec![],
+            ..Default::default()
         };
         files.extend(plot::figure(&out.join(fig), &[panel])?);
     }
