@@ -1059,6 +1059,11 @@ pub struct Setup {
     pub robot: RobotConfig,
     /// The simulation settings.
     pub sim: SimConfig,
+    /// Hashes of the configs this run was extended from (`train --resume DIR
+    /// --iterations N` past its end): checkpoints written under them are this run's, since
+    /// a longer last stage leaves every earlier iteration as it was.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub extended_from: Vec<String>,
 }
 
 impl Validate for Setup {
@@ -1083,7 +1088,16 @@ impl Setup {
     }
 
     fn from_parts(t: TrainSettings, robot: RobotConfig, sim: SimConfig) -> Self {
-        Self { seed: t.seed, ars: t.ars, eval: t.eval, stage: t.stage, randomize: t.randomize, robot, sim }
+        Self {
+            seed: t.seed,
+            ars: t.ars,
+            eval: t.eval,
+            stage: t.stage,
+            randomize: t.randomize,
+            robot,
+            sim,
+            extended_from: Vec::new(),
+        }
     }
 
     /// The training settings alone.

@@ -506,17 +506,21 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
             let mut setup =
                 spotdog::config::Setup::load_resolved(&dir.join("config.toml")).map_err(|e| e.to_string())?;
             if let Some(n) = args.iterations {
-                let mut t = setup.settings();
-                t.set_total_iterations(n as usize);
-                // The curriculum is part of the resolved config: extending a run is a new run.
-                if t != setup.settings() {
+                let now = setup.settings().total_iterations();
+                let n = n as usize;
+                if n > now {
+                    // A longer last stage: the iterations so far stay this run's.
+                    setup = train::extend(&setup, dir, n).map_err(|e| e.to_string())?;
+                    outln!(
+                        "spotdog train: {} extended from {now} to {n} iterations (its last stage is longer)",
+                        dir.display()
+                    );
+                } else if n < now {
                     return Err(format!(
-                        "--iterations {n} changes the curriculum of {}; a resumed run keeps its config (it has {} iterations)",
-                        dir.display(),
-                        setup.settings().total_iterations()
+                        "--iterations {n} would cut {} short (it has {now} iterations); a resumed run can only be extended",
+                        dir.display()
                     ));
                 }
-                setup.set_settings(t);
             }
             (setup, dir.clone())
         }

@@ -327,7 +327,7 @@ fn load_state(setup: &Setup, dir: &Path) -> Result<Option<State>, TrainError> {
         return Ok(None);
     }
     let (policy, prov) = policy::load(&latest)?;
-    if prov.config_hash != setup.hash() {
+    if prov.config_hash != setup.hash() && !setup.extended_from.contains(&prov.config_hash) {
         return Err(TrainError::RunDir(format!(
             "{}: its config hash {} does not match {}/config.toml ({}): the run directory was edited",
             latest.display(),
@@ -361,6 +361,28 @@ fn load_state(setup: &Setup, dir: &Path) -> Result<Option<State>, TrainError> {
         elapsed_before_s: last.elapsed_s,
         log,
     }))
+}
+
+/// Extends the run in `dir` (whose resolved config is `setup`) to `total` iterations by
+/// lengthening its last stage: the run's iterations so far are those of the longer
+/// curriculum too (every draw is keyed on seed, iteration and direction, and no earlier
+/// iteration changes stage). Writes the new `config.toml` (atomically, the only file
+/// changed) and returns it; `run` then continues from the last checkpoint.
+pub fn extend(setup: &Setup, dir: &Path, total: usize) -> Result<Setup, TrainError> {
+    let now = setup.settings().total_iterations();
+    if total <= now {
+        return Err(TrainError::RunDir(format!(
+            "{} has {now} iterations: --iterations {total} would not extend it",
+            dir.display()
+        )));
+    }
+    let mut longer = setup.clone();
+    longer.extended_from.push(setup.hash());
+    let mut t = longer.settings();
+    t.set_total_iterations(total);
+    longer.set_settings(t);
+    write_atomic(&dir.join("config.toml"), longer.to_toml().as_bytes())?;
+    Ok(longer)
 }
 
 /// Runs (or continues) the run in `dir` until the curriculum is done or `stop` is set;

@@ -381,3 +381,30 @@ fn a_stage_naming_an_unknown_observation_is_refused() {
         &["stage[0].train_observations", "slope_yaw", "slope_roll_t"],
     );
 }
+
+#[test]
+fn a_finished_run_extended_by_more_iterations_equals_a_longer_run() {
+    let setup = smoke();
+    let (short, long) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    train_in(&setup, short.path(), 2, None);
+    let extended = train::extend(&setup, short.path(), 5).unwrap();
+    assert_eq!(extended.extended_from, [setup.hash()]);
+    assert_eq!(Setup::load_resolved(&short.path().join("config.toml")).unwrap(), extended);
+    train_in(&extended, short.path(), 2, None);
+    let mut longer = setup.clone();
+    let mut t = longer.settings();
+    t.set_total_iterations(5);
+    longer.set_settings(t);
+    train_in(&longer, long.path(), 1, None);
+    assert_eq!(log_without_time(short.path()), log_without_time(long.path()));
+    for f in ["policy_latest.toml", "policy_best.toml", "history/iteration_0005.toml"] {
+        let (a, _) = policy::load(&short.path().join(f)).unwrap();
+        let (b, _) = policy::load(&long.path().join(f)).unwrap();
+        assert_eq!(policy::fingerprint(&a), policy::fingerprint(&b), "{f}");
+    }
+    // Shorter is refused, and the run directory is left as it was.
+    let before = read(short.path(), "config.toml");
+    let err = train::extend(&extended, short.path(), 4).unwrap_err().to_string();
+    assert!(err.contains("5 iterations") && err.contains("would not extend"), "{err}");
+    assert_eq!(before, read(short.path(), "config.toml"));
+}
