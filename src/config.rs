@@ -532,8 +532,8 @@ pub struct HillsConfig {
     pub waves: usize,
     /// Shortest and longest wavelength (m): the roughness (short = bumpier).
     pub wavelength_m: [f64; 2],
-    /// Half the side of the square whose corner heights define the support plane under
-    /// the robot, the reference of the attitude metrics and rewards (m).
+    /// Half the side of the square (centred under the trunk) whose side-midpoint heights
+    /// define the support plane, the reference of the attitude metrics and rewards (m).
     pub support_half_span_m: f64,
 }
 

@@ -138,8 +138,9 @@ impl Hills {
         (self.amplitude_m * gx, self.amplitude_m * gy)
     }
 
-    /// The support-plane gradient under (x, y): the plane through the mean heights of the
-    /// square's opposite sides, i.e. central differences over ± the half span.
+    /// The support-plane gradient under (x, y): central differences over ± the half span
+    /// in x and in y (the plane fitted to the heights at the middles of the square's four
+    /// sides).
     pub fn support_gradient(&self, x: f64, y: f64) -> (f64, f64) {
         let d = self.support_half_span_m;
         let gx = (self.height_at(x + d, y) - self.height_at(x - d, y)) / (2.0 * d);
