@@ -410,11 +410,8 @@ pub fn trace_csv(trace: &[StepInfo]) -> Result<Vec<u8>, csv::Error> {
 /// A short, readable summary of the metrics.
 pub fn summary(m: &Metrics) -> String {
     let walked_s = m.walked_s - m.metrics_from_s;
-    let after = if m.metrics_from_s > 0.0 {
-        "after the first second"
-    } else {
-        "from the start (it ended within the first second)"
-    };
+    let after =
+        if m.metrics_from_s > 0.0 { "after the first second" } else { "from the start (the walk lasted under 2 s)" };
     format!(
         "spotdog eval: {} {:.1}° heading {:.1}°, {}, {:.1} s, seed {}\n\
          \x20 outcome       {}\n\
