@@ -1146,11 +1146,6 @@ impl Setup {
 
     /// A stable 64-bit FNV-1a hash of the resolved config, as hex.
     pub fn hash(&self) -> String {
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in self.to_toml().bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-        format!("{h:016x}")
+        crate::io::fnv1a_hex(self.to_toml().bytes())
     }
 }

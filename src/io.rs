@@ -1,6 +1,6 @@
 //! Writing files safely: every output is written to a temporary file beside its target
 //! and renamed into place, so a reader never sees half a file and a failed run never
-//! corrupts an existing one.
+//! corrupts an existing one; and the stable hash that names configs and policies.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -34,4 +34,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
         let _ = std::fs::remove_file(&tmp);
     }
     result.map_err(err)
+}
+
+/// The 64-bit FNV-1a hash of `bytes` as 16 hex digits: stable across platforms and
+/// versions (config hashes, policy fingerprints).
+pub fn fnv1a_hex(bytes: impl IntoIterator<Item = u8>) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
 }

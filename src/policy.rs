@@ -317,24 +317,16 @@ pub fn shipped() -> (LinearPolicy, Provenance) {
     }
 }
 
-/// The policy in `path`, or the shipped one when `path` is `None`.
 /// A 64-bit FNV-1a hash (hex) of what the policy computes: W and the normaliser, bit for
 /// bit. Two files with the same fingerprint walk the same.
 pub fn fingerprint(policy: &LinearPolicy) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |v: u64| {
-        for b in v.to_le_bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    };
-    policy.w.iter().flatten().for_each(|v| eat(v.to_bits()));
+    let mut words: Vec<u64> = policy.w.iter().flatten().map(|v| v.to_bits()).collect();
     if let Some(n) = &policy.normalizer {
-        eat(n.count);
-        n.mean.iter().chain(&n.m2).for_each(|v| eat(v.to_bits()));
-        n.counts.iter().for_each(|c| eat(*c));
+        words.push(n.count);
+        words.extend(n.mean.iter().chain(&n.m2).map(|v| v.to_bits()));
+        words.extend(&n.counts);
     }
-    format!("{h:016x}")
+    crate::io::fnv1a_hex(words.iter().flat_map(|w| w.to_le_bytes()))
 }
 
 /// One line naming a policy for reports: where it came from, its training provenance and
@@ -354,7 +346,7 @@ pub fn describe(path: Option<&Path>, policy: &LinearPolicy, prov: &Provenance) -
     )
 }
 
-/// Loads `path`, or the shipped policy when there is none.
+/// The policy in `path`, or the shipped one when `path` is `None`.
 pub fn load_or_shipped(path: Option<&Path>) -> Result<(LinearPolicy, Provenance), PolicyError> {
     match path {
         Some(p) => load(p),

@@ -179,7 +179,7 @@ pub fn judge(setup: &Setup, candidates: &[(usize, PathBuf)], spec: &SelectSpec) 
         })
         .collect::<Result<_, KinematicsError>>()?;
     let per_cand = spec.slopes_deg.len() * spec.seeds.len();
-    Ok(policies
+    let mut judged: Vec<Candidate> = policies
         .iter()
         .zip(metrics.chunks(per_cand))
         .map(|((it, path, _), ms)| {
@@ -196,18 +196,16 @@ pub fn judge(setup: &Setup, candidates: &[(usize, PathBuf)], spec: &SelectSpec) 
             });
             Candidate { iteration: *it, path: path.clone(), per_slope, score_deg, passes, any_heading: None }
         })
-        .collect::<Vec<_>>())
-    .and_then(|mut judged| {
-        if let Some(any) = &spec.any_heading {
-            // `judged` is in the order of `policies`.
-            for (c, (_, _, policy)) in judged.iter_mut().zip(&policies).filter(|(c, _)| c.passes) {
-                let (passed, walked) = any_heading_walks(setup, policy, any, spec)?;
-                c.any_heading = Some((passed, walked));
-                c.passes = passed == walked;
-            }
+        .collect();
+    if let Some(any) = &spec.any_heading {
+        // `judged` is in the order of `policies`.
+        for (c, (_, _, policy)) in judged.iter_mut().zip(&policies).filter(|(c, _)| c.passes) {
+            let (passed, walked) = any_heading_walks(setup, policy, any, spec)?;
+            c.any_heading = Some((passed, walked));
+            c.passes = passed == walked;
         }
-        Ok(judged)
-    })
+    }
+    Ok(judged)
 }
 
 /// Walks one policy on the grid and hills of `any`: (walks passed, walks).

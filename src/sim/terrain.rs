@@ -173,8 +173,9 @@ pub struct Terrain {
     pub run_up_m: f64,
     /// Ramp: horizontal length of the incline (m).
     pub incline_m: f64,
-    /// Hills: the height field.
-    pub hills: Option<Hills>,
+    /// Hills: the height field (set by [`Terrain::new`] for `Hills`; without it a terrain
+    /// is the bare incline).
+    hills: Option<Hills>,
 }
 
 impl Terrain {
@@ -183,6 +184,11 @@ impl Terrain {
     pub fn new(kind: TerrainKind, slope_rad: f64, heading_rad: f64, seed: u64, cfg: &TerrainConfig) -> Self {
         let hills = (kind == TerrainKind::Hills).then(|| Hills::new(&cfg.hills, seed));
         Self { kind, slope_rad, heading_rad, run_up_m: cfg.ramp_run_up_m, incline_m: cfg.ramp_incline_m, hills }
+    }
+
+    /// The hills' height field, if this terrain has one.
+    pub fn hills(&self) -> Option<&Hills> {
+        self.hills.as_ref()
     }
 
     /// Horizontal unit vector pointing uphill (world x, y).
@@ -205,10 +211,10 @@ impl Terrain {
                 let s = self.along(x, y);
                 if s < self.run_up_m || s >= self.run_up_m + self.incline_m { 0.0 } else { self.slope_rad }
             }
-            TerrainKind::Hills => {
-                let n = self.normal_at(x, y);
-                n.z.clamp(-1.0, 1.0).acos()
-            }
+            TerrainKind::Hills => match self.hills {
+                Some(_) => self.normal_at(x, y).z.clamp(-1.0, 1.0).acos(),
+                None => self.slope_rad,
+            },
         }
     }
 
@@ -227,7 +233,7 @@ impl Terrain {
     /// support plane under it (see [`Hills::support_gradient`]).
     pub fn normal_at(&self, x: f64, y: f64) -> Vector3<f64> {
         let (ux, uy) = self.uphill();
-        if let (TerrainKind::Hills, Some(h)) = (self.kind, self.hills.as_ref()) {
+        if let Some(h) = self.hills.as_ref() {
             let t = self.slope_rad.tan();
             let (gx, gy) = h.support_gradient(x, y);
             return Vector3::new(-(t * ux + gx), -(t * uy + gy), 1.0).normalize();
@@ -268,15 +274,15 @@ impl Terrain {
     /// Adds the terrain's fixed collider(s) to the world; returns the collider handle.
     pub fn build(&self, world: &mut PhysicsWorld, friction: f64, groups: InteractionGroups) -> ColliderHandle {
         let ground = world.insert_body(RigidBodyBuilder::fixed());
-        let collider = match self.kind {
-            TerrainKind::Plane => {
+        let collider = match (self.kind, self.hills) {
+            (TerrainKind::Plane, _) | (TerrainKind::Hills, None) => {
                 let half_thickness = 1.0;
                 let n = self.normal_at(0.0, 0.0);
                 let rot = UnitQuaternion::rotation_between(&Vector3::z(), &n).unwrap_or_else(UnitQuaternion::identity);
                 let centre = -n * half_thickness;
                 ColliderBuilder::cuboid(200.0, 200.0, half_thickness as f32).position(pose_from(centre, rot))
             }
-            TerrainKind::Ramp => {
+            (TerrainKind::Ramp, _) => {
                 // The profile along the uphill direction, extruded sideways.
                 let (ux, uy) = self.uphill();
                 let side = (-uy, ux);
@@ -304,8 +310,7 @@ impl Terrain {
                     Err(e) => panic!("ramp mesh rejected by rapier: {e:?}"),
                 }
             }
-            TerrainKind::Hills => {
-                let h = self.hills.unwrap_or_else(|| Hills::new(&HillsConfig::default(), 0));
+            (TerrainKind::Hills, Some(h)) => {
                 // parry's height field is y-up with columns along x and rows along z;
                 // turned +90° about x, its z axis points along world −y, which is the
                 // order of `Hills::sample_xy`. Heights are stored column by column.
@@ -451,5 +456,11 @@ mod tests {
             assert!((both.height_at(x, y) - sum).abs() < 1e-12);
         }
         assert!(both.contains(14.0, -14.0) && !both.contains(15.5, 0.0) && incline.contains(1e3, 1e3));
+        assert!(both.hills().is_some() && incline.hills().is_none());
+        // Kind `Hills` without a field (kind set by hand) is the bare incline throughout.
+        let bare = Terrain { kind: TerrainKind::Hills, ..incline };
+        assert_eq!(bare.local_slope_rad(1.0, 2.0), incline.local_slope_rad(1.0, 2.0));
+        assert_eq!(bare.normal_at(1.0, 2.0), incline.normal_at(1.0, 2.0));
+        assert_eq!(bare.height_at(1.0, 2.0), incline.height_at(1.0, 2.0));
     }
 }
