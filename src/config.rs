@@ -176,6 +176,91 @@ pub struct RobotConfig {
     pub stance: StanceConfig,
     /// The trot generator and the bounds of the action.
     pub gait: GaitConfig,
+    /// Servo pulse widths for the exported controller (`spotdog export`); not used in the
+    /// simulation. Left out, or exactly the defaults, it is not written to resolved
+    /// configs, so hashes do not change.
+    #[serde(default, skip_serializing_if = "CalibrationConfig::is_default")]
+    pub calibration: CalibrationConfig,
+}
+
+/// Number of servos.
+pub const SERVOS: usize = 8;
+
+/// How the exported controller turns servo angles into pulse widths, per servo in the
+/// order FL θ1, FL θ2, FR θ1, FR θ2, RL θ1, RL θ2, RR θ1, RR θ2:
+/// pulse_us = neutral_us + direction · us_per_rad · (angle_rad − zero_rad), clamped to
+/// [min_us, max_us].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CalibrationConfig {
+    /// The pulse width at `zero_rad` (µs).
+    pub neutral_us: [f64; SERVOS],
+    /// The leg-frame servo angle (rad, from the leg's +x towards +z) that gets
+    /// `neutral_us`; empty: the standing pose's angles.
+    pub zero_rad: Vec<f64>,
+    /// +1 when a longer pulse turns the servo from the leg's +x towards +z, −1 otherwise.
+    pub direction: [f64; SERVOS],
+    /// Pulse width per radian (µs/rad): 2000/π for 500–2500 µs over 180°.
+    pub us_per_rad: [f64; SERVOS],
+    /// Shortest pulse sent (µs).
+    pub min_us: f64,
+    /// Longest pulse sent (µs).
+    pub max_us: f64,
+}
+
+impl Default for CalibrationConfig {
+    fn default() -> Self {
+        Self {
+            neutral_us: [1500.0; SERVOS],
+            zero_rad: Vec::new(),
+            direction: [1.0; SERVOS],
+            us_per_rad: [2000.0 / std::f64::consts::PI; SERVOS],
+            min_us: 500.0,
+            max_us: 2500.0,
+        }
+    }
+}
+
+impl CalibrationConfig {
+    /// True when every value is the default (then it is not written out).
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    fn validate(&self, check: &mut Checker) {
+        check.positive("calibration.min_us", self.min_us);
+        check.positive("calibration.max_us", self.max_us);
+        if self.min_us >= self.max_us {
+            check.fail(
+                "calibration.max_us",
+                self.max_us,
+                format!("must be above calibration.min_us = {}", self.min_us),
+            );
+        }
+        for i in 0..SERVOS {
+            check.within(&format!("calibration.neutral_us[{i}]"), self.neutral_us[i], self.min_us, self.max_us);
+            check.positive(&format!("calibration.us_per_rad[{i}]"), self.us_per_rad[i]);
+            let d = self.direction[i];
+            if d != 1.0 && d != -1.0 {
+                check.fail(&format!("calibration.direction[{i}]"), d, "must be 1 or -1");
+            }
+        }
+        if !(self.zero_rad.is_empty() || self.zero_rad.len() == SERVOS) {
+            check.fail(
+                "calibration.zero_rad",
+                format!("{:?}", self.zero_rad),
+                "needs 8 angles (FL θ1, FL θ2, FR θ1, … RR θ2) or none (the standing pose)",
+            );
+        }
+        for (i, z) in self.zero_rad.iter().enumerate() {
+            check.within(
+                &format!("calibration.zero_rad[{i}]"),
+                *z,
+                -2.0 * std::f64::consts::PI,
+                2.0 * std::f64::consts::PI,
+            );
+        }
+    }
 }
 
 impl RobotConfig {
@@ -363,6 +448,7 @@ impl Validate for RobotConfig {
         check.positive("gait.param_rate_mps", g.param_rate_mps);
         check.within("gait.min_transmission_deg", g.min_transmission_deg, 0.0, 60.0);
         check.within("gait.start_ramp_s", g.start_ramp_s, 0.0, 10.0);
+        self.calibration.validate(check);
         check_range(check, "gait.step_length_m", &g.step_length_m);
         check_range(check, "gait.x_shift_m", &g.x_shift_m);
         check_range(check, "gait.z_shift_m", &g.z_shift_m);

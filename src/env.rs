@@ -4,10 +4,9 @@
 use nalgebra::Vector3;
 
 use crate::config::{EstimatorKind, RobotConfig, SimConfig};
-use crate::estimate::{AttitudeFilter, LegOdometry, SlopeEstimator};
 use crate::gait::{ACTION_DIM, ActionMap, GaitError, LEGS, TrotGenerator};
 use crate::kinematics::{JointAngles, KinematicsError};
-use crate::sim::robot::leg_point_in_body;
+use crate::onboard::{Estimator, Sample, Targets};
 use crate::sim::sensors::{Imu, ImuReading};
 use crate::sim::terrain::{Terrain, TerrainKind};
 use crate::sim::{BodyState, Euler, World};
@@ -124,6 +123,25 @@ pub struct Scenario {
 /// converge (s).
 pub const SETTLE_S: f64 = 0.2;
 
+/// What the robot's sensors read and its servos were told, tick by tick: the input and
+/// output of the on-board controller ([`crate::onboard`]), kept by [`Env::recording`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Recording {
+    /// The sample before the first tick (the robot at rest), which levels the filter.
+    pub first: Option<Sample>,
+    /// Per physics tick: the servo targets it ran with and the sample read after it.
+    pub ticks: Vec<(Targets, Sample)>,
+}
+
+/// Where the servo targets of a control step come from.
+enum Drive<'a> {
+    /// The environment's own trot generator and IK, from the action.
+    Gait,
+    /// A controller ticked at the physics rate: given the sample read after each tick, it
+    /// returns the targets of the next (`None` ends the episode).
+    Ticks(&'a mut dyn FnMut(&Sample) -> Option<Targets>),
+}
+
 /// One robot on one terrain.
 pub struct Env {
     world: World,
@@ -132,9 +150,7 @@ pub struct Env {
     gait: TrotGenerator,
     map: ActionMap,
     imu: Imu,
-    attitude: AttitudeFilter,
-    slope: SlopeEstimator,
-    odometry: LegOdometry,
+    estimator: Estimator,
     last_imu: ImuReading,
     history: [Euler; 3],
     prev_position: Vector3<f64>,
@@ -143,21 +159,47 @@ pub struct Env {
     control_steps: usize,
     done: bool,
     servo_targets: [JointAngles; LEGS],
+    /// The targets a ticked controller asked for the next tick.
+    next_targets: Option<Targets>,
     max_loop_gap_m: f64,
+    recording: Option<Recording>,
 }
 
 impl Env {
     /// Builds the world for `scenario`, stands the robot and lets it settle for
     /// [`SETTLE_S`]; the trot starts with the first [`Env::step`].
     pub fn new(robot_cfg: &RobotConfig, sim: &SimConfig, scenario: Scenario) -> Result<Self, KinematicsError> {
+        Self::build(robot_cfg, sim, scenario, false)
+    }
+
+    /// Like [`Env::new`], and keeps every tick's sensor sample and servo targets from the
+    /// first (settling included) for [`Env::take_recording`].
+    pub fn recording(robot_cfg: &RobotConfig, sim: &SimConfig, scenario: Scenario) -> Result<Self, KinematicsError> {
+        Self::build(robot_cfg, sim, scenario, true)
+    }
+
+    fn build(
+        robot_cfg: &RobotConfig,
+        sim: &SimConfig,
+        scenario: Scenario,
+        record: bool,
+    ) -> Result<Self, KinematicsError> {
         let terrain =
             Terrain::new(scenario.terrain, scenario.slope_rad, scenario.heading_rad, scenario.seed, &sim.terrain);
         let world = World::new(robot_cfg, sim, terrain)?;
         let g = sim.physics.gravity_mps2;
         let mut imu = Imu::new(&sim.sensors, g, scenario.seed);
         let first = imu.read(&world.body_state(), world.dt_s());
-        let attitude = AttitudeFilter::new(&sim.estimator, g, &first.accel_mps2);
+        let estimator = Estimator::new(robot_cfg, sim, *world.robot.five_bar(), &first.accel_mps2);
         let stand = world.robot.stand_angles();
+        let recording = record.then(|| Recording {
+            first: Some(Sample {
+                imu: first,
+                encoders: imu.encoders(&world.robot.joint_angles(&world.physics)),
+                contacts: world.foot_contacts(sim.sensors.foot_contact_threshold_n),
+            }),
+            ticks: Vec::new(),
+        });
         let mut env = Self {
             prev_position: world.body_state().position_m,
             start_y_m: 0.0,
@@ -167,15 +209,15 @@ impl Env {
             gait: TrotGenerator::new(&robot_cfg.gait, robot_cfg.stance_foot()),
             map: ActionMap::new(&robot_cfg.gait),
             imu,
-            attitude,
-            slope: SlopeEstimator::new(&sim.estimator),
-            odometry: LegOdometry::new(sim.estimator.odometry_time_constant_s),
+            estimator,
             last_imu: first,
             history: [Euler::default(); 3],
             control_steps: 0,
             done: false,
             servo_targets: [stand; LEGS],
+            next_targets: None,
             max_loop_gap_m: 0.0,
+            recording,
         };
         let settle_steps = (SETTLE_S / env.world.dt_s()).round() as usize;
         for _ in 0..settle_steps {
@@ -200,33 +242,30 @@ impl Env {
 
     /// The current observation.
     pub fn observation(&self) -> [f64; OBS_DIM] {
-        let [a, b, c] = self.history;
-        let (sr, sp) = self.observed_slope();
-        [
-            a.roll_rad,
-            a.pitch_rad,
-            a.yaw_rad,
-            b.roll_rad,
-            b.pitch_rad,
-            b.yaw_rad,
-            c.roll_rad,
-            c.pitch_rad,
-            c.yaw_rad,
-            sr,
-            sp,
-        ]
+        observation_of(&self.history, self.observed_slope())
+    }
+
+    /// What [`Env::recording`] kept so far; it keeps nothing more after this.
+    pub fn take_recording(&mut self) -> Recording {
+        self.recording.take().unwrap_or_default()
+    }
+
+    /// The servo targets of the next tick of a [`Env::step_ticked`] step (the answer of a
+    /// ticked controller to the last sample).
+    pub fn set_next_targets(&mut self, targets: Targets) {
+        self.next_targets = Some(targets);
     }
 
     fn observed_attitude(&self) -> Euler {
         match self.sim.estimator.estimator {
-            EstimatorKind::Mahony => self.attitude.euler(),
+            EstimatorKind::Mahony => self.estimator.attitude(),
             EstimatorKind::GroundTruth => self.world.body_state().euler(),
         }
     }
 
     fn observed_slope(&self) -> (f64, f64) {
         match self.sim.estimator.estimator {
-            EstimatorKind::Mahony => self.slope.slope(),
+            EstimatorKind::Mahony => self.estimator.slope(),
             EstimatorKind::GroundTruth => {
                 let b = self.world.body_state();
                 self.world.true_slope(&b.position_m, b.euler().yaw_rad)
@@ -234,29 +273,24 @@ impl Env {
         }
     }
 
-    /// One physics step with servo targets, then the sensors and estimators.
-    fn physics_step(&mut self, targets: &[JointAngles; LEGS]) {
+    /// One physics step with servo targets, then the sensors and the estimator; returns
+    /// what the sensors read.
+    fn physics_step(&mut self, targets: &[JointAngles; LEGS]) -> Sample {
         let dt = self.world.dt_s();
         self.world.step(targets);
         let state = self.world.body_state();
         self.last_imu = self.imu.read(&state, dt);
-        let encoders = self.imu.encoders(&self.world.robot.joint_angles(&self.world.physics));
-        let leg = *self.world.robot.five_bar();
-        let mut feet = [Vector3::zeros(); LEGS];
-        for (i, q) in encoders.iter().enumerate() {
-            if let Ok(pose) = leg.forward(*q) {
-                feet[i] = leg_point_in_body(&self.robot_cfg, i, pose.d);
-            }
-        }
-        let contacts = self.world.foot_contacts(self.sim.sensors.foot_contact_threshold_n);
-        let motion = if self.sim.estimator.leg_odometry {
-            self.odometry.update(&feet, &contacts, &self.last_imu.gyro_rad_s, dt)
-        } else {
-            Vector3::zeros()
+        let sample = Sample {
+            imu: self.last_imu,
+            encoders: self.imu.encoders(&self.world.robot.joint_angles(&self.world.physics)),
+            contacts: self.world.foot_contacts(self.sim.sensors.foot_contact_threshold_n),
         };
-        self.attitude.update(&self.last_imu, &motion, dt);
-        self.slope.update(&feet, &contacts, self.attitude.euler(), dt);
+        self.estimator.update(&sample, dt);
         self.max_loop_gap_m = self.max_loop_gap_m.max(self.world.max_loop_gap_m());
+        if let Some(r) = &mut self.recording {
+            r.ticks.push((*targets, sample));
+        }
+        sample
     }
 
     /// The configured sideways push, if `walk_s` (time since the walk started, s) is
@@ -281,20 +315,55 @@ impl Env {
                 termination = Some(Termination::NonFiniteAction)
             }
         }
+        self.control_step(action, termination, Drive::Gait)
+    }
+
+    /// One control period driven by a controller ticked at the physics rate (an on-board
+    /// controller, see [`crate::onboard`]): each tick runs with the targets it gave for it
+    /// ([`Env::set_next_targets`] for the first), and `tick` gets the sample read after
+    /// it and returns the next targets. Reward, termination and measurements as
+    /// [`Env::step`]; a `None` or non-finite target ends the episode as
+    /// [`Termination::NonFiniteAction`]. `StepInfo::action` is zero (no action is seen).
+    pub fn step_ticked(&mut self, tick: &mut dyn FnMut(&Sample) -> Option<Targets>) -> Step {
+        self.control_step(&[0.0; ACTION_DIM], None, Drive::Ticks(tick))
+    }
+
+    fn control_step(
+        &mut self,
+        action: &[f64; ACTION_DIM],
+        mut termination: Option<Termination>,
+        mut drive: Drive,
+    ) -> Step {
         self.max_loop_gap_m = 0.0;
         if termination.is_none() && !self.done {
             let dt = self.world.dt_s();
             let walk_start_s = self.control_steps as f64 * self.sim.control_dt_s();
             for sub in 0..self.sim.substeps_per_control() {
                 self.apply_push(walk_start_s + sub as f64 * dt);
-                self.gait.advance(dt);
-                // A validated config keeps every target reachable; hold the last targets
-                // if IK ever refuses one.
-                if let Ok(t) = self.gait.servo_targets(self.world.robot.five_bar()) {
-                    self.servo_targets = t;
+                match drive {
+                    Drive::Gait => {
+                        self.gait.advance(dt);
+                        // A validated config keeps every target reachable; hold the last
+                        // targets if IK ever refuses one.
+                        if let Ok(t) = self.gait.servo_targets(self.world.robot.five_bar()) {
+                            self.servo_targets = t;
+                        }
+                    }
+                    Drive::Ticks(_) => match self.next_targets.take() {
+                        Some(t) if t.iter().all(|j| j.theta1_rad.is_finite() && j.theta2_rad.is_finite()) => {
+                            self.servo_targets = t
+                        }
+                        _ => {
+                            termination = Some(Termination::NonFiniteAction);
+                            break;
+                        }
+                    },
                 }
                 let targets = self.servo_targets;
-                self.physics_step(&targets);
+                let sample = self.physics_step(&targets);
+                if let Drive::Ticks(tick) = &mut drive {
+                    self.next_targets = tick(&sample);
+                }
                 if !self.world.body_state().is_finite() {
                     termination = Some(Termination::NonFiniteState);
                     break;
@@ -352,8 +421,8 @@ impl Env {
             true_euler,
             true_slope_rad: true_slope,
             raw_imu_rad: (a.y.atan2(a.z), (-a.x).atan2((a.y * a.y + a.z * a.z).sqrt())),
-            est_euler: self.attitude.euler(),
-            est_slope_rad: self.slope.slope(),
+            est_euler: self.estimator.attitude(),
+            est_slope_rad: self.estimator.slope(),
             roll_dev_rad: roll_dev,
             pitch_dev_rad: pitch_dev,
             height_err_m: height_err,
@@ -366,6 +435,14 @@ impl Env {
         };
         Step { obs: self.observation(), reward, done: self.done, termination, info }
     }
+}
+
+/// The observation (paper eq. 15) from the attitude at t−2, t−1, t and the slope
+/// (roll, pitch; rad), in the order of [`OBS_NAMES`].
+pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64)) -> [f64; OBS_DIM] {
+    let [a, b, c] = history;
+    let (sr, sp) = slope_rad;
+    [a.roll_rad, a.pitch_rad, a.yaw_rad, b.roll_rad, b.pitch_rad, b.yaw_rad, c.roll_rad, c.pitch_rad, c.yaw_rad, sr, sp]
 }
 
 /// An angle wrapped into (−π, π].

@@ -10,6 +10,7 @@ use crate::config::{RobotConfig, SimConfig};
 use crate::env::{Env, OBS_DIM, Scenario, StepInfo, Termination, wrap_angle};
 use crate::gait::{ACTION_DIM, LEG_NAMES, LEGS};
 use crate::kinematics::KinematicsError;
+use crate::onboard::{OnboardError, ServoController};
 
 /// Metrics are taken after this much walking (s), so the start-up transient is excluded.
 pub const WARMUP_S: f64 = 1.0;
@@ -140,10 +141,75 @@ pub fn evaluate(
     keep_trace: bool,
 ) -> Result<Outcome, KinematicsError> {
     let mut sim = sim.clone();
-    let steps = (seconds * sim.physics.control_hz).round().max(1.0) as usize;
-    sim.episode.steps = steps;
+    sim.episode.steps = episode_steps(&sim, seconds);
     let started = Instant::now();
     let mut env = Env::new(robot, &sim, scenario)?;
+    let name = controller.name().to_string();
+    let mut step = |env: &mut Env, obs: &[f64; OBS_DIM]| env.step(&controller.act(obs));
+    Ok(walk(&mut env, &sim, scenario, seconds, &name, started, keep_trace, &mut step))
+}
+
+fn episode_steps(sim: &SimConfig, seconds: f64) -> usize {
+    (seconds * sim.physics.control_hz).round().max(1.0) as usize
+}
+
+/// Walks an on-board controller ([`crate::onboard`]), ticked at the physics rate, for
+/// `seconds` on `scenario` and measures it as [`evaluate`] does; `name` labels it. The
+/// controller sees the first sample and the settling ticks too, as on the robot (the
+/// robot stands during them whatever it answers).
+pub fn evaluate_onboard(
+    robot: &RobotConfig,
+    sim: &SimConfig,
+    scenario: Scenario,
+    seconds: f64,
+    name: &str,
+    controller: &mut dyn ServoController,
+    keep_trace: bool,
+) -> Result<Outcome, OnboardError> {
+    let mut sim = sim.clone();
+    sim.episode.steps = episode_steps(&sim, seconds);
+    let started = Instant::now();
+    let mut env = Env::recording(robot, &sim, scenario)?;
+    let settle = env.take_recording();
+    let first = settle.first.ok_or_else(|| OnboardError::Program {
+        program: name.to_string(),
+        message: "the environment kept no first sample".into(),
+    })?;
+    let mut next = controller.start(&first)?;
+    for (_, sample) in &settle.ticks {
+        next = controller.tick(sample)?;
+    }
+    env.set_next_targets(next);
+    let mut failure = None;
+    let mut step = |env: &mut Env, _: &[f64; OBS_DIM]| {
+        env.step_ticked(&mut |sample| match controller.tick(sample) {
+            Ok(t) => Some(t),
+            Err(e) => {
+                failure.get_or_insert(e);
+                None
+            }
+        })
+    };
+    let outcome = walk(&mut env, &sim, scenario, seconds, name, started, keep_trace, &mut step);
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(outcome),
+    }
+}
+
+/// The walk and its measurement, whatever drives the robot: `step` runs one control step.
+#[allow(clippy::too_many_arguments)]
+fn walk(
+    env: &mut Env,
+    sim: &SimConfig,
+    scenario: Scenario,
+    seconds: f64,
+    name: &str,
+    started: Instant,
+    keep_trace: bool,
+    step_fn: &mut dyn FnMut(&mut Env, &[f64; OBS_DIM]) -> crate::env::Step,
+) -> Outcome {
+    let steps = sim.episode.steps;
     let physics_before = env.world().steps();
     let mut obs = env.observation();
     let mut trace = Vec::new();
@@ -154,8 +220,7 @@ pub fn evaluate(
     let mut fall_time_s = None;
     let mut total_reward = 0.0;
     for _ in 0..steps {
-        let action = controller.act(&obs);
-        let step = env.step(&action);
+        let step = step_fn(env, &obs);
         obs = step.obs;
         total_reward += step.reward;
         acc.add(&step.info);
@@ -190,7 +255,7 @@ pub fn evaluate(
         terrain: scenario.terrain.to_string(),
         slope_deg: scenario.slope_rad.to_degrees(),
         heading_deg: scenario.heading_rad.to_degrees(),
-        controller: controller.name().to_string(),
+        controller: name.to_string(),
         seed: scenario.seed,
         seconds,
         distance_m: m.distance_m,
@@ -217,7 +282,7 @@ pub fn evaluate(
         physics_steps_per_s: physics_steps as f64 / wall_s,
     };
     metrics.outcome = outcome(&metrics);
-    Ok(Outcome { metrics, trace })
+    Outcome { metrics, trace }
 }
 
 /// Below this mean forward speed (m/s) a walk that completed has `stopped` (the trot

@@ -194,6 +194,12 @@ impl TrotGenerator {
         if self.start_ramp_s > 0.0 { (self.elapsed_s / self.start_ramp_s).min(1.0) } else { 1.0 }
     }
 
+    /// Which feet are on the stance chord at the current phase: the contacts the gait
+    /// expects, for a robot without foot switches.
+    pub fn in_stance(&self) -> [bool; LEGS] {
+        std::array::from_fn(|leg| (self.phase + PHASE_OFFSET[leg]).fract() >= 1.0 - self.duty_factor)
+    }
+
     /// The foot target of every leg at the current phase (leg frame, m).
     pub fn foot_targets(&self) -> [Point2; LEGS] {
         let p = GaitParams::from_array(self.current);

@@ -51,6 +51,23 @@ enum Command {
     /// Choose the policy to ship from a run: walk every iteration's policy (RUN/history/)
     /// on held-out sensor seeds and keep the steadiest one within the deviation limits.
     Select(SelectArgs),
+    /// Write the on-board controller (estimator, policy, trot generator, IK) as a portable
+    /// C99 library with an example program, for the real robot.
+    Export(ExportArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct ExportArgs {
+    /// The policy to export (default: the shipped policies/spotdog.toml).
+    #[arg(long, value_name = "FILE")]
+    policy: Option<PathBuf>,
+    /// A run file naming the robot and sim configs (default: the built-in configs/): the
+    /// geometry, gait, estimator and calibration come from it.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// The folder to write (new, empty, or an earlier export, which is replaced).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
 }
 
 #[derive(Debug, Subcommand)]
@@ -207,6 +224,11 @@ struct EvalArgs {
     /// policies/spotdog.toml, built in).
     #[arg(long, value_name = "FILE")]
     policy: Option<PathBuf>,
+    /// Walk with an exported controller instead: PROGRAM is the example program built
+    /// from `spotdog export` (`make` in the export folder), driven over its line protocol
+    /// at the physics rate.
+    #[arg(long, value_name = "PROGRAM", conflicts_with_all = ["controller", "policy", "grid"])]
+    onboard: Option<PathBuf>,
     /// PID gains for `--controller pid` (default: the built-in configs/pid.toml).
     #[arg(long, value_name = "FILE")]
     pid: Option<PathBuf>,
@@ -439,6 +461,21 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
         heading_rad: args.heading.to_radians(),
         seed: args.seed,
     };
+    if let Some(program) = &args.onboard {
+        let mut controller = spotdog::onboard::ExternalProgram::spawn(program).map_err(|e| e.to_string())?;
+        let name = format!("onboard {}", program.display());
+        let outcome = eval::evaluate_onboard(
+            &setup.robot,
+            &setup.sim,
+            scenario,
+            args.seconds,
+            &name,
+            &mut controller,
+            args.trace.is_some() || args.animate.is_some(),
+        )
+        .map_err(|e| e.to_string())?;
+        return finish_eval(args, &setup, scenario, &outcome);
+    }
     let kind = args.controller.unwrap_or(ControllerArg::Policy);
     let mut controller: Box<dyn Controller> = match kind {
         ControllerArg::OpenLoop => Box::new(OpenLoop),
@@ -451,6 +488,42 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
     let keep_trace = args.trace.is_some() || args.animate.is_some();
     let outcome = eval::evaluate(&setup.robot, &setup.sim, scenario, args.seconds, controller.as_mut(), keep_trace)
         .map_err(|e| format!("cannot build the robot: {e}"))?;
+    finish_eval(args, &setup, scenario, &outcome)
+}
+
+fn run_export(args: &ExportArgs) -> Result<(), String> {
+    let setup = match &args.config {
+        Some(path) => Setup::load(path).map_err(|e| e.to_string())?,
+        None => Setup::builtin(),
+    };
+    let (policy, provenance) = policy::load_or_shipped(args.policy.as_deref()).map_err(|e| e.to_string())?;
+    let source = match &args.policy {
+        Some(p) => format!("{}", p.display()),
+        None => "the shipped policies/spotdog.toml".to_string(),
+    };
+    let done = spotdog::export::export(&setup, &policy, &provenance, &source, &args.out).map_err(|e| e.to_string())?;
+    outln!(
+        "spotdog export: {} -> {} (policy hash {}, config hash {})",
+        source,
+        done.dir.display(),
+        done.policy_hash,
+        done.config_hash
+    );
+    outln!("  wrote {}", spotdog::export::FILES.join(", "));
+    if let Some(trained) = &done.trained_config_hash {
+        outln!(
+            "  note: the policy was trained under config hash {trained}, not this config's {}: check that the robot, gait and estimator are the ones it was trained with",
+            done.config_hash
+        );
+    }
+    outln!(
+        "  build and try it: make -C {dir} && spotdog eval --slope 11 --onboard {dir}/spotdog_example",
+        dir = done.dir.display()
+    );
+    Ok(())
+}
+
+fn finish_eval(args: &EvalArgs, setup: &Setup, scenario: Scenario, outcome: &eval::Outcome) -> Result<(), String> {
     if let Some(path) = &args.trace {
         let bytes = eval::trace_csv(&outcome.trace).map_err(|e| format!("cannot format the trace: {e}"))?;
         spotdog::io::write_atomic(path, &bytes).map_err(|e| e.to_string())?;
@@ -768,6 +841,7 @@ fn main() -> ExitCode {
         Command::Report(args) => run_report(args).map(|()| ExitCode::SUCCESS),
         Command::Config(ConfigCommand::Dump { out }) => run_config_dump(out).map(|()| ExitCode::SUCCESS),
         Command::Select(args) => run_select(args).map(|()| ExitCode::SUCCESS),
+        Command::Export(args) => run_export(args).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

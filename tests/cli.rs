@@ -314,3 +314,48 @@ fn eval_grid_walks_one_controller_on_hills_over_seeds() {
     assert!(!ok);
     assert!(err.contains("--grid") && err.contains("ramp") && err.contains("hills"), "{err}");
 }
+
+#[test]
+fn export_writes_a_c_library_that_walks_and_refuses_bad_input_cleanly() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("robot");
+    let out_s = out.to_str().unwrap();
+    let (ok, text, err) = spotdog(&["export", "--out", out_s]);
+    assert!(ok, "{err}");
+    assert!(text.contains("the shipped policies/spotdog.toml") && text.contains("policy hash"), "{text}");
+    for f in ["spotdog.h", "spotdog.c", "spotdog_params.h", "example_main.c", "Makefile", "README.md"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let params = std::fs::read_to_string(out.join("spotdog_params.h")).unwrap();
+    assert!(params.contains("#define SPOTDOG_POLICY_HASH") && params.contains("#define SPOTDOG_W {"), "{params}");
+    // Built the way its README says, it drives the simulated robot up 11°.
+    let made = Command::new("make").arg("-C").arg(&out).output().unwrap();
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let exe = out.join("spotdog_example");
+    let (ok, text, err) = spotdog(&["eval", "--slope", "11", "--seconds", "3", "--onboard", exe.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(text.contains("outcome       completed"), "{text}");
+
+    // A bad policy file: a clear error, and nothing written.
+    let bad = root.path().join("bad.toml");
+    std::fs::write(&bad, "format = \"nonsense\"\n").unwrap();
+    let other = root.path().join("other");
+    let (ok, _, err) = spotdog(&["export", "--policy", bad.to_str().unwrap(), "--out", other.to_str().unwrap()]);
+    assert!(!ok && err.contains("bad.toml"), "{err}");
+    assert!(!other.exists());
+    // An --out whose folder does not exist.
+    let (ok, _, err) = spotdog(&["export", "--out", root.path().join("a/b").to_str().unwrap()]);
+    assert!(!ok && err.contains("does not exist"), "{err}");
+    // A calibration that makes no sense names the key.
+    let configs = root.path().join("configs");
+    let (ok, _, err) = spotdog(&["config", "dump", "--out", configs.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let robot = configs.join("robot.toml");
+    let mut text = std::fs::read_to_string(&robot).unwrap();
+    text += "\n[calibration]\ndirection = [1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, 2.0]\n";
+    std::fs::write(&robot, text).unwrap();
+    let train = configs.join("train.toml");
+    let (ok, _, err) = spotdog(&["export", "--config", train.to_str().unwrap(), "--out", other.to_str().unwrap()]);
+    assert!(!ok && err.contains("calibration.direction[7]") && err.contains("1 or -1"), "{err}");
+    assert!(!other.exists());
+}

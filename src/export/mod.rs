@@ -1,0 +1,343 @@
+//! `spotdog export`: the whole on-board controller ([`crate::onboard::Onboard`]) as a
+//! portable C99 library, with the policy, robot and gait numbers of a config written in as
+//! exact hexadecimal constants.
+//!
+//! The C code (`spotdog.c`, `spotdog.h`, `example_main.c`, `Makefile`, beside this file)
+//! is the same for every robot; `spotdog_params.h` holds the numbers and `README.md` says
+//! how to use it. The C follows the Rust controller operation by operation, so built in
+//! double without contraction or fast-math it gives the same servo targets to the bit
+//! (tests/export.rs checks it).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::config::{SERVOS, Setup};
+use crate::env::{OBS_DIM, SETTLE_S};
+use crate::gait::{ACTION_DIM, LEGS};
+use crate::onboard::{Onboard, OnboardError};
+use crate::policy::{self, LinearPolicy, Provenance};
+use crate::sim::robot::hip_a_in_body;
+
+const SPOTDOG_H: &str = include_str!("spotdog.h");
+const SPOTDOG_C: &str = include_str!("spotdog.c");
+const EXAMPLE_MAIN_C: &str = include_str!("example_main.c");
+const MAKEFILE: &str = include_str!("Makefile");
+const README_MD: &str = include_str!("README.md");
+
+/// The files an export writes.
+pub const FILES: [&str; 6] = ["spotdog.h", "spotdog.c", "spotdog_params.h", "example_main.c", "Makefile", "README.md"];
+
+/// Why an export failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// The controller cannot run on a robot with this config.
+    #[error("{0}")]
+    Onboard(#[from] OnboardError),
+    /// A number is not finite.
+    #[error("{what} is {value}: an exported controller needs finite numbers")]
+    NotFinite {
+        /// Which number.
+        what: String,
+        /// Its value.
+        value: f64,
+    },
+    /// The output folder is in the way.
+    #[error("{}: {message}", path.display())]
+    Folder {
+        /// The folder.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// Writing failed.
+    #[error("cannot write the export into {}: {source}", path.display())]
+    Io {
+        /// Where.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+/// What was exported.
+#[derive(Debug, Clone)]
+pub struct Exported {
+    /// The folder written.
+    pub dir: PathBuf,
+    /// The policy's fingerprint ([`policy::fingerprint`]).
+    pub policy_hash: String,
+    /// The hash of the config the numbers came from.
+    pub config_hash: String,
+    /// Set when the policy was trained under another config hash than the one exported
+    /// (its provenance's `config_hash`).
+    pub trained_config_hash: Option<String>,
+}
+
+/// `x` as a C99 hexadecimal floating constant that reads back as exactly `x`.
+pub fn hex_float(x: f64) -> Option<String> {
+    if !x.is_finite() {
+        return None;
+    }
+    let bits = x.to_bits();
+    let sign = if bits >> 63 == 1 { "-" } else { "" };
+    let exp = ((bits >> 52) & 0x7ff) as i64;
+    let mant = bits & ((1u64 << 52) - 1);
+    Some(match (exp, mant) {
+        (0, 0) => format!("{sign}0x0p+0"),
+        (0, m) => format!("{sign}0x0.{m:013x}p-1022"),
+        (e, m) => format!("{sign}0x1.{m:013x}p{:+}", e - 1023),
+    })
+}
+
+struct Params {
+    text: String,
+}
+
+impl Params {
+    fn hex(what: &str, x: f64) -> Result<String, ExportError> {
+        hex_float(x).ok_or_else(|| ExportError::NotFinite { what: what.to_string(), value: x })
+    }
+    fn scalar(&mut self, name: &str, x: f64, doc: &str) -> Result<(), ExportError> {
+        let h = Self::hex(name, x)?;
+        let _ = writeln!(self.text, "#define {name} {h} /* {x:e}: {doc} */");
+        Ok(())
+    }
+    fn int(&mut self, name: &str, v: usize, doc: &str) {
+        let _ = writeln!(self.text, "#define {name} {v} /* {doc} */");
+    }
+    fn string(&mut self, name: &str, v: &str, doc: &str) {
+        let _ = writeln!(self.text, "#define {name} \"{v}\" /* {doc} */");
+    }
+    fn list(what: &str, xs: &[f64]) -> Result<String, ExportError> {
+        let items: Result<Vec<String>, ExportError> =
+            xs.iter().enumerate().map(|(i, &x)| Self::hex(&format!("{what}[{i}]"), x)).collect();
+        Ok(format!("{{{}}}", items?.join(", ")))
+    }
+    fn array(&mut self, name: &str, xs: &[f64], doc: &str) -> Result<(), ExportError> {
+        let l = Self::list(name, xs)?;
+        let _ = writeln!(self.text, "/* {doc} */\n#define {name} {l}");
+        Ok(())
+    }
+    fn rows(&mut self, name: &str, rows: &[Vec<f64>], doc: &str) -> Result<(), ExportError> {
+        let items: Result<Vec<String>, ExportError> =
+            rows.iter().enumerate().map(|(i, r)| Self::list(&format!("{name}[{i}]"), r)).collect();
+        let _ = writeln!(self.text, "/* {doc} */\n#define {name} {{ \\\n    {} }}", items?.join(", \\\n    "));
+        Ok(())
+    }
+}
+
+/// The text of `spotdog_params.h` for `policy` on `setup`'s robot and estimator.
+pub fn params_header(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    provenance: &Provenance,
+    source: &str,
+) -> Result<String, ExportError> {
+    let onboard = Onboard::new(&setup.robot, &setup.sim, policy, Default::default())?;
+    let robot = &setup.robot;
+    let sim = &setup.sim;
+    let leg = robot.five_bar().map_err(OnboardError::from)?;
+    let stand = onboard.stand();
+    let mut p = Params { text: String::new() };
+    let _ = writeln!(
+        p.text,
+        "/* Generated by spotdog {} (`spotdog export`) from {source}.\n * Do not edit: change the config or the policy and export again. */\n\
+         #ifndef SPOTDOG_PARAMS_H\n#define SPOTDOG_PARAMS_H\n",
+        env!("CARGO_PKG_VERSION")
+    );
+    p.string("SPOTDOG_VERSION", env!("CARGO_PKG_VERSION"), "the spotdog that exported this");
+    p.string("SPOTDOG_POLICY_HASH", &policy::fingerprint(policy), "fingerprint of W and the normaliser");
+    p.string("SPOTDOG_CONFIG_HASH", &controller_config_hash(setup), "hash of the config the numbers below came from");
+    p.string("SPOTDOG_TRAINED_CONFIG_HASH", &provenance.config_hash, "hash of the config the policy was trained with");
+    p.int("SPOTDOG_TRAINED_ITERATION", provenance.iteration, "ARS iteration of the policy");
+    p.text.push_str("\n/* timing */\n");
+    p.scalar("SPOTDOG_DT_S", sim.dt_s(), "physics tick: call spotdog_step at this period")?;
+    p.int("SPOTDOG_SUBSTEPS", sim.substeps_per_control(), "ticks per control period (the policy runs once per period)");
+    p.int("SPOTDOG_SETTLE_TICKS", onboard.settle_ticks(), &format!("ticks of standing first ({SETTLE_S} s)"));
+    p.text.push_str("\n/* estimator */\n");
+    let e = &sim.estimator;
+    p.scalar("SPOTDOG_GRAVITY_MPS2", sim.physics.gravity_mps2, "gravity")?;
+    p.scalar("SPOTDOG_MAHONY_KP", e.mahony_kp, "attitude filter proportional gain (1/s)")?;
+    p.scalar("SPOTDOG_MAHONY_KI", e.mahony_ki, "attitude filter integral gain (1/s^2)")?;
+    p.scalar("SPOTDOG_ACCEL_TRUST_BAND", e.accel_trust_band, "accelerometer used when |a| is within g(1 +- band)")?;
+    p.scalar("SPOTDOG_SLOPE_TAU_S", e.slope_time_constant_s, "slope estimate low-pass time constant")?;
+    p.int(
+        "SPOTDOG_LEG_ODOMETRY",
+        usize::from(e.leg_odometry),
+        "take leg odometry's acceleration off the accelerometer",
+    );
+    p.scalar("SPOTDOG_ODOMETRY_TAU_S", e.odometry_time_constant_s, "leg odometry low-pass time constant")?;
+    p.text.push_str("\n/* the five-bar leg and the standing pose */\n");
+    p.scalar("SPOTDOG_L_M", leg.l_m(), "hip servo spacing AF")?;
+    p.scalar("SPOTDOG_L1_M", leg.l1_m(), "cranks AB = FE")?;
+    p.scalar("SPOTDOG_L2_M", leg.l2_m(), "couplers BC = CE")?;
+    p.scalar("SPOTDOG_L3_M", leg.l3_m(), "foot extension CD")?;
+    p.scalar("SPOTDOG_LT_M", leg.lt_m(), "BD = l2 + l3")?;
+    let hips: Vec<Vec<f64>> = (0..LEGS)
+        .map(|i| {
+            let h = hip_a_in_body(robot, i);
+            vec![h.x, h.y, h.z]
+        })
+        .collect();
+    p.rows("SPOTDOG_HIPS_M", &hips, "hip servo A of each leg in the trunk frame (m): FL, FR, RL, RR")?;
+    p.scalar("SPOTDOG_STANCE_X_M", robot.stance.foot_x_m, "standing foot, leg frame")?;
+    p.scalar("SPOTDOG_STANCE_Z_M", robot.stance.foot_z_m, "standing foot, leg frame")?;
+    p.scalar("SPOTDOG_STAND_THETA1_RAD", stand.theta1_rad, "standing pose, servo A")?;
+    p.scalar("SPOTDOG_STAND_THETA2_RAD", stand.theta2_rad, "standing pose, servo F")?;
+    p.text.push_str("\n/* the trot generator */\n");
+    let g = &robot.gait;
+    p.scalar("SPOTDOG_FREQUENCY_HZ", g.frequency_hz, "gait frequency")?;
+    p.scalar("SPOTDOG_CLEARANCE_M", g.clearance_m, "swing height")?;
+    p.scalar("SPOTDOG_DUTY_FACTOR", g.duty_factor, "stance fraction of the cycle")?;
+    p.scalar("SPOTDOG_PARAM_RATE_MPS", g.param_rate_mps, "rate limit of the trajectory parameters")?;
+    p.scalar("SPOTDOG_START_RAMP_S", g.start_ramp_s, "soft start: step length grows over this time (0: none)")?;
+    let ranges: Vec<Vec<f64>> =
+        [g.step_length_m, g.x_shift_m, g.z_shift_m].iter().map(|r| vec![r.min, r.nominal, r.max]).collect();
+    p.rows("SPOTDOG_ACTION_RANGES", &ranges, "step length, x shift, z shift (m): min, nominal, max")?;
+    p.text.push_str("\n/* the policy a = W (s - mean) / std */\n");
+    p.int("SPOTDOG_NORMALIZED", usize::from(policy.normalizer.is_some()), "1: normalise the observation (V2-t)");
+    let (mean, std): (Vec<f64>, Vec<f64>) = match &policy.normalizer {
+        Some(n) => (0..OBS_DIM).map(|i| (n.mean[i], n.std(i))).unzip(),
+        None => (vec![0.0; OBS_DIM], vec![1.0; OBS_DIM]),
+    };
+    p.array("SPOTDOG_OBS_MEAN", &mean, "observation mean")?;
+    p.array("SPOTDOG_OBS_STD", &std, "observation standard deviation")?;
+    let w: Vec<Vec<f64>> = policy.w.iter().map(|r| r.to_vec()).collect();
+    debug_assert_eq!(w.len(), ACTION_DIM);
+    p.rows("SPOTDOG_W", &w, "W: one row per action component, one column per observation component")?;
+    p.text.push_str("\n/* servo calibration: pulse = neutral + direction * us_per_rad * (angle - zero), clamped */\n");
+    let c = &robot.calibration;
+    let zero: Vec<f64> = if c.zero_rad.is_empty() {
+        (0..SERVOS).map(|i| if i % 2 == 0 { stand.theta1_rad } else { stand.theta2_rad }).collect()
+    } else {
+        c.zero_rad.clone()
+    };
+    p.array("SPOTDOG_CAL_NEUTRAL_US", &c.neutral_us, "pulse at the zero angle (us)")?;
+    p.array("SPOTDOG_CAL_ZERO_RAD", &zero, "servo angle of the neutral pulse (rad)")?;
+    p.array("SPOTDOG_CAL_DIRECTION", &c.direction, "+1 or -1")?;
+    p.array("SPOTDOG_CAL_US_PER_RAD", &c.us_per_rad, "us per rad")?;
+    p.scalar("SPOTDOG_CAL_MIN_US", c.min_us, "shortest pulse")?;
+    p.scalar("SPOTDOG_CAL_MAX_US", c.max_us, "longest pulse")?;
+    p.text.push_str("\n#endif\n");
+    Ok(p.text)
+}
+
+/// The hash of `setup` as far as the controller is concerned: the resolved config with
+/// the servo calibration (which training does not see) at its defaults, so a policy's
+/// `config_hash` matches it after calibrating.
+pub fn controller_config_hash(setup: &Setup) -> String {
+    let mut s = setup.clone();
+    s.robot.calibration = Default::default();
+    s.hash()
+}
+
+/// Pulse widths (µs) for servo targets, by the robot's calibration, in the exported C's
+/// order of operations.
+pub fn pulse_widths(
+    setup: &Setup,
+    stand: crate::kinematics::JointAngles,
+    targets: &crate::onboard::Targets,
+) -> [f64; 8] {
+    let c = &setup.robot.calibration;
+    std::array::from_fn(|i| {
+        let angle = if i % 2 == 0 { targets[i / 2].theta1_rad } else { targets[i / 2].theta2_rad };
+        let zero = match c.zero_rad.get(i) {
+            Some(z) => *z,
+            None if i % 2 == 0 => stand.theta1_rad,
+            None => stand.theta2_rad,
+        };
+        let pulse = c.neutral_us[i] + c.direction[i] * c.us_per_rad[i] * (angle - zero);
+        pulse.clamp(c.min_us, c.max_us)
+    })
+}
+
+/// Writes the C library for `policy` into `dir`. `dir` must not exist, be empty, or hold
+/// an earlier export (which is replaced whole); the files are written into a temporary
+/// folder beside it first, so a failure leaves nothing half-written.
+pub fn export(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    provenance: &Provenance,
+    source: &str,
+    dir: &Path,
+) -> Result<Exported, ExportError> {
+    let params = params_header(setup, policy, provenance, source)?;
+    let config_hash = controller_config_hash(setup);
+    let policy_hash = policy::fingerprint(policy);
+    let readme = README_MD
+        .replace("{{SOURCE}}", source)
+        .replace("{{POLICY_HASH}}", &policy_hash)
+        .replace("{{CONFIG_HASH}}", &config_hash)
+        .replace("{{VERSION}}", env!("CARGO_PKG_VERSION"))
+        .replace("{{DT_MS}}", &format!("{}", setup.sim.dt_s() * 1e3))
+        .replace("{{RATE_HZ}}", &format!("{}", setup.sim.physics.rate_hz))
+        .replace("{{CONTROL_HZ}}", &format!("{}", setup.sim.physics.control_hz));
+    let contents: [(&str, &str); 6] = [
+        ("spotdog.h", SPOTDOG_H),
+        ("spotdog.c", SPOTDOG_C),
+        ("spotdog_params.h", &params),
+        ("example_main.c", EXAMPLE_MAIN_C),
+        ("Makefile", MAKEFILE),
+        ("README.md", &readme),
+    ];
+    let folder = |message: String| ExportError::Folder { path: dir.to_path_buf(), message };
+    let replace = if dir.exists() {
+        if !dir.is_dir() {
+            return Err(folder("exists and is not a folder: choose another --out".into()));
+        }
+        let entries: Vec<String> = std::fs::read_dir(dir)
+            .map_err(|e| folder(format!("cannot read it: {e}")))?
+            .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+            .collect();
+        let ours = |n: &String| FILES.contains(&n.as_str()) || n.starts_with("spotdog_example");
+        let earlier_export = entries.iter().any(|n| n == "spotdog_params.h") && entries.iter().all(ours);
+        if !(entries.is_empty() || earlier_export) {
+            return Err(folder(format!(
+                "is not empty and is not an earlier export ({}): choose a new folder for --out",
+                entries.join(", ")
+            )));
+        }
+        true
+    } else {
+        false
+    };
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !parent.is_dir() {
+        return Err(folder(format!(
+            "its folder {} does not exist: create it or choose another --out",
+            parent.display()
+        )));
+    }
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "export".into());
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let io = |source| ExportError::Io { path: dir.to_path_buf(), source };
+    let written = (|| {
+        if tmp.exists() {
+            std::fs::remove_dir_all(&tmp)?;
+        }
+        std::fs::create_dir(&tmp)?;
+        for (file, text) in contents {
+            std::fs::write(tmp.join(file), text)?;
+        }
+        if replace {
+            let old = parent.join(format!(".{name}.old-{}", std::process::id()));
+            std::fs::rename(dir, &old)?;
+            if let Err(e) = std::fs::rename(&tmp, dir) {
+                let _ = std::fs::rename(&old, dir);
+                return Err(e);
+            }
+            std::fs::remove_dir_all(&old)
+        } else {
+            std::fs::rename(&tmp, dir)
+        }
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    written.map_err(io)?;
+    let trained_config_hash = (provenance.config_hash != config_hash).then(|| provenance.config_hash.clone());
+    Ok(Exported { dir: dir.to_path_buf(), policy_hash, config_hash, trained_config_hash })
+}

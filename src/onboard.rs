@@ -1,0 +1,372 @@
+//! The controller as the robot runs it: everything between the sensors and the servos.
+//!
+//! Once per physics tick (4 ms at 250 Hz) the robot reads a [`Sample`] (IMU, servo
+//! encoders, foot contacts) and commands eight servo angles. In between runs the
+//! [`Estimator`] (forward kinematics of the encoders, leg odometry, the attitude filter,
+//! the support-plane slope), and every control period (20 ms) the linear policy picks the
+//! gait's parameters, which the trot generator and the five-bar IK turn into targets.
+//!
+//! [`Env`](crate::env::Env) runs the same [`Estimator`] after each physics step; [`Onboard`]
+//! is the whole loop in one object with the [`crate::export`]ed C library's interface,
+//! and is what that library is proven against. [`ServoController`] is that interface, so
+//! an evaluation can drive the simulated robot with either ([`crate::eval::evaluate_onboard`]),
+//! or with an exported program over its line protocol ([`ExternalProgram`]).
+
+use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+
+use nalgebra::Vector3;
+
+use crate::config::{EstimatorKind, RobotConfig, SimConfig};
+use crate::env::{OBS_DIM, SETTLE_S, observation_of};
+use crate::estimate::{AttitudeFilter, LegOdometry, SlopeEstimator};
+use crate::gait::{ActionMap, LEGS, TrotGenerator};
+use crate::kinematics::{FiveBar, JointAngles, KinematicsError};
+use crate::policy::LinearPolicy;
+use crate::sim::Euler;
+use crate::sim::robot::hip_a_in_body;
+use crate::sim::sensors::ImuReading;
+
+/// Eight servo targets (rad), per leg (θ1, θ2), legs FL, FR, RL, RR.
+pub type Targets = [JointAngles; LEGS];
+
+/// What the robot's sensors give once per physics tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// The IMU (trunk frame).
+    pub imu: ImuReading,
+    /// The servo encoders (rad, leg frame), per leg.
+    pub encoders: Targets,
+    /// The foot contacts (switches), per leg.
+    pub contacts: [bool; LEGS],
+}
+
+/// Where the estimator's foot contacts come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ContactSource {
+    /// Foot switches (the [`Sample`]'s contacts), as in training.
+    #[default]
+    Switches,
+    /// The trot generator's stance phase: a leg counts as on the ground while its foot
+    /// target is on the stance chord (and every leg while standing). For a robot without
+    /// foot switches.
+    GaitPhase,
+}
+
+/// The state estimate from the robot's own sensors, updated once per physics tick.
+#[derive(Debug, Clone)]
+pub struct Estimator {
+    leg: FiveBar,
+    hips_m: [Vector3<f64>; LEGS],
+    attitude: AttitudeFilter,
+    slope: SlopeEstimator,
+    odometry: Option<LegOdometry>,
+}
+
+impl Estimator {
+    /// An estimator levelled on the first accelerometer sample `first_accel_mps2`.
+    pub fn new(robot: &RobotConfig, sim: &SimConfig, leg: FiveBar, first_accel_mps2: &Vector3<f64>) -> Self {
+        let e = &sim.estimator;
+        Self {
+            leg,
+            hips_m: std::array::from_fn(|i| hip_a_in_body(robot, i)),
+            attitude: AttitudeFilter::new(e, sim.physics.gravity_mps2, first_accel_mps2),
+            slope: SlopeEstimator::new(e),
+            odometry: e.leg_odometry.then(|| LegOdometry::new(e.odometry_time_constant_s)),
+        }
+    }
+
+    /// One tick of `dt_s`: the feet from the encoders (a leg whose angles do not assemble
+    /// counts as a foot at the trunk centre), the trunk's own acceleration from leg
+    /// odometry, then the attitude filter and the slope estimate.
+    pub fn update(&mut self, sample: &Sample, dt_s: f64) {
+        let mut feet = [Vector3::zeros(); LEGS];
+        for (i, q) in sample.encoders.iter().enumerate() {
+            if let Ok(pose) = self.leg.forward(*q) {
+                feet[i] = self.hips_m[i] + Vector3::new(pose.d.x_m, 0.0, pose.d.z_m);
+            }
+        }
+        let motion = match &mut self.odometry {
+            Some(o) => o.update(&feet, &sample.contacts, &sample.imu.gyro_rad_s, dt_s),
+            None => Vector3::zeros(),
+        };
+        self.attitude.update(&sample.imu, &motion, dt_s);
+        self.slope.update(&feet, &sample.contacts, self.attitude.euler(), dt_s);
+    }
+
+    /// The estimated attitude.
+    pub fn attitude(&self) -> Euler {
+        self.attitude.euler()
+    }
+
+    /// The estimated slope (roll, pitch; rad) in the heading frame.
+    pub fn slope(&self) -> (f64, f64) {
+        self.slope.slope()
+    }
+}
+
+/// Why an on-board controller cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum OnboardError {
+    /// The sim config observes ground truth, which a robot does not have.
+    #[error(
+        "estimator.estimator = \"ground-truth\" in the sim config: a robot has no ground truth; the on-board controller needs \"mahony\""
+    )]
+    GroundTruth,
+    /// The robot's leg cannot be built.
+    #[error("the robot's leg: {0}")]
+    Leg(#[from] KinematicsError),
+    /// The external program failed.
+    #[error("{program}: {message}")]
+    Program {
+        /// The program.
+        program: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// A controller that runs once per physics tick: sensors in, servo targets out.
+pub trait ServoController {
+    /// Starts on the first sample (the robot at rest, before any tick) and returns the
+    /// targets for the first tick.
+    fn start(&mut self, first: &Sample) -> Result<Targets, OnboardError>;
+    /// The targets for the next tick, from the sample read after the last one.
+    fn tick(&mut self, sample: &Sample) -> Result<Targets, OnboardError>;
+}
+
+/// The whole on-board controller: estimator, policy, trot generator and IK, ticked at
+/// the physics rate. It stands for [`SETTLE_S`] (the filters converge), then walks: at the
+/// start of every control period the policy maps the observation to the gait's
+/// parameters, and each tick advances the trot and solves the IK (holding the last
+/// targets if IK ever refuses one).
+#[derive(Debug, Clone)]
+pub struct Onboard {
+    robot: RobotConfig,
+    sim: SimConfig,
+    leg: FiveBar,
+    policy: LinearPolicy,
+    contacts: ContactSource,
+    estimator: Option<Estimator>,
+    gait: TrotGenerator,
+    map: ActionMap,
+    stand: JointAngles,
+    targets: Targets,
+    history: [Euler; 3],
+    ticks: usize,
+}
+
+impl Onboard {
+    /// A controller for `policy` on this robot and estimator; call
+    /// [`ServoController::start`] first.
+    pub fn new(
+        robot: &RobotConfig,
+        sim: &SimConfig,
+        policy: &LinearPolicy,
+        contacts: ContactSource,
+    ) -> Result<Self, OnboardError> {
+        if sim.estimator.estimator == EstimatorKind::GroundTruth {
+            return Err(OnboardError::GroundTruth);
+        }
+        let leg = robot.five_bar()?;
+        let stand = leg.inverse(robot.stance_foot())?;
+        Ok(Self {
+            robot: robot.clone(),
+            sim: sim.clone(),
+            leg,
+            policy: policy.clone(),
+            contacts,
+            estimator: None,
+            gait: TrotGenerator::new(&robot.gait, robot.stance_foot()),
+            map: ActionMap::new(&robot.gait),
+            stand,
+            targets: [stand; LEGS],
+            history: [Euler::default(); 3],
+            ticks: 0,
+        })
+    }
+
+    /// Physics ticks of standing before the walk starts.
+    pub fn settle_ticks(&self) -> usize {
+        (SETTLE_S / self.sim.dt_s()).round() as usize
+    }
+
+    /// The observation the policy sees now (paper eq. 15).
+    pub fn observation(&self) -> [f64; OBS_DIM] {
+        observation_of(&self.history, self.estimator.as_ref().map_or((0.0, 0.0), Estimator::slope))
+    }
+
+    /// The standing pose's servo angles (rad).
+    pub fn stand(&self) -> JointAngles {
+        self.stand
+    }
+}
+
+impl ServoController for Onboard {
+    fn start(&mut self, first: &Sample) -> Result<Targets, OnboardError> {
+        *self = Self::new(&self.robot, &self.sim, &self.policy, self.contacts)?;
+        self.estimator = Some(Estimator::new(&self.robot, &self.sim, self.leg, &first.imu.accel_mps2));
+        Ok(self.targets)
+    }
+
+    fn tick(&mut self, sample: &Sample) -> Result<Targets, OnboardError> {
+        let dt = self.sim.dt_s();
+        let settle = self.settle_ticks();
+        self.ticks += 1;
+        let mut sample = *sample;
+        if self.contacts == ContactSource::GaitPhase {
+            sample.contacts = if self.ticks <= settle { [true; LEGS] } else { self.gait.in_stance() };
+        }
+        let estimator = match &mut self.estimator {
+            Some(e) => e,
+            None => {
+                let e = Estimator::new(&self.robot, &self.sim, self.leg, &sample.imu.accel_mps2);
+                self.estimator.insert(e)
+            }
+        };
+        estimator.update(&sample, dt);
+        if self.ticks < settle {
+            return Ok(self.targets);
+        }
+        let walked = self.ticks - settle;
+        if walked.is_multiple_of(self.sim.substeps_per_control()) {
+            let phi = estimator.attitude();
+            self.history = if walked == 0 { [phi; 3] } else { [self.history[1], self.history[2], phi] };
+            let action = self.policy.act(&self.observation());
+            // A NaN action (only from a broken policy) keeps the last parameters.
+            if let Ok(params) = self.map.map(&action) {
+                self.gait.set_params(params);
+            }
+        }
+        self.gait.advance(dt);
+        if let Ok(t) = self.gait.servo_targets(&self.leg) {
+            self.targets = t;
+        }
+        Ok(self.targets)
+    }
+}
+
+/// Number of fields of a sample line: gyro (3), accelerometer (3), encoders (8), contacts (4).
+pub const SAMPLE_FIELDS: usize = 18;
+/// Number of fields of a command line: servo angles (8, rad), pulse widths (8, µs).
+pub const COMMAND_FIELDS: usize = 16;
+
+/// A sample as one line of the exported example program's protocol: gyro x y z (rad/s),
+/// accelerometer x y z (m/s²), the eight encoder angles FL θ1, FL θ2, FR θ1, … RR θ2 (rad)
+/// and the four contacts FL FR RL RR (0 or 1), separated by spaces. Numbers are written
+/// so that `strtod` reads back the same bits.
+pub fn sample_line(s: &Sample) -> String {
+    let mut out = String::with_capacity(400);
+    let g = s.imu.gyro_rad_s;
+    let a = s.imu.accel_mps2;
+    let mut push = |x: f64| {
+        out.push_str(&format!("{x:e} "));
+    };
+    for x in [g.x, g.y, g.z, a.x, a.y, a.z] {
+        push(x);
+    }
+    for j in &s.encoders {
+        push(j.theta1_rad);
+        push(j.theta2_rad);
+    }
+    let contacts: Vec<&str> = s.contacts.iter().map(|&c| if c { "1" } else { "0" }).collect();
+    out.push_str(&contacts.join(" "));
+    out
+}
+
+/// Parses a command line of the protocol: eight servo angles (rad) then eight pulse widths
+/// (µs). Returns the angles and the pulse widths.
+pub fn parse_command_line(line: &str) -> Result<(Targets, [f64; 8]), String> {
+    let fields: Vec<&str> = line.split_whitespace().collect();
+    if fields.len() != COMMAND_FIELDS {
+        return Err(format!(
+            "a command line has {COMMAND_FIELDS} numbers (8 servo angles, 8 pulse widths), this one {}: {line:?}",
+            fields.len()
+        ));
+    }
+    let mut v = [0.0; COMMAND_FIELDS];
+    for (x, f) in v.iter_mut().zip(&fields) {
+        *x = f.parse::<f64>().map_err(|_| format!("{f:?} is not a number in the command line {line:?}"))?;
+    }
+    let targets = std::array::from_fn(|i| JointAngles { theta1_rad: v[2 * i], theta2_rad: v[2 * i + 1] });
+    let pulses = std::array::from_fn(|i| v[8 + i]);
+    Ok((targets, pulses))
+}
+
+/// An exported controller's example program run as a child process: one sample line in,
+/// one command line out, per tick.
+pub struct ExternalProgram {
+    program: PathBuf,
+    child: Child,
+    stdin: BufWriter<ChildStdin>,
+    stdout: BufReader<ChildStdout>,
+    line: String,
+    lines: usize,
+}
+
+impl ExternalProgram {
+    /// Starts `program` (for example `export/spotdog_example`).
+    pub fn spawn(program: &Path) -> Result<Self, OnboardError> {
+        let fail = |message: String| OnboardError::Program { program: program.display().to_string(), message };
+        let mut child = Command::new(program)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .map_err(|e| {
+                fail(format!(
+                    "cannot start it ({e}): give the example program built from `spotdog export` (run `make` in the export folder)"
+                ))
+            })?;
+        let (Some(stdin), Some(stdout)) = (child.stdin.take(), child.stdout.take()) else {
+            return Err(fail("cannot open its standard input and output".into()));
+        };
+        Ok(Self {
+            program: program.to_path_buf(),
+            child,
+            stdin: BufWriter::new(stdin),
+            stdout: BufReader::new(stdout),
+            line: String::new(),
+            lines: 0,
+        })
+    }
+
+    fn exchange(&mut self, sample: &Sample) -> Result<Targets, OnboardError> {
+        let program = self.program.display().to_string();
+        let fail = |message: String| OnboardError::Program { program: program.clone(), message };
+        self.lines += 1;
+        writeln!(self.stdin, "{}", sample_line(sample))
+            .and_then(|()| self.stdin.flush())
+            .map_err(|e| fail(format!("cannot write sample line {}: {e} (did it exit?)", self.lines)))?;
+        self.line.clear();
+        let n = self
+            .stdout
+            .read_line(&mut self.line)
+            .map_err(|e| fail(format!("cannot read its answer to sample line {}: {e}", self.lines)))?;
+        if n == 0 {
+            return Err(fail(format!("it exited without answering sample line {}", self.lines)));
+        }
+        let (targets, _) = parse_command_line(self.line.trim())
+            .map_err(|m| fail(format!("answer to sample line {}: {m}", self.lines)))?;
+        Ok(targets)
+    }
+}
+
+impl ServoController for ExternalProgram {
+    fn start(&mut self, first: &Sample) -> Result<Targets, OnboardError> {
+        self.exchange(first)
+    }
+    fn tick(&mut self, sample: &Sample) -> Result<Targets, OnboardError> {
+        self.exchange(sample)
+    }
+}
+
+impl Drop for ExternalProgram {
+    fn drop(&mut self) {
+        // Closing its input ends the example program; do not leave it running.
+        let _ = self.stdin.flush();
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}

@@ -1,0 +1,320 @@
+//! `spotdog export`: the exported C controller, built with the system C compiler, against
+//! the Rust controller — every servo target of recorded episodes to the bit in double,
+//! within a stated bound in float — and walking the simulated robot in closed loop.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use spotdog::config::Setup;
+use spotdog::env::{Env, Recording, Scenario};
+use spotdog::eval::{self, Metrics};
+use spotdog::export;
+use spotdog::onboard::{self, ContactSource, ExternalProgram, Onboard, ServoController, Targets};
+use spotdog::policy::{self, LinearPolicy, PolicyController, Provenance};
+use spotdog::sim::terrain::TerrainKind;
+
+/// Exports `policy` into `dir` and builds its example program with `defines`.
+fn build(setup: &Setup, policy: &LinearPolicy, prov: &Provenance, dir: &Path, defines: &[&str], name: &str) -> PathBuf {
+    if !dir.join("spotdog_params.h").exists() {
+        export::export(setup, policy, prov, "a test", dir).unwrap();
+    }
+    let exe = dir.join(name);
+    let out = Command::new("cc")
+        .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-ffp-contract=off"])
+        .args(defines)
+        .arg("-o")
+        .arg(&exe)
+        .arg(dir.join("example_main.c"))
+        .arg(dir.join("spotdog.c"))
+        .arg("-lm")
+        .output()
+        .expect("the system C compiler `cc` runs");
+    assert!(out.status.success(), "cc failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    exe
+}
+
+fn scenario(terrain: TerrainKind, slope_deg: f64, heading_deg: f64, seed: u64) -> Scenario {
+    Scenario { terrain, slope_rad: slope_deg.to_radians(), heading_rad: heading_deg.to_radians(), seed }
+}
+
+/// The episodes the comparisons replay: up and down the fall line, across it, a ramp and
+/// hills, each 10 s of the policy walking.
+fn scenarios() -> Vec<Scenario> {
+    vec![
+        scenario(TerrainKind::Plane, 11.0, 0.0, 1),
+        scenario(TerrainKind::Plane, 5.0, 0.0, 2),
+        scenario(TerrainKind::Plane, -11.0, 0.0, 3),
+        scenario(TerrainKind::Plane, 7.0, 90.0, 4),
+        scenario(TerrainKind::Ramp, 11.0, 0.0, 5),
+        scenario(TerrainKind::Hills, 0.0, 30.0, 6),
+    ]
+}
+
+/// A 10 s episode of `policy` in the simulator, every tick's sensor sample and targets kept.
+fn record(setup: &Setup, policy: &LinearPolicy, sc: Scenario) -> Recording {
+    let mut env = Env::recording(&setup.robot, &setup.sim, sc).unwrap();
+    let mut obs = env.observation();
+    for _ in 0..500 {
+        let step = env.step(&policy.act(&obs));
+        obs = step.obs;
+        if step.done {
+            break;
+        }
+    }
+    env.take_recording()
+}
+
+/// The Rust controller's commands (targets and pulse widths) for a recording's samples:
+/// the answer to the first sample, then one per tick.
+fn rust_commands(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    rec: &Recording,
+    contacts: ContactSource,
+) -> Vec<(Targets, [f64; 8])> {
+    let mut c = Onboard::new(&setup.robot, &setup.sim, policy, contacts).unwrap();
+    let stand = c.stand();
+    let with_pulses = |t: Targets| (t, export::pulse_widths(setup, stand, &t));
+    let mut out = vec![with_pulses(c.start(rec.first.as_ref().unwrap()).unwrap())];
+    for (_, sample) in &rec.ticks {
+        out.push(with_pulses(c.tick(sample).unwrap()));
+    }
+    out
+}
+
+/// The exported program's commands for the same samples, through its line protocol.
+fn c_commands(exe: &Path, rec: &Recording) -> Vec<(Targets, [f64; 8])> {
+    let mut input = onboard::sample_line(rec.first.as_ref().unwrap()) + "\n";
+    for (_, s) in &rec.ticks {
+        input += &onboard::sample_line(s);
+        input.push('\n');
+    }
+    let mut child = Command::new(exe).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let writer = std::thread::spawn(move || std::io::Write::write_all(&mut stdin, input.as_bytes()).unwrap());
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    assert!(out.status.success());
+    String::from_utf8(out.stdout).unwrap().lines().map(|l| onboard::parse_command_line(l).unwrap()).collect()
+}
+
+fn angles(t: &Targets) -> [f64; 8] {
+    std::array::from_fn(|i| if i % 2 == 0 { t[i / 2].theta1_rad } else { t[i / 2].theta2_rad })
+}
+
+fn same_bits(a: &(Targets, [f64; 8]), b: &(Targets, [f64; 8])) -> bool {
+    let (x, y) = (angles(&a.0), angles(&b.0));
+    x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits())
+        && a.1.iter().zip(&b.1).all(|(p, q)| p.to_bits() == q.to_bits())
+}
+
+fn shipped() -> (Setup, LinearPolicy, Provenance) {
+    let (policy, prov) = policy::shipped();
+    (Setup::builtin(), policy, prov)
+}
+
+#[test]
+fn the_rust_controller_is_the_one_the_simulator_ran() {
+    let (setup, policy, _) = shipped();
+    for sc in scenarios() {
+        let rec = record(&setup, &policy, sc);
+        let commands = rust_commands(&setup, &policy, &rec, ContactSource::Switches);
+        // Tick k ran with the answer to the sample read after tick k − 1.
+        for (k, (targets, _)) in rec.ticks.iter().enumerate() {
+            assert_eq!(angles(targets), angles(&commands[k].0), "{sc:?}, tick {k}");
+        }
+    }
+}
+
+#[test]
+fn exported_double_gives_the_same_servo_targets_to_the_bit() {
+    let (setup, policy, prov) = shipped();
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
+    let exe_gait = build(&setup, &policy, &prov, dir.path(), &["-DSPOTDOG_CONTACTS_FROM_GAIT=1"], "gait");
+    let (mut ticks, mut exact) = (0, 0);
+    for sc in scenarios() {
+        let rec = record(&setup, &policy, sc);
+        for (exe, contacts) in [(&exe, ContactSource::Switches), (&exe_gait, ContactSource::GaitPhase)] {
+            let rust = rust_commands(&setup, &policy, &rec, contacts);
+            let c = c_commands(exe, &rec);
+            assert_eq!(rust.len(), c.len());
+            for (k, (r, c)) in rust.iter().zip(&c).enumerate() {
+                ticks += 1;
+                if same_bits(r, c) {
+                    exact += 1;
+                } else {
+                    panic!(
+                        "{sc:?}, {contacts:?}, tick {k}: Rust {:?} {:?}, C {:?} {:?}",
+                        angles(&r.0),
+                        r.1,
+                        angles(&c.0),
+                        c.1
+                    );
+                }
+            }
+        }
+    }
+    eprintln!("double: {exact} of {ticks} commands bit-identical");
+    assert_eq!(exact, ticks);
+    assert!(ticks > 12 * 2500, "{ticks} ticks compared");
+}
+
+#[test]
+fn exported_double_matches_without_normaliser_and_without_leg_odometry() {
+    // A V1-t policy (no normaliser) with made-up weights, and the estimator without leg
+    // odometry: the other branches of the generated code.
+    let (mut setup, _, prov) = shipped();
+    setup.sim.estimator.leg_odometry = false;
+    let mut policy = LinearPolicy::zeros(false);
+    let theta: Vec<f64> = (0..132).map(|k| 0.05 * ((k * 37 % 17) as f64 - 8.0) / 8.0).collect();
+    policy.set_flat(&theta);
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
+    for sc in [scenario(TerrainKind::Plane, 9.0, 0.0, 7), scenario(TerrainKind::Plane, -7.0, 45.0, 8)] {
+        let rec = record(&setup, &policy, sc);
+        let rust = rust_commands(&setup, &policy, &rec, ContactSource::Switches);
+        let c = c_commands(&exe, &rec);
+        assert_eq!(rust.len(), c.len());
+        for (k, (r, c)) in rust.iter().zip(&c).enumerate() {
+            assert!(same_bits(r, c), "{sc:?}, tick {k}");
+        }
+    }
+}
+
+/// The float build's largest difference from the Rust (double) controller over the
+/// recorded episodes: bounded by 1 mrad (0.06°) in servo angle.
+#[test]
+fn exported_float_stays_within_a_milliradian() {
+    let (setup, policy, prov) = shipped();
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, dir.path(), &["-DSPOTDOG_FLOAT"], "float");
+    let mut worst: f64 = 0.0;
+    for sc in scenarios() {
+        let rec = record(&setup, &policy, sc);
+        let rust = rust_commands(&setup, &policy, &rec, ContactSource::Switches);
+        let c = c_commands(&exe, &rec);
+        for (r, c) in rust.iter().zip(&c) {
+            for (a, b) in angles(&r.0).iter().zip(&angles(&c.0)) {
+                worst = worst.max((a - b).abs());
+            }
+        }
+    }
+    eprintln!("float: largest servo-angle difference {worst:.3e} rad");
+    assert!(worst < 1e-3, "float differs by {worst} rad");
+}
+
+fn same_walk(a: &Metrics, b: &Metrics) {
+    let strip = |m: &Metrics| {
+        let mut m = m.clone();
+        m.controller.clear();
+        m.realtime_factor = 0.0;
+        m.physics_steps_per_s = 0.0;
+        m
+    };
+    assert_eq!(strip(a), strip(b));
+}
+
+#[test]
+fn closed_loop_with_the_exported_program_walks_as_the_policy() {
+    let (setup, policy, prov) = shipped();
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
+    let exe_float = build(&setup, &policy, &prov, dir.path(), &["-DSPOTDOG_FLOAT"], "float");
+    let sc = scenario(TerrainKind::Plane, 11.0, 0.0, 1);
+    let rust =
+        eval::evaluate(&setup.robot, &setup.sim, sc, 10.0, &mut PolicyController { policy: policy.clone() }, false)
+            .unwrap()
+            .metrics;
+    let mut onboard = Onboard::new(&setup.robot, &setup.sim, &policy, ContactSource::Switches).unwrap();
+    let rust_onboard =
+        eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, "onboard", &mut onboard, false).unwrap();
+    same_walk(&rust, &rust_onboard.metrics);
+    let mut program = ExternalProgram::spawn(&exe).unwrap();
+    let c = eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, "c", &mut program, false).unwrap().metrics;
+    same_walk(&rust, &c);
+    assert!(c.completed() && c.distance_m > 2.0, "{c:?}");
+    // In float the walk is another sample of the same gait: within the noise of seeds.
+    let mut program = ExternalProgram::spawn(&exe_float).unwrap();
+    let f = eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, "c", &mut program, false).unwrap().metrics;
+    assert!(f.completed(), "{f:?}");
+    assert!((f.distance_m - rust.distance_m).abs() < 0.1 * rust.distance_m, "{} vs {}", f.distance_m, rust.distance_m);
+    assert!(f.largest_dev_deg() < 3.5, "{f:?}");
+}
+
+#[test]
+fn a_program_that_fails_ends_the_walk_with_its_name() {
+    let (setup, ..) = shipped();
+    let sc = scenario(TerrainKind::Plane, 11.0, 0.0, 1);
+    let err = ExternalProgram::spawn(Path::new("/nonexistent/spotdog_example")).err().unwrap().to_string();
+    assert!(err.contains("/nonexistent/spotdog_example") && err.contains("spotdog export"), "{err}");
+    // `true` exits at once without answering.
+    let mut program = ExternalProgram::spawn(Path::new("true")).unwrap();
+    let err =
+        eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 1.0, "true", &mut program, false).unwrap_err().to_string();
+    assert!(err.contains("true") && err.contains("sample line 1"), "{err}");
+}
+
+#[test]
+fn export_refuses_a_foreign_folder_and_replaces_an_earlier_export_whole() {
+    let (setup, policy, prov) = shipped();
+    let root = tempfile::tempdir().unwrap();
+    let foreign = root.path().join("mine");
+    std::fs::create_dir(&foreign).unwrap();
+    std::fs::write(foreign.join("notes.txt"), "keep me").unwrap();
+    let err = export::export(&setup, &policy, &prov, "x", &foreign).unwrap_err().to_string();
+    assert!(err.contains("not an earlier export") && err.contains("notes.txt"), "{err}");
+    assert_eq!(std::fs::read_to_string(foreign.join("notes.txt")).unwrap(), "keep me");
+
+    let missing = root.path().join("no/such/folder");
+    let err = export::export(&setup, &policy, &prov, "x", &missing).unwrap_err().to_string();
+    assert!(err.contains("does not exist"), "{err}");
+    assert!(!root.path().join("no").exists());
+
+    let dir = root.path().join("export");
+    export::export(&setup, &policy, &prov, "x", &dir).unwrap();
+    std::fs::write(dir.join("spotdog_example"), "a build").unwrap();
+    let again = export::export(&setup, &policy, &prov, "x", &dir).unwrap();
+    assert_eq!(again.trained_config_hash, None, "the shipped policy was trained with the built-in config");
+    let mut names: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    let mut expected: Vec<String> = export::FILES.iter().map(|s| s.to_string()).collect();
+    expected.sort();
+    assert_eq!(names, expected);
+    // Nothing is left beside it.
+    let beside: Vec<String> = std::fs::read_dir(root.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(beside.len(), 2, "{beside:?}");
+}
+
+#[test]
+fn hex_constants_read_back_exactly() {
+    for x in [0.0, -0.0, 1.0, 0.1, -9.81, 1e-300, 5e-324, f64::MAX, std::f64::consts::PI, 2.0 / 3.0] {
+        let h = export::hex_float(x).unwrap();
+        // Rust does not parse hex floats; check the digits instead.
+        let (sign, rest) = h.strip_prefix('-').map_or((1.0, h.as_str()), |r| (-1.0, r));
+        let rest = rest.strip_prefix("0x").unwrap();
+        let (mant, exp) = rest.split_once('p').unwrap();
+        let (int, frac) = mant.split_once('.').unwrap_or((mant, "0"));
+        let frac_bits = u64::from_str_radix(&format!("{frac:0<13}"), 16).unwrap();
+        let value = sign
+            * (int.parse::<f64>().unwrap() + frac_bits as f64 / (1u64 << 52) as f64)
+            * 2f64.powi(exp.parse::<i32>().unwrap());
+        assert_eq!(value.to_bits(), x.to_bits(), "{x:e} -> {h}");
+    }
+    assert_eq!(export::hex_float(f64::NAN), None);
+}
+
+#[test]
+fn the_stand_is_the_first_command() {
+    let (setup, policy, _) = shipped();
+    let rec = record(&setup, &policy, scenario(TerrainKind::Plane, 0.0, 0.0, 1));
+    let c = rust_commands(&setup, &policy, &rec, ContactSource::Switches);
+    let stand = setup.robot.five_bar().unwrap().inverse(setup.robot.stance_foot()).unwrap();
+    assert_eq!(c[0].0, [stand; 4]);
+    // At the standing angles every pulse is the neutral one.
+    assert!(c[0].1.iter().all(|&p| p == 1500.0), "{:?}", c[0].1);
+}
