@@ -4,13 +4,14 @@
 //! (seed, iteration, k); roll out θ ± νδ_k (in parallel, results kept in direction order);
 //! rank the directions by max(r+, r−) with a stable sort (ties by index); take the top b;
 //! σ_R is the standard deviation of those 2b returns; θ += α/(b·σ_R) Σ (r+ − r−) δ_k.
-//! Nothing depends on which thread ran which rollout, so the result is bit-identical
-//! whatever the thread count.
+//! Nothing depends on which thread (or MPI rank, see [`Cluster`]) ran which rollout, so
+//! the result is bit-identical whatever the thread and rank count.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use rayon::prelude::*;
+
+use crate::cluster::{Cluster, Wire};
 
 /// The perturbation δ of direction `k` at iteration `iteration` (dimension `dim`): a pure
 /// function of (seed, iteration, k), so any rollout can be reproduced from three integers.
@@ -101,25 +102,19 @@ pub fn update(
 }
 
 /// Runs `rollout(k, sign)` for every direction k < n and sign ∈ {+1, −1} in parallel on
-/// the current rayon pool; the results come back as (plus, minus) in direction order.
-pub fn run_directions<T, F>(n: usize, rollout: F) -> Vec<(T, T)>
+/// `cluster` (rollout 2k + 1 for the minus side); the results come back as (plus, minus) in
+/// direction order.
+pub fn run_directions<T, F>(cluster: &Cluster, n: usize, rollout: F) -> Vec<(T, T)>
 where
-    T: Send,
+    T: Wire + Send,
     F: Fn(usize, f64) -> T + Sync,
 {
-    let mut flat: Vec<Option<T>> =
-        (0..2 * n).into_par_iter().map(|j| Some(rollout(j / 2, if j % 2 == 0 { 1.0 } else { -1.0 }))).collect();
-    (0..n)
-        .map(|k| {
-            let plus = flat[2 * k].take();
-            let minus = flat[2 * k + 1].take();
-            match (plus, minus) {
-                (Some(p), Some(m)) => (p, m),
-                // Every slot was filled by the parallel map above.
-                _ => unreachable!("rollout result missing"),
-            }
-        })
-        .collect()
+    let mut flat = cluster.map(2 * n, |j| rollout(j / 2, if j % 2 == 0 { 1.0 } else { -1.0 })).into_iter();
+    let mut pairs = Vec::with_capacity(n);
+    while let (Some(p), Some(m)) = (flat.next(), flat.next()) {
+        pairs.push((p, m));
+    }
+    pairs
 }
 
 /// The settings of one ARS iteration.
@@ -143,16 +138,20 @@ pub struct Step<'a> {
     pub mask: Option<&'a [bool]>,
 }
 
-/// One whole ARS iteration on a parameter vector: perturb, roll out in parallel (the
-/// closure gets the perturbed parameters and the direction index and returns the return
-/// and anything else the caller wants back from the rollout), update. The extras come back
-/// as (plus, minus) in direction order. A failed rollout fails the iteration, and `theta`
-/// is left unchanged.
-pub fn iterate<T, E, F>(theta: &mut [f64], step: &Step, rollout: F) -> Result<(IterationStats, Vec<(T, T)>), E>
+/// One whole ARS iteration on a parameter vector: perturb, roll out in parallel on
+/// `cluster` (the closure gets the perturbed parameters and the direction index and
+/// returns the return and anything else the caller wants back from the rollout), update.
+/// The extras come back as (plus, minus) in direction order. A failed rollout fails the
+/// iteration with its message, and `theta` is left unchanged.
+pub fn iterate<T, F>(
+    theta: &mut [f64],
+    step: &Step,
+    cluster: &Cluster,
+    rollout: F,
+) -> Result<(IterationStats, Vec<(T, T)>), String>
 where
-    T: Send,
-    E: Send,
-    F: Fn(&[f64], usize) -> Result<(f64, T), E> + Sync,
+    T: Wire + Send,
+    F: Fn(&[f64], usize) -> Result<(f64, T), String> + Sync,
 {
     let deltas: Vec<Vec<f64>> = (0..step.directions)
         .map(|k| {
@@ -169,7 +168,7 @@ where
         .collect();
     let base: &[f64] = theta;
     let noise = step.noise;
-    let results = run_directions(step.directions, |k, sign| {
+    let results = run_directions(cluster, step.directions, |k, sign| {
         let p: Vec<f64> = base.iter().zip(&deltas[k]).map(|(t, d)| t + sign * noise * d).collect();
         rollout(&p, k)
     });

@@ -10,6 +10,7 @@
 //! history).
 
 pub mod ars;
+pub mod cluster;
 pub mod config;
 pub mod env;
 pub mod estimate;
@@ -27,4 +28,5 @@ pub mod replay;
 pub mod report;
 pub mod select;
 pub mod sim;
+pub mod sweep;
 pub mod train;

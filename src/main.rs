@@ -7,6 +7,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand, ValueEnum};
+use spotdog::cluster::Cluster;
 use spotdog::config::Setup;
 use spotdog::env::Scenario;
 use spotdog::eval::{self, Controller, OpenLoop};
@@ -54,6 +55,37 @@ enum Command {
     /// Write the on-board controller (estimator, policy, trot generator, IK) as a portable
     /// C99 library with an example program, for the real robot.
     Export(ExportArgs),
+    /// Train a grid of runs (recipes from --set × seeds), each in its own run directory,
+    /// judge each best policy on the results table's claims, and summarise per recipe.
+    Sweep(SweepArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct SweepArgs {
+    /// The run file every recipe starts from (default: the built-in configs/train.toml).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Training seeds: seeds and ranges, comma-separated (e.g. 1-8).
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds)]
+    seeds: Seeds,
+    /// A key of the resolved config and the values to try, e.g. ars.step_size=0.01,0.02
+    /// (repeat for a grid; keys as in a run directory's config.toml: ars.noise,
+    /// sim.reward.w_pitch, robot.gait.frequency_hz, stage.1.iterations).
+    #[arg(long = "set", value_name = "KEY=V1,V2,...", value_parser = spotdog::sweep::parse_set)]
+    sets: Vec<spotdog::sweep::Override>,
+    /// Override the total number of iterations of every run.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    iterations: Option<u64>,
+    /// The sweep folder: OUT/<recipe>/seed-<seed>/ per run, OUT/summary.md and .csv
+    /// (default: runs/sweep-<timestamp>). Runs already there are resumed.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Sensor seeds the claims are judged over (one 10 s walk per seed on 5° and 11°).
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::report::DEFAULT_CLAIM_SEEDS)]
+    claim_seeds: Seeds,
+    /// Worker threads (per rank under MPI; default: all cores). Does not change the result.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    threads: Option<u64>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -566,8 +598,127 @@ fn timestamp_dir() -> PathBuf {
     PathBuf::from(format!("runs/{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60))
 }
 
+/// The ranks of the MPI job this process is in (with the `mpi` feature), else this
+/// process alone.
+fn cluster() -> Result<Cluster, String> {
+    #[cfg(feature = "mpi")]
+    {
+        Cluster::mpi().ok_or_else(|| "cannot initialise MPI".to_string())
+    }
+    #[cfg(not(feature = "mpi"))]
+    {
+        Ok(Cluster::local())
+    }
+}
+
+/// Runs `f` on the cluster with `threads` worker threads (per rank); under MPI an error
+/// on one rank ends the whole job, never a hang.
+fn on_cluster(threads: Option<u64>, f: impl FnOnce(&Cluster) -> Result<ExitCode, String>) -> Result<ExitCode, String> {
+    let cluster = cluster()?.with_pool(train_pool(threads)?);
+    let result = f(&cluster);
+    if let Err(e) = &result {
+        cluster.abort_on_error(e);
+    }
+    result
+}
+
+fn train_pool(threads: Option<u64>) -> Result<rayon::ThreadPool, String> {
+    let threads = threads
+        .map(|t| t as usize)
+        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("cannot start {threads} threads: {e}"))
+}
+
+/// A rank other than 0 of an MPI training job: takes rank 0's resolved config and walks
+/// its share of every iteration; rank 0 owns the run directory and the terminal.
+fn run_train_worker(cluster: &Cluster) -> Result<ExitCode, String> {
+    let text: String = cluster.share(None);
+    let setup: Setup =
+        spotdog::config::from_toml_str(&text, Path::new("the config rank 0 resolved")).map_err(|e| e.to_string())?;
+    let never = AtomicBool::new(false);
+    train::run_on(&setup, Path::new(""), &never, &mut |_, _| {}, cluster).map_err(|e| e.to_string())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_sweep(args: &SweepArgs, cluster: &Cluster) -> Result<(), String> {
+    let root = cluster.is_root();
+    // Rank 0 reads the config and names the folder; every rank builds the same recipes.
+    let shared: Option<(String, String)> = if root {
+        let base = match &args.config {
+            Some(path) => Setup::load(path).map_err(|e| e.to_string())?,
+            None => Setup::builtin(),
+        };
+        let out = args.out.clone().unwrap_or_else(|| {
+            let t = timestamp_dir();
+            let name = t.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            PathBuf::from(format!("runs/sweep-{name}"))
+        });
+        Some((base.to_toml(), out.display().to_string()))
+    } else {
+        None
+    };
+    let (text, out) = cluster.share(shared);
+    let out = PathBuf::from(out);
+    let mut base: Setup =
+        spotdog::config::from_toml_str(&text, Path::new("the sweep's base config")).map_err(|e| e.to_string())?;
+    if let Some(n) = args.iterations {
+        let mut t = base.settings();
+        t.set_total_iterations(n as usize);
+        base.set_settings(t);
+    }
+    let recipes = spotdog::sweep::recipes(&base, &args.sets).map_err(|e| e.to_string())?;
+    let seeds = &args.seeds.0;
+    if root {
+        std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+        outln!(
+            "spotdog sweep: {} recipe{} × {} seed{} = {} runs -> {} ({} thread{}{})",
+            recipes.len(),
+            if recipes.len() == 1 { "" } else { "s" },
+            seeds.len(),
+            if seeds.len() == 1 { "" } else { "s" },
+            recipes.len() * seeds.len(),
+            out.display(),
+            cluster.threads(),
+            if cluster.threads() == 1 { "" } else { "s" },
+            match cluster.size() {
+                1 => String::new(),
+                k => format!(" per rank, {k} MPI ranks"),
+            }
+        );
+    }
+    let on_done = |r: &Result<spotdog::sweep::RunResult, String>| match r {
+        Ok(r) => outln!(
+            "  {} seed {}: best eval {:.1} at iteration {}; 5° within 2° {}/{}, 11° within 3.5° {}/{}",
+            r.recipe,
+            r.seed,
+            r.best_eval,
+            r.best_iteration,
+            r.claims.within_5deg,
+            r.claims.walks,
+            r.claims.within_11deg,
+            r.claims.walks
+        ),
+        Err(e) => eprintln!("spotdog sweep: {e}"),
+    };
+    let results = spotdog::sweep::sweep(&recipes, seeds, &out, &args.claim_seeds.0, cluster, &on_done)
+        .map_err(|e| e.to_string())?;
+    if root {
+        let [csv, md] =
+            spotdog::sweep::write_summary(&out, &results, &args.claim_seeds.0).map_err(|e| e.to_string())?;
+        outln!("{}", spotdog::sweep::recipe_table(&results));
+        outln!("summary: {} and {}", md.display(), csv.display());
+    }
+    Ok(())
+}
+
 /// Trains; the exit code is 130 when Ctrl-C stopped the run early (after a checkpoint).
-fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
+fn run_train(args: &TrainArgs, cluster: &Cluster) -> Result<ExitCode, String> {
+    if !cluster.is_root() {
+        return run_train_worker(cluster);
+    }
     let (setup, dir) = match &args.resume {
         Some(dir) => {
             if !dir.join("config.toml").exists() {
@@ -627,17 +778,16 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
             eprintln!("\nspotdog: stopping after this iteration's checkpoint (Ctrl-C again to quit now)");
         });
     }
-    let threads = args
-        .threads
-        .map(|t| t as usize)
-        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
+    let threads = cluster.threads();
+    // The other ranks train on exactly this config.
+    let _: String = cluster.share(Some(setup.to_toml()));
     let total = setup.settings().total_iterations();
+    let ranks = match cluster.size() {
+        1 => String::new(),
+        k => format!(" per rank, {k} MPI ranks"),
+    };
     outln!(
-        "spotdog train: {} -> {} ({} iterations, N = {}, b = {}, {} steps, {} thread{}, seed {}{})",
+        "spotdog train: {} -> {} ({} iterations, N = {}, b = {}, {} steps, {} thread{}{ranks}, seed {}{})",
         match (&args.resume, &args.config) {
             (Some(dir), _) => dir.display().to_string(),
             (None, Some(file)) => file.display().to_string(),
@@ -687,11 +837,20 @@ fn run_train(args: &TrainArgs) -> Result<ExitCode, String> {
             ),
         }
     };
-    let summary = pool.install(|| train::run(&setup, &dir, &stop, &mut on_row)).map_err(|e| e.to_string())?;
+    let summary = train::run_on(&setup, &dir, &stop, &mut on_row, cluster).map_err(|e| e.to_string())?;
     if let Some(b) = &bar {
         if summary.interrupted { b.abandon() } else { b.finish() }
     }
     print_train_summary(&summary, &dir);
+    if cluster.size() > 1 {
+        let done = summary.log.last().map_or(0, |r| r.iteration) - summary.log.first().map_or(0, |r| r.iteration);
+        outln!(
+            "MPI: rank 0 of {} sent {} bytes of results to the other ranks ({} per iteration)",
+            cluster.size(),
+            cluster.sent_bytes(),
+            cluster.sent_bytes() / done.max(1) as u64
+        );
+    }
     match spotdog::report::reward_curve(&dir) {
         Ok([png, _]) => outln!("reward curve: {}", png.display()),
         Err(e) => eprintln!("spotdog: {e}"),
@@ -830,7 +989,7 @@ fn run_select(args: &SelectArgs) -> Result<(), String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Train(args) => run_train(args),
+        Command::Train(args) => on_cluster(args.threads, |c| run_train(args, c)),
         Command::Eval(args) => run_eval(args).map(|()| ExitCode::SUCCESS),
         Command::Plot { run_dir } => spotdog::report::reward_curve(run_dir)
             .map(|[png, svg]| {
@@ -842,6 +1001,7 @@ fn main() -> ExitCode {
         Command::Config(ConfigCommand::Dump { out }) => run_config_dump(out).map(|()| ExitCode::SUCCESS),
         Command::Select(args) => run_select(args).map(|()| ExitCode::SUCCESS),
         Command::Export(args) => run_export(args).map(|()| ExitCode::SUCCESS),
+        Command::Sweep(args) => on_cluster(args.threads, |c| run_sweep(args, c).map(|()| ExitCode::SUCCESS)),
     };
     match result {
         Ok(code) => code,

@@ -129,6 +129,33 @@ impl LinearPolicy {
     }
 }
 
+impl crate::cluster::Wire for LinearPolicy {
+    fn put(&self, out: &mut Vec<u8>) {
+        self.flat().put(out);
+        self.normalizer.as_ref().map(|n| (n.count, (n.mean.clone(), (n.m2.clone(), n.counts.clone())))).put(out);
+    }
+    fn take(input: &mut &[u8]) -> Option<Self> {
+        let w = Vec::<f64>::take(input)?;
+        type Stats = (u64, (Vec<f64>, (Vec<f64>, Vec<u64>)));
+        let normalizer = <Option<Stats> as crate::cluster::Wire>::take(input)?;
+        if w.len() != ACTION_DIM * OBS_DIM {
+            return None;
+        }
+        let mut p = Self::zeros(false);
+        p.set_flat(&w);
+        p.normalizer = match normalizer {
+            None => None,
+            Some((count, (mean, (m2, counts)))) => {
+                if mean.len() != OBS_DIM || m2.len() != OBS_DIM || !(counts.is_empty() || counts.len() == OBS_DIM) {
+                    return None;
+                }
+                Some(Normalizer { count, mean, m2, counts })
+            }
+        };
+        Some(p)
+    }
+}
+
 /// A policy as a controller for evaluation.
 #[derive(Debug, Clone)]
 pub struct PolicyController {

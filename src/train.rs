@@ -6,12 +6,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use rayon::prelude::*;
-
 use crate::ars;
+use crate::cluster::{Cluster, Wire};
 use crate::config::{Algorithm, ConfigError, RobotConfig, Setup, SimConfig, StageConfig, stage_of};
 use crate::env::{Env, OBS_DIM, OBS_NAMES, Scenario};
-use crate::eval::{self, Metrics};
+use crate::eval;
 use crate::io::write_atomic;
 use crate::policy::{self, LinearPolicy, PolicyController, PolicyError, Provenance};
 use crate::sim::terrain::TerrainKind;
@@ -44,6 +43,9 @@ pub enum TrainError {
     /// The robot could not be built.
     #[error("cannot build the robot: {0}")]
     Robot(#[from] crate::kinematics::KinematicsError),
+    /// A rollout or evaluation walk failed (on this or another rank).
+    #[error("{0}")]
+    Walk(String),
 }
 
 /// One row of `log.csv`.
@@ -165,23 +167,50 @@ pub struct TrainSummary {
     pub interrupted: bool,
 }
 
-/// The evaluation of a policy on the configured slopes (no exploration noise).
-fn evaluate_policy(setup: &Setup, policy: &LinearPolicy) -> Result<Vec<Metrics>, TrainError> {
+/// What the log keeps of one evaluation walk.
+#[derive(Debug, Clone, Copy)]
+struct EvalWalk {
+    total_reward: f64,
+    distance_m: f64,
+    fell: bool,
+    control_steps: usize,
+}
+
+impl Wire for EvalWalk {
+    fn put(&self, out: &mut Vec<u8>) {
+        (self.total_reward, (self.distance_m, (self.fell, self.control_steps))).put(out);
+    }
+    fn take(input: &mut &[u8]) -> Option<Self> {
+        let (total_reward, (distance_m, (fell, control_steps))) = Wire::take(input)?;
+        Some(Self { total_reward, distance_m, fell, control_steps })
+    }
+}
+
+/// The evaluation of a policy on the configured slopes (no exploration noise), one walk
+/// per slope, spread over `cluster`.
+fn evaluate_policy(setup: &Setup, policy: &LinearPolicy, cluster: &Cluster) -> Result<Vec<EvalWalk>, TrainError> {
     let seconds = setup.eval.episode_steps as f64 / setup.sim.physics.control_hz;
-    setup
-        .eval
-        .slopes_deg
-        .par_iter()
-        .map(|&slope| {
+    let slopes = &setup.eval.slopes_deg;
+    cluster
+        .map(slopes.len(), |i| {
             let scenario = Scenario {
                 terrain: TerrainKind::Plane,
-                slope_rad: slope.to_radians(),
+                slope_rad: slopes[i].to_radians(),
                 heading_rad: setup.eval.heading_deg.to_radians(),
                 seed: setup.eval.seed,
             };
             let mut c = PolicyController { policy: policy.clone() };
-            Ok(eval::evaluate(&setup.robot, &setup.sim, scenario, seconds, &mut c, false)?.metrics)
+            eval::evaluate(&setup.robot, &setup.sim, scenario, seconds, &mut c, false)
+                .map(|o| EvalWalk {
+                    total_reward: o.metrics.total_reward,
+                    distance_m: o.metrics.distance_m,
+                    fell: o.metrics.fell,
+                    control_steps: o.metrics.control_steps,
+                })
+                .map_err(|e| TrainError::from(e).to_string())
         })
+        .into_iter()
+        .map(|r| r.map_err(TrainError::Walk))
         .collect()
 }
 
@@ -267,7 +296,7 @@ fn provenance(setup: &Setup, iteration: usize, eval_reward: Option<f64>) -> Prov
 }
 
 /// (mean return, return per slope, mean distance, falls) of an evaluation.
-fn eval_row(metrics: &[Metrics]) -> (f64, Vec<f64>, f64, usize) {
+fn eval_row(metrics: &[EvalWalk]) -> (f64, Vec<f64>, f64, usize) {
     let per: Vec<f64> = metrics.iter().map(|m| m.total_reward).collect();
     let n = per.len().max(1) as f64;
     let mean = per.iter().sum::<f64>() / n;
@@ -393,19 +422,49 @@ pub fn run(
     stop: &AtomicBool,
     on_row: &mut dyn FnMut(&LogRow, &TrainSummaryView),
 ) -> Result<TrainSummary, TrainError> {
+    run_on(setup, dir, stop, on_row, &Cluster::local())
+}
+
+/// [`run`] with each iteration's rollouts and evaluation walks spread over `cluster`.
+/// Under MPI every rank calls it with the same `setup`: rank 0 reads and writes `dir`,
+/// sees the rows and decides when to stop (its `stop`); the others only walk their share
+/// (they never touch `dir`). Every rank ends with the same policy, bit for bit, as a run
+/// alone.
+pub fn run_on(
+    setup: &Setup,
+    dir: &Path,
+    stop: &AtomicBool,
+    on_row: &mut dyn FnMut(&LogRow, &TrainSummaryView),
+    cluster: &Cluster,
+) -> Result<TrainSummary, TrainError> {
     let started = Instant::now();
     let total = setup.settings().total_iterations();
     let normalized = setup.ars.algorithm == Algorithm::V2t;
-    let mut st = match load_state(setup, dir)? {
-        Some(s) => s,
-        None => {
+    let root = cluster.is_root();
+    let loaded = if root { load_state(setup, dir)? } else { None };
+    // Every rank continues from rank 0's checkpoint, or all start afresh.
+    let resumed: Option<(usize, LinearPolicy)> =
+        cluster.share(root.then(|| loaded.as_ref().map(|s| (s.iteration, s.policy.clone()))));
+    let mut st = match (loaded, resumed) {
+        (Some(s), _) => s,
+        (None, Some((iteration, policy))) => State {
+            best_policy: policy.clone(),
+            policy,
+            iteration,
+            best_eval: f64::NEG_INFINITY,
+            best_iteration: iteration,
+            log: Vec::new(),
+            env_steps: 0,
+            elapsed_before_s: 0.0,
+        },
+        (None, None) => {
             let mut policy = LinearPolicy::zeros(normalized);
             let init: Vec<f64> = ars::perturbation(setup.seed, u64::MAX, 0, policy.flat().len())
                 .into_iter()
                 .map(|d| d * setup.ars.init_std)
                 .collect();
             policy.set_flat(&init);
-            let metrics = evaluate_policy(setup, &policy)?;
+            let metrics = evaluate_policy(setup, &policy, cluster)?;
             let (eval_mean, eval_per_slope, eval_distance_m, eval_falls) = eval_row(&metrics);
             let env_steps = metrics.iter().map(|m| m.control_steps as u64).sum();
             let row = LogRow {
@@ -433,9 +492,11 @@ pub fn run(
                 env_steps,
                 elapsed_before_s: 0.0,
             };
-            write_checkpoint(dir, setup, &st)?;
-            if let Some(r) = st.log.last() {
-                on_row(r, &TrainSummaryView { total, best_eval: st.best_eval, best_iteration: 0 });
+            if root {
+                write_checkpoint(dir, setup, &st)?;
+                if let Some(r) = st.log.last() {
+                    on_row(r, &TrainSummaryView { total, best_eval: st.best_eval, best_iteration: 0 });
+                }
             }
             st
         }
@@ -443,7 +504,7 @@ pub fn run(
     let base_elapsed = st.elapsed_before_s;
     let mut interrupted = false;
     while st.iteration < total {
-        if stop.load(Ordering::SeqCst) {
+        if cluster.share(root.then(|| stop.load(Ordering::SeqCst))) {
             interrupted = true;
             break;
         }
@@ -462,15 +523,16 @@ pub fn run(
             noise: setup.ars.noise,
             mask: mask.as_deref(),
         };
-        let (stats, extras) = ars::iterate(&mut theta, &step, |perturbed, k| {
+        let (stats, extras) = ars::iterate(&mut theta, &step, cluster, |perturbed, k| {
             let mut p = st.policy.clone();
             p.set_flat(perturbed);
             let mut states = normalized.then(Vec::new);
             let (robot, sim) = direction_world(setup, it, k);
             let scenario = direction_scenario(setup, it, k);
-            let (ret, steps) = rollout(setup, &p, &robot, sim, scenario, states.as_mut())?;
-            Ok::<_, TrainError>((ret, (steps, states.unwrap_or_default())))
-        })?;
+            let (ret, steps) = rollout(setup, &p, &robot, sim, scenario, states.as_mut()).map_err(|e| e.to_string())?;
+            Ok((ret, (steps, states.unwrap_or_default())))
+        })
+        .map_err(TrainError::Walk)?;
         st.policy.set_flat(&theta);
         let mut steps = 0;
         for ((sp, xp), (sm, xm)) in &extras {
@@ -486,7 +548,7 @@ pub fn run(
         }
         let (sigma_r, update_norm) = (stats.sigma_r, stats.update_norm);
         st.iteration += 1;
-        let metrics = evaluate_policy(setup, &st.policy)?;
+        let metrics = evaluate_policy(setup, &st.policy, cluster)?;
         let (eval_mean, eval_per_slope, eval_distance_m, eval_falls) = eval_row(&metrics);
         st.env_steps += steps + metrics.iter().map(|m| m.control_steps as u64).sum::<u64>();
         if eval_mean > st.best_eval {
@@ -509,9 +571,11 @@ pub fn run(
             env_steps: st.env_steps,
             elapsed_s: base_elapsed + started.elapsed().as_secs_f64(),
         });
-        write_checkpoint(dir, setup, &st)?;
-        if let Some(r) = st.log.last() {
-            on_row(r, &TrainSummaryView { total, best_eval: st.best_eval, best_iteration: st.best_iteration });
+        if root {
+            write_checkpoint(dir, setup, &st)?;
+            if let Some(r) = st.log.last() {
+                on_row(r, &TrainSummaryView { total, best_eval: st.best_eval, best_iteration: st.best_iteration });
+            }
         }
     }
     Ok(TrainSummary { run_dir: dir.to_path_buf(), log: st.log, best_iteration: st.best_iteration, interrupted })

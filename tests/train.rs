@@ -6,6 +6,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use spotdog::ars;
+use spotdog::cluster::Cluster;
 use spotdog::config::{Algorithm, ConfigError, RandomizeConfig, Setup};
 use spotdog::policy;
 use spotdog::train::{self, LogRow, TrainSummaryView};
@@ -46,7 +47,7 @@ fn ars_converges_on_a_quadratic_with_a_known_optimum() {
     for it in 0..300 {
         let step =
             ars::Step { seed: 5, iteration: it, directions: 8, top: 4, step_size: 0.05, noise: 0.05, mask: None };
-        ars::iterate(&mut theta, &step, |p, _| Ok::<_, ()>((reward(p), ()))).unwrap();
+        ars::iterate(&mut theta, &step, &Cluster::local(), |p, _| Ok((reward(p), ()))).unwrap();
     }
     let end = -reward(&theta);
     assert!(end < 0.01 * start, "squared distance to the optimum went from {start} to {end}");
@@ -69,12 +70,12 @@ fn ars_with_a_mask_trains_only_the_unmasked_parameters() {
             noise: 0.05,
             mask: Some(&mask),
         };
-        ars::iterate(&mut theta, &step, |p, _| {
+        ars::iterate(&mut theta, &step, &Cluster::local(), |p, _| {
             // Every rollout sees the frozen parameters exactly as they were.
             for i in (0..20).filter(|i| !mask[*i]) {
                 assert_eq!(p[i].to_bits(), start[i].to_bits());
             }
-            Ok::<_, ()>((reward(p), ()))
+            Ok((reward(p), ()))
         })
         .unwrap();
     }
