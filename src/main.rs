@@ -126,7 +126,7 @@ struct SelectArgs {
     #[arg(long, value_name = "DEG,DEG,...", value_delimiter = ',', default_values_t = [2.0, 3.5])]
     limits: Vec<f64>,
     /// Sensor-noise seeds, one walk each per slope: seeds and ranges, comma-separated
-    /// (keep them apart from the seeds you report on: `spotdog report` and the README's
+    /// (keep them apart from the seeds you report on: `spotdog report` and the results
     /// tables use 1-20 and 1-40).
     #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = "101-110")]
     seeds: Seeds,
