@@ -26,6 +26,7 @@ pub mod plot;
 pub mod policy;
 pub mod replay;
 pub mod report;
+pub mod rundir;
 pub mod select;
 pub mod sim;
 pub mod sweep;

@@ -345,7 +345,7 @@ fn run_report(args: &ReportArgs) -> Result<(), String> {
     };
     let policy_path = match (&args.policy, &args.run) {
         (Some(p), _) => Some(p.clone()),
-        (None, Some(run)) => Some(run.join("policy_best.toml")),
+        (None, Some(run)) => Some(spotdog::rundir::RunDir::new(run).best()),
         (None, None) => None,
     };
     let (policy, prov) = policy::load_or_shipped(policy_path.as_deref()).map_err(|e| e.to_string())?;
@@ -721,14 +721,14 @@ fn run_train(args: &TrainArgs, cluster: &Cluster) -> Result<ExitCode, String> {
     }
     let (setup, dir) = match &args.resume {
         Some(dir) => {
-            if !dir.join("config.toml").exists() {
+            if !spotdog::rundir::RunDir::new(dir).holds_run() {
                 return Err(format!(
                     "{} is not a run directory (it has no config.toml): --resume takes a folder that `spotdog train --out` made",
                     dir.display()
                 ));
             }
-            let mut setup =
-                spotdog::config::Setup::load_resolved(&dir.join("config.toml")).map_err(|e| e.to_string())?;
+            let mut setup = spotdog::config::Setup::load_resolved(&spotdog::rundir::RunDir::new(dir).config())
+                .map_err(|e| e.to_string())?;
             if let Some(n) = args.iterations {
                 let now = setup.settings().total_iterations();
                 let n = n as usize;
@@ -896,7 +896,7 @@ fn write_stdout(args: std::fmt::Arguments, newline: bool) {
 
 fn run_select(args: &SelectArgs) -> Result<(), String> {
     use spotdog::select;
-    let config = args.run.join("config.toml");
+    let config = spotdog::rundir::RunDir::new(&args.run).config();
     if !config.exists() {
         return Err(format!("{} is not a run directory: it has no config.toml", args.run.display()));
     }
@@ -928,7 +928,7 @@ fn run_select(args: &SelectArgs) -> Result<(), String> {
         .map_err(|e| format!("cannot start the worker threads: {e}"))?;
     let started = std::time::Instant::now();
     let judged = pool.install(|| select::judge(&setup, &candidates, &spec)).map_err(|e| e.to_string())?;
-    let csv_path = args.run.join("select.csv");
+    let csv_path = args.run.join(spotdog::rundir::SELECT_CSV);
     spotdog::io::write_atomic(&csv_path, select::csv(&spec, &judged).as_bytes()).map_err(|e| e.to_string())?;
     let mut ranked: Vec<&select::Candidate> = judged.iter().collect();
     // Passing first; then, with --any-heading, the most heading and hills walks passed.
@@ -973,7 +973,7 @@ fn run_select(args: &SelectArgs) -> Result<(), String> {
             csv_path.display()
         ));
     };
-    let out = args.out.clone().unwrap_or_else(|| args.run.join("policy_selected.toml"));
+    let out = args.out.clone().unwrap_or_else(|| args.run.join(spotdog::rundir::SELECTED));
     let bytes = std::fs::read(&best.path).map_err(|e| format!("cannot read {}: {e}", best.path.display()))?;
     spotdog::io::write_atomic(&out, &bytes).map_err(|e| e.to_string())?;
     outln!(

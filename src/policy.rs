@@ -320,8 +320,9 @@ pub fn from_toml(text: &str, path: &str) -> Result<(LinearPolicy, Provenance), P
 pub fn load(path: &Path) -> Result<(LinearPolicy, Provenance), PolicyError> {
     let p = path.display().to_string();
     if path.is_dir() {
-        let hint = if path.join("policy_best.toml").exists() {
-            format!("a run directory: give one of its policies, e.g. {}", path.join("policy_best.toml").display())
+        let best = crate::rundir::RunDir::new(path).best();
+        let hint = if best.exists() {
+            format!("a run directory: give one of its policies, e.g. {}", best.display())
         } else {
             "a directory: give a policy file (policy_best.toml of a run, or one of its history/)".to_string()
         };

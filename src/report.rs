@@ -15,6 +15,7 @@ use crate::grid::{self, Condition, ControllerFactory};
 use crate::pid::{Pid, PidConfig};
 use crate::plot::{self, HeatPanel, Panel, PlotError, Series};
 use crate::policy::{LinearPolicy, PolicyController};
+use crate::rundir::RunDir;
 use crate::sim::terrain::TerrainKind;
 
 /// The sensor-noise seeds each claim is judged over by default (one 10 s walk per seed,
@@ -99,48 +100,23 @@ struct RunLog {
 }
 
 fn read_log(run_dir: &Path) -> Result<RunLog, ReportError> {
-    let path = run_dir.join("log.csv");
-    let text =
-        std::fs::read_to_string(&path).map_err(|e| ReportError::Log(format!("cannot read {}: {e}", path.display())))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> =
-        lines.next().ok_or_else(|| ReportError::Log(format!("{} is empty", path.display())))?.split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name);
-    let (Some(it), Some(stage), Some(mean)) = (col("iteration"), col("stage"), col("eval_mean")) else {
-        return Err(ReportError::Log(format!("{} lacks the iteration, stage or eval_mean column", path.display())));
-    };
-    let slope_cols: Vec<(usize, String)> = header
-        .iter()
-        .enumerate()
-        .filter(|(_, h)| h.starts_with("eval_") && h.ends_with("deg"))
-        .map(|(i, h)| (i, h.trim_start_matches("eval_").trim_end_matches("deg").to_string()))
-        .collect();
+    let read = RunDir::new(run_dir).read_log().map_err(ReportError::Log)?;
     let mut log = RunLog {
         mean: Vec::new(),
-        per_slope: slope_cols.iter().map(|(_, name)| (name.clone(), Vec::new())).collect(),
+        per_slope: read.slopes.iter().map(|name| (name.clone(), Vec::new())).collect(),
         stages: Vec::new(),
     };
     let mut last_stage = String::new();
-    for (n, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
-        let (Some(x), Some(y)) = (num(it), num(mean)) else {
-            return Err(ReportError::Log(format!("{} line {}: not a log row", path.display(), n + 2)));
-        };
-        log.mean.push((x, y));
-        for ((c, _), (_, points)) in slope_cols.iter().zip(&mut log.per_slope) {
-            if let Some(v) = num(*c) {
-                points.push((x, v));
-            }
+    for row in &read.rows {
+        let x = row.iteration as f64;
+        log.mean.push((x, row.eval_mean));
+        for (v, (_, points)) in row.eval_per_slope.iter().zip(&mut log.per_slope) {
+            points.push((x, *v));
         }
-        let s = f.get(stage).copied().unwrap_or_default();
-        if s != last_stage {
-            log.stages.push((x, format!(" {s}")));
-            last_stage = s.to_string();
+        if row.stage != last_stage {
+            log.stages.push((x, format!(" {}", row.stage)));
+            last_stage = row.stage.clone();
         }
-    }
-    if log.mean.is_empty() {
-        return Err(ReportError::Log(format!("{} has no rows", path.display())));
     }
     Ok(log)
 }
@@ -174,7 +150,7 @@ pub fn reward_curve(run_dir: &Path) -> Result<[PathBuf; 2], ReportError> {
         title: "Evaluation reward during training (paper Fig. 3)".into(),
         integer_x: true,
         x_label: "ARS iteration".into(),
-        y_label: match crate::config::Setup::load_resolved(&run_dir.join("config.toml")) {
+        y_label: match crate::config::Setup::load_resolved(&RunDir::new(run_dir).config()) {
             Ok(s) => format!(
                 "reward per {:.0} s walk (sum of {} steps)",
                 s.eval.episode_steps as f64 * s.sim.control_dt_s(),

@@ -21,8 +21,8 @@ use crate::eval::{self, Metrics};
 use crate::grid;
 use crate::kinematics::KinematicsError;
 use crate::policy::{self, LinearPolicy, PolicyController, PolicyError};
+use crate::rundir::RunDir;
 use crate::sim::terrain::TerrainKind;
-use crate::train::HISTORY_DIR;
 
 /// What can stop a selection.
 #[derive(Debug, thiserror::Error)]
@@ -133,28 +133,7 @@ pub struct Candidate {
 
 /// The history files of a run directory, by iteration.
 pub fn history(run_dir: &Path) -> Result<Vec<(usize, PathBuf)>, SelectError> {
-    let dir = run_dir.join(HISTORY_DIR);
-    let entries = std::fs::read_dir(&dir).map_err(|e| {
-        SelectError::Run(format!(
-            "cannot read {}: {e} (a run directory of `spotdog train` keeps one policy per iteration there)",
-            dir.display()
-        ))
-    })?;
-    let mut out = Vec::new();
-    for entry in entries {
-        let path = entry.map_err(|e| SelectError::Run(format!("cannot read {}: {e}", dir.display())))?.path();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-        if let Some(it) = name.strip_prefix("iteration_").and_then(|n| n.strip_suffix(".toml"))
-            && let Ok(it) = it.parse::<usize>()
-        {
-            out.push((it, path));
-        }
-    }
-    if out.is_empty() {
-        return Err(SelectError::Run(format!("{} holds no iteration_NNNN.toml policies", dir.display())));
-    }
-    out.sort();
-    Ok(out)
+    RunDir::new(run_dir).history_files().map_err(SelectError::Run)
 }
 
 /// Walks every candidate on every slope and seed (in parallel; the result does not depend

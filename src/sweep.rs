@@ -258,8 +258,9 @@ fn run_one(recipe: &Recipe, seed: u64, dir: &Path, claim_seeds: &[u64]) -> Resul
     t.seed = seed;
     setup.set_settings(t);
     let name = format!("{} seed {seed}", recipe.name);
-    if dir.join("config.toml").exists() {
-        let there = Setup::load_resolved(&dir.join("config.toml")).map_err(|e| format!("{name}: {e}"))?;
+    let run = crate::rundir::RunDir::new(dir);
+    if run.holds_run() {
+        let there = Setup::load_resolved(&run.config()).map_err(|e| format!("{name}: {e}"))?;
         if there.hash() != setup.hash() {
             return Err(format!(
                 "{name}: {} holds a run of another config (hash {}, this recipe's is {}): remove it or choose another --out",
@@ -276,7 +277,7 @@ fn run_one(recipe: &Recipe, seed: u64, dir: &Path, claim_seeds: &[u64]) -> Resul
         train::run_on(&setup, dir, &never, &mut |_, _| {}, &Cluster::local()).map_err(|e| format!("{name}: {e}"))?;
     let best = summary.log.iter().find(|r| r.iteration == summary.best_iteration);
     let last = summary.log.last();
-    let claims = claims(&setup, &dir.join("policy_best.toml"), claim_seeds).map_err(|e| format!("{name}: {e}"))?;
+    let claims = claims(&setup, &run.best(), claim_seeds).map_err(|e| format!("{name}: {e}"))?;
     Ok(RunResult {
         recipe: recipe.name.clone(),
         seed,

@@ -13,6 +13,7 @@ use crate::env::{Env, OBS_DIM, OBS_NAMES, Scenario};
 use crate::eval;
 use crate::io::write_atomic;
 use crate::policy::{self, LinearPolicy, PolicyController, PolicyError, Provenance};
+use crate::rundir::RunDir;
 use crate::sim::terrain::TerrainKind;
 
 /// Salts of the keyed draws of a direction's scenario.
@@ -48,98 +49,7 @@ pub enum TrainError {
     Walk(String),
 }
 
-/// One row of `log.csv`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LogRow {
-    /// Iteration (0 = the initial policy, before any update).
-    pub iteration: usize,
-    /// Curriculum stage name.
-    pub stage: String,
-    /// Mean of the iteration's 2N rollout returns.
-    pub rollout_mean: f64,
-    /// Largest rollout return.
-    pub rollout_max: f64,
-    /// Smallest rollout return.
-    pub rollout_min: f64,
-    /// σ_R of the update.
-    pub sigma_r: f64,
-    /// ‖Δθ‖ of the update.
-    pub update_norm: f64,
-    /// Mean evaluation return over the evaluation slopes.
-    pub eval_mean: f64,
-    /// Evaluation return per slope, in the order of `eval.slopes_deg`.
-    pub eval_per_slope: Vec<f64>,
-    /// Mean distance walked in the evaluation walks (m).
-    pub eval_distance_m: f64,
-    /// Evaluation walks that fell.
-    pub eval_falls: usize,
-    /// Control steps simulated so far (rollouts and evaluations).
-    pub env_steps: u64,
-    /// Wall time so far (s).
-    pub elapsed_s: f64,
-}
-
-fn log_header(setup: &Setup) -> String {
-    let mut h =
-        vec!["iteration", "stage", "rollout_mean", "rollout_max", "rollout_min", "sigma_r", "update_norm", "eval_mean"]
-            .into_iter()
-            .map(String::from)
-            .collect::<Vec<_>>();
-    h.extend(setup.eval.slopes_deg.iter().map(|s| format!("eval_{s}deg")));
-    h.extend(["eval_distance_m", "eval_falls", "env_steps", "elapsed_s"].map(String::from));
-    h.join(",")
-}
-
-/// A number for the log: empty when there is none (iteration 0 has no rollouts).
-fn field(x: f64) -> String {
-    if x.is_nan() { String::new() } else { format!("{x}") }
-}
-
-fn log_line(r: &LogRow) -> String {
-    let mut v = vec![
-        r.iteration.to_string(),
-        r.stage.clone(),
-        field(r.rollout_mean),
-        field(r.rollout_max),
-        field(r.rollout_min),
-        field(r.sigma_r),
-        format!("{}", r.update_norm),
-        format!("{}", r.eval_mean),
-    ];
-    v.extend(r.eval_per_slope.iter().map(|x| format!("{x}")));
-    v.extend([
-        format!("{}", r.eval_distance_m),
-        r.eval_falls.to_string(),
-        r.env_steps.to_string(),
-        format!("{:.3}", r.elapsed_s),
-    ]);
-    v.join(",")
-}
-
-fn parse_log_line(line: &str, n_slopes: usize) -> Option<LogRow> {
-    let f: Vec<&str> = line.split(',').collect();
-    if f.len() != 12 + n_slopes {
-        return None;
-    }
-    let num = |i: usize| f[i].parse::<f64>().ok();
-    // The rollout columns are empty on iteration 0 (and "NaN" in logs of older versions).
-    let rollout = |i: usize| if f[i].is_empty() { Some(f64::NAN) } else { num(i) };
-    Some(LogRow {
-        iteration: f[0].parse().ok()?,
-        stage: f[1].to_string(),
-        rollout_mean: rollout(2)?,
-        rollout_max: rollout(3)?,
-        rollout_min: rollout(4)?,
-        sigma_r: rollout(5)?,
-        update_norm: num(6)?,
-        eval_mean: num(7)?,
-        eval_per_slope: (0..n_slopes).map(|i| num(8 + i)).collect::<Option<Vec<_>>>()?,
-        eval_distance_m: num(8 + n_slopes)?,
-        eval_falls: f[9 + n_slopes].parse().ok()?,
-        env_steps: f[10 + n_slopes].parse().ok()?,
-        elapsed_s: num(11 + n_slopes)?,
-    })
-}
+pub use crate::rundir::LogRow;
 
 /// Where training stands: what a checkpoint restores.
 #[derive(Debug, Clone)]
@@ -305,39 +215,27 @@ fn eval_row(metrics: &[EvalWalk]) -> (f64, Vec<f64>, f64, usize) {
     (mean, per, dist, falls)
 }
 
-/// The folder of a run directory that keeps the policy of every iteration.
-pub const HISTORY_DIR: &str = "history";
-
-/// Where a run directory keeps the policy after iteration `iteration` (0 = the initial one).
-pub fn history_path(dir: &Path, iteration: usize) -> PathBuf {
-    dir.join(HISTORY_DIR).join(format!("iteration_{iteration:04}.toml"))
-}
-
 fn write_checkpoint(dir: &Path, setup: &Setup, st: &State) -> Result<(), TrainError> {
-    let mut log = log_header(setup);
-    log.push('\n');
-    for r in &st.log {
-        log.push_str(&log_line(r));
-        log.push('\n');
-    }
-    write_atomic(&dir.join("log.csv"), log.as_bytes())?;
+    let run = RunDir::new(dir);
+    run.write_log(&setup.eval.slopes_deg, &st.log)?;
     let best = policy::to_toml(&st.best_policy, &provenance(setup, st.best_iteration, Some(st.best_eval)));
-    write_atomic(&dir.join("policy_best.toml"), best.as_bytes())?;
+    write_atomic(&run.best(), best.as_bytes())?;
     let eval = st.log.last().map(|r| r.eval_mean);
     let latest = policy::to_toml(&st.policy, &provenance(setup, st.iteration, eval));
     // Every iteration's policy stays in history/, to walk or ship any of them later.
-    let history = dir.join(HISTORY_DIR);
+    let history = run.history_dir();
     std::fs::create_dir_all(&history)
         .map_err(|e| TrainError::RunDir(format!("cannot create {}: {e}", history.display())))?;
-    write_atomic(&history_path(dir, st.iteration), latest.as_bytes())?;
+    write_atomic(&run.history(st.iteration), latest.as_bytes())?;
     // The latest policy is written last: it is the commit point of the checkpoint.
-    write_atomic(&dir.join("policy_latest.toml"), latest.as_bytes())?;
+    write_atomic(&run.latest(), latest.as_bytes())?;
     Ok(())
 }
 
 /// Starts a new run in `dir` (which must not hold a run already).
 pub fn start(setup: &Setup, dir: &Path) -> Result<(), TrainError> {
-    if dir.join("config.toml").exists() {
+    let run = RunDir::new(dir);
+    if run.holds_run() {
         return Err(TrainError::RunDir(format!(
             "{} already holds a run (config.toml exists): resume it with --resume {}, or choose another --out",
             dir.display(),
@@ -345,13 +243,14 @@ pub fn start(setup: &Setup, dir: &Path) -> Result<(), TrainError> {
         )));
     }
     std::fs::create_dir_all(dir).map_err(|e| TrainError::RunDir(format!("cannot create {}: {e}", dir.display())))?;
-    write_atomic(&dir.join("config.toml"), setup.to_toml().as_bytes())?;
+    write_atomic(&run.config(), setup.to_toml().as_bytes())?;
     Ok(())
 }
 
 /// Loads the state of the run in `dir`.
 fn load_state(setup: &Setup, dir: &Path) -> Result<Option<State>, TrainError> {
-    let latest = dir.join("policy_latest.toml");
+    let run = RunDir::new(dir);
+    let latest = run.latest();
     if !latest.exists() {
         return Ok(None);
     }
@@ -365,21 +264,19 @@ fn load_state(setup: &Setup, dir: &Path) -> Result<Option<State>, TrainError> {
             setup.hash()
         )));
     }
-    let (best_policy, best_prov) = policy::load(&dir.join("policy_best.toml"))?;
-    let log_path = dir.join("log.csv");
-    let text = std::fs::read_to_string(&log_path)
-        .map_err(|e| TrainError::RunDir(format!("cannot read {}: {e}", log_path.display())))?;
-    let n = setup.eval.slopes_deg.len();
-    let mut log = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        let row = parse_log_line(line, n).ok_or_else(|| {
-            TrainError::RunDir(format!("{} line {}: not a log row: {line}", log_path.display(), i + 1))
-        })?;
-        if row.iteration <= prov.iteration {
-            log.push(row);
-        }
+    let (best_policy, best_prov) = policy::load(&run.best())?;
+    let read = run.read_log().map_err(TrainError::RunDir)?;
+    if read.slopes.len() != setup.eval.slopes_deg.len() {
+        return Err(TrainError::RunDir(format!(
+            "{} has {} evaluation slopes, its config.toml {}",
+            run.log().display(),
+            read.slopes.len(),
+            setup.eval.slopes_deg.len()
+        )));
     }
-    let last = log.last().cloned().ok_or_else(|| TrainError::RunDir(format!("{} has no rows", log_path.display())))?;
+    // Rows past the last checkpointed policy belong to no checkpoint.
+    let log: Vec<LogRow> = read.rows.into_iter().filter(|r| r.iteration <= prov.iteration).collect();
+    let last = log.last().cloned().ok_or_else(|| TrainError::RunDir(format!("{} has no rows", run.log().display())))?;
     Ok(Some(State {
         policy,
         iteration: prov.iteration,
@@ -410,7 +307,7 @@ pub fn extend(setup: &Setup, dir: &Path, total: usize) -> Result<Setup, TrainErr
     let mut t = longer.settings();
     t.set_total_iterations(total);
     longer.set_settings(t);
-    write_atomic(&dir.join("config.toml"), longer.to_toml().as_bytes())?;
+    write_atomic(&RunDir::new(dir).config(), longer.to_toml().as_bytes())?;
     Ok(longer)
 }
 

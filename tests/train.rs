@@ -9,6 +9,7 @@ use spotdog::ars;
 use spotdog::cluster::Cluster;
 use spotdog::config::{Algorithm, ConfigError, RandomizeConfig, Setup};
 use spotdog::policy;
+use spotdog::rundir::RunDir;
 use spotdog::train::{self, LogRow, TrainSummaryView};
 
 fn smoke() -> Setup {
@@ -149,7 +150,7 @@ fn a_resumed_run_ends_bit_identical_to_an_uninterrupted_one() {
         assert_eq!(read(whole.path(), f), read(parts.path(), f), "{f} differs after resume");
     }
     for it in 0..=setup.settings().total_iterations() {
-        let (a, b) = (train::history_path(whole.path(), it), train::history_path(parts.path(), it));
+        let (a, b) = (RunDir::new(whole.path()).history(it), RunDir::new(parts.path()).history(it));
         assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "{} differs after resume", b.display());
     }
     assert_eq!(log_without_time(whole.path()), log_without_time(parts.path()));
@@ -190,16 +191,16 @@ fn the_run_directory_holds_config_log_and_policies() {
     assert!(best.w.iter().flatten().all(|v| v.is_finite()));
     // history/ keeps every iteration's policy: the best one is there, the last one is
     // the latest, and each carries its own iteration and evaluation.
-    let history: Vec<_> = std::fs::read_dir(dir.path().join(train::HISTORY_DIR)).unwrap().collect();
+    let history: Vec<_> = std::fs::read_dir(RunDir::new(dir.path()).history_dir()).unwrap().collect();
     assert_eq!(history.len(), total + 1, "one policy per iteration, from 0");
     for row in &summary.log {
-        let (_, p) = policy::load(&train::history_path(dir.path(), row.iteration)).unwrap();
+        let (_, p) = policy::load(&RunDir::new(dir.path()).history(row.iteration)).unwrap();
         assert_eq!((p.iteration, p.eval_reward), (row.iteration, Some(row.eval_mean)));
     }
-    let (from_history, _) = policy::load(&train::history_path(dir.path(), summary.best_iteration)).unwrap();
+    let (from_history, _) = policy::load(&RunDir::new(dir.path()).history(summary.best_iteration)).unwrap();
     assert_eq!(from_history.w, best.w);
     assert_eq!(
-        read(&dir.path().join(train::HISTORY_DIR), &format!("iteration_{total:04}.toml")),
+        read(&RunDir::new(dir.path()).history_dir(), &format!("iteration_{total:04}.toml")),
         read(dir.path(), "policy_latest.toml")
     );
     // A second start in the same directory is refused, and the run is untouched.
