@@ -13,8 +13,6 @@
 
 use std::path::{Path, PathBuf};
 
-use serde::{Deserialize, Serialize};
-
 use crate::io::{WriteError, write_atomic};
 
 /// The resolved config.
@@ -103,7 +101,9 @@ impl RunDir {
     }
 
     /// Writes `log.csv` (atomically): a header, then one row per entry of `rows`;
-    /// `slopes_deg` names the per-slope evaluation columns.
+    /// `slopes_deg` names the per-slope evaluation columns. (The rows go through the csv
+    /// crate field by field: serde's derive cannot spread the per-slope vector over
+    /// columns named by the config.)
     pub fn write_log(&self, slopes_deg: &[f64], rows: &[LogRow]) -> Result<(), WriteError> {
         let path = self.log();
         let err = |e: csv::Error| WriteError { path: path.clone(), source: std::io::Error::other(e) };
@@ -164,7 +164,7 @@ pub struct Log {
 }
 
 /// One row of `log.csv`: one iteration.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LogRow {
     /// Iteration (0 = the initial policy, before any update).
     pub iteration: usize,

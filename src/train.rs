@@ -336,69 +336,20 @@ pub fn run_on(
 ) -> Result<TrainSummary, TrainError> {
     let started = Instant::now();
     let total = setup.settings().total_iterations();
-    let normalized = setup.ars.algorithm == Algorithm::V2t;
     let root = cluster.is_root();
-    let loaded = if root { load_state(setup, dir)? } else { None };
-    // Every rank continues from rank 0's checkpoint, or all start afresh.
-    let resumed: Option<(usize, LinearPolicy)> =
-        cluster.share(root.then(|| loaded.as_ref().map(|s| (s.iteration, s.policy.clone()))));
-    let mut st = match (loaded, resumed) {
-        (Some(s), _) => s,
-        (None, Some((iteration, policy))) => State {
-            best_policy: policy.clone(),
-            policy,
-            iteration,
-            best_eval: f64::NEG_INFINITY,
-            best_iteration: iteration,
-            log: Vec::new(),
-            env_steps: 0,
-            elapsed_before_s: 0.0,
-        },
-        (None, None) => {
-            let mut policy = LinearPolicy::zeros(normalized);
-            let init: Vec<f64> = ars::perturbation(setup.seed, u64::MAX, 0, policy.flat().len())
-                .into_iter()
-                .map(|d| d * setup.ars.init_std)
-                .collect();
-            policy.set_flat(&init);
-            let metrics = evaluate_policy(setup, &policy, cluster)?;
-            let (eval_mean, eval_per_slope, eval_distance_m, eval_falls) = eval_row(&metrics);
-            let env_steps = metrics.iter().map(|m| m.control_steps as u64).sum();
-            let row = LogRow {
-                iteration: 0,
-                stage: setup.stage[0].name.clone(),
-                rollout_mean: f64::NAN,
-                rollout_max: f64::NAN,
-                rollout_min: f64::NAN,
-                sigma_r: f64::NAN,
-                update_norm: 0.0,
-                eval_mean,
-                eval_per_slope,
-                eval_distance_m,
-                eval_falls,
-                env_steps,
-                elapsed_s: started.elapsed().as_secs_f64(),
-            };
-            let st = State {
-                best_policy: policy.clone(),
-                policy,
-                iteration: 0,
-                best_eval: eval_mean,
-                best_iteration: 0,
-                log: vec![row],
-                env_steps,
-                elapsed_before_s: 0.0,
-            };
+    // Initialise θ (iteration 0: the initial policy, evaluated), or resume.
+    let mut st = match init_or_resume(setup, dir, cluster)? {
+        Some(st) => st,
+        None => {
+            let mut st = State::initial(setup);
+            let eval = evaluate_policy(setup, &st.policy, cluster)?;
+            st.record(&setup.stage[0].name, None, 0, &eval, started.elapsed().as_secs_f64());
             if root {
-                write_checkpoint(dir, setup, &st)?;
-                if let Some(r) = st.log.last() {
-                    on_row(r, &TrainSummaryView { total, best_eval: st.best_eval, best_iteration: 0 });
-                }
+                publish(dir, setup, &st, total, on_row)?;
             }
             st
         }
     };
-    let base_elapsed = st.elapsed_before_s;
     let mut interrupted = false;
     while st.iteration < total {
         if cluster.share(root.then(|| stop.load(Ordering::SeqCst))) {
@@ -407,75 +358,169 @@ pub fn run_on(
         }
         let it = st.iteration; // 0-based index of the update being made
         let stage = &setup.stage[stage_of(&setup.stage, it)];
-        let mut theta = st.policy.flat();
-        // A stage that trains only some observation components: their columns of W.
         let trained = trained_components(stage);
-        let mask: Option<Vec<bool>> = trained.map(|c| (0..theta.len()).map(|j| c[j % OBS_DIM]).collect());
-        let step = ars::Step {
-            seed: setup.seed,
-            iteration: it as u64,
-            directions: setup.ars.directions,
-            top: setup.ars.top_directions,
-            step_size: setup.ars.step_size,
-            noise: setup.ars.noise,
-            mask: mask.as_deref(),
-        };
-        let (stats, extras) = ars::iterate(&mut theta, &step, cluster, |perturbed, k| {
-            let mut p = st.policy.clone();
-            p.set_flat(perturbed);
-            let mut states = normalized.then(Vec::new);
-            let (robot, sim) = direction_world(setup, it, k);
-            let scenario = direction_scenario(setup, it, k);
-            let (ret, steps) = rollout(setup, &p, &robot, sim, scenario, states.as_mut()).map_err(|e| e.to_string())?;
-            Ok((ret, (steps, states.unwrap_or_default())))
-        })
-        .map_err(TrainError::Walk)?;
-        st.policy.set_flat(&theta);
-        let mut steps = 0;
-        for ((sp, xp), (sm, xm)) in &extras {
-            steps += sp + sm;
-            if let Some(n) = st.policy.normalizer.as_mut() {
-                for s in xp.iter().chain(xm) {
-                    match &trained {
-                        Some(c) => n.push_only(s, c),
-                        None => n.push(s),
-                    }
-                }
+        // Perturb, roll out θ ± νδ, update θ (Algorithm 1).
+        let (stats, rollouts) = explore(setup, &mut st.policy, it, trained.as_ref(), cluster)?;
+        // Normalise: the states the rollouts saw join the running statistics (V2-t).
+        normalise(&mut st.policy, &rollouts, trained.as_ref());
+        st.iteration += 1;
+        // Evaluate without noise, log, checkpoint.
+        let eval = evaluate_policy(setup, &st.policy, cluster)?;
+        let steps = rollouts.iter().map(|((sp, _), (sm, _))| sp + sm).sum();
+        st.record(&stage.name, Some(&stats), steps, &eval, st.elapsed_before_s + started.elapsed().as_secs_f64());
+        if root {
+            publish(dir, setup, &st, total, on_row)?;
+        }
+    }
+    Ok(TrainSummary { run_dir: dir.to_path_buf(), log: st.log, best_iteration: st.best_iteration, interrupted })
+}
+
+/// What one rollout brings back besides its return: its control steps and (V2-t) the
+/// states it saw.
+type Seen = (u64, Vec<[f64; OBS_DIM]>);
+
+/// Rank 0's checkpoint in `dir`, on every rank (the other ranks get the policy and the
+/// iteration, all they need), or `None` to start afresh.
+fn init_or_resume(setup: &Setup, dir: &Path, cluster: &Cluster) -> Result<Option<State>, TrainError> {
+    let root = cluster.is_root();
+    let loaded = if root { load_state(setup, dir)? } else { None };
+    let resumed: Option<(usize, LinearPolicy)> =
+        cluster.share(root.then(|| loaded.as_ref().map(|s| (s.iteration, s.policy.clone()))));
+    Ok(match (loaded, resumed) {
+        (Some(s), _) => Some(s),
+        (None, Some((iteration, policy))) => Some(State {
+            best_policy: policy.clone(),
+            policy,
+            iteration,
+            best_eval: f64::NEG_INFINITY,
+            best_iteration: iteration,
+            log: Vec::new(),
+            env_steps: 0,
+            elapsed_before_s: 0.0,
+        }),
+        (None, None) => None,
+    })
+}
+
+/// One ARS step on the policy's W: the directions of iteration `it` rolled out on
+/// `cluster`, W updated (only the columns of `trained`, if given).
+fn explore(
+    setup: &Setup,
+    policy: &mut LinearPolicy,
+    it: usize,
+    trained: Option<&[bool; OBS_DIM]>,
+    cluster: &Cluster,
+) -> Result<(ars::IterationStats, Vec<(Seen, Seen)>), TrainError> {
+    let mut theta = policy.flat();
+    let mask: Option<Vec<bool>> = trained.map(|c| (0..theta.len()).map(|j| c[j % OBS_DIM]).collect());
+    let step = ars::Step {
+        seed: setup.seed,
+        iteration: it as u64,
+        directions: setup.ars.directions,
+        top: setup.ars.top_directions,
+        step_size: setup.ars.step_size,
+        noise: setup.ars.noise,
+        mask: mask.as_deref(),
+    };
+    let base: &LinearPolicy = policy;
+    let result = ars::iterate(&mut theta, &step, cluster, |perturbed, k| {
+        let mut p = base.clone();
+        p.set_flat(perturbed);
+        let mut states = p.normalizer.is_some().then(Vec::new);
+        let (robot, sim) = direction_world(setup, it, k);
+        let scenario = direction_scenario(setup, it, k);
+        let (ret, steps) = rollout(setup, &p, &robot, sim, scenario, states.as_mut()).map_err(|e| e.to_string())?;
+        Ok((ret, (steps, states.unwrap_or_default())))
+    })
+    .map_err(TrainError::Walk)?;
+    policy.set_flat(&theta);
+    Ok(result)
+}
+
+/// Every state the rollouts saw, in direction order (plus before minus), into the
+/// normaliser (only the components of `trained`, if given); nothing for V1-t.
+fn normalise(policy: &mut LinearPolicy, rollouts: &[(Seen, Seen)], trained: Option<&[bool; OBS_DIM]>) {
+    let Some(n) = policy.normalizer.as_mut() else { return };
+    for ((_, xp), (_, xm)) in rollouts {
+        for s in xp.iter().chain(xm) {
+            match trained {
+                Some(c) => n.push_only(s, c),
+                None => n.push(s),
             }
         }
-        let (sigma_r, update_norm) = (stats.sigma_r, stats.update_norm);
-        st.iteration += 1;
-        let metrics = evaluate_policy(setup, &st.policy, cluster)?;
-        let (eval_mean, eval_per_slope, eval_distance_m, eval_falls) = eval_row(&metrics);
-        st.env_steps += steps + metrics.iter().map(|m| m.control_steps as u64).sum::<u64>();
-        if eval_mean > st.best_eval {
-            st.best_eval = eval_mean;
-            st.best_policy = st.policy.clone();
-            st.best_iteration = st.iteration;
+    }
+}
+
+/// Rank 0's part of an iteration's end: the checkpoint, then the row to the display.
+fn publish(
+    dir: &Path,
+    setup: &Setup,
+    st: &State,
+    total: usize,
+    on_row: &mut dyn FnMut(&LogRow, &TrainSummaryView),
+) -> Result<(), TrainError> {
+    write_checkpoint(dir, setup, st)?;
+    if let Some(r) = st.log.last() {
+        on_row(r, &TrainSummaryView { total, best_eval: st.best_eval, best_iteration: st.best_iteration });
+    }
+    Ok(())
+}
+
+impl State {
+    /// Iteration 0 before its evaluation: W drawn with `ars.init_std` (0: the open loop).
+    fn initial(setup: &Setup) -> Self {
+        let mut policy = LinearPolicy::zeros(setup.ars.algorithm == Algorithm::V2t);
+        let init: Vec<f64> = ars::perturbation(setup.seed, u64::MAX, 0, policy.flat().len())
+            .into_iter()
+            .map(|d| d * setup.ars.init_std)
+            .collect();
+        policy.set_flat(&init);
+        Self {
+            best_policy: policy.clone(),
+            policy,
+            iteration: 0,
+            best_eval: f64::NEG_INFINITY,
+            best_iteration: 0,
+            log: Vec::new(),
+            env_steps: 0,
+            elapsed_before_s: 0.0,
         }
-        st.log.push(LogRow {
-            iteration: st.iteration,
-            stage: stage.name.clone(),
-            rollout_mean: stats.mean,
-            rollout_max: stats.max,
-            rollout_min: stats.min,
-            sigma_r,
-            update_norm,
+    }
+
+    /// The evaluation of the current policy: keeps it if it is the best so far and logs
+    /// the iteration (`stats` is `None` for iteration 0, which has no rollouts).
+    fn record(
+        &mut self,
+        stage: &str,
+        stats: Option<&ars::IterationStats>,
+        rollout_steps: u64,
+        eval: &[EvalWalk],
+        elapsed_s: f64,
+    ) {
+        let (eval_mean, eval_per_slope, eval_distance_m, eval_falls) = eval_row(eval);
+        self.env_steps += rollout_steps + eval.iter().map(|m| m.control_steps as u64).sum::<u64>();
+        if self.log.is_empty() && self.iteration == 0 || eval_mean > self.best_eval {
+            self.best_eval = eval_mean;
+            self.best_policy = self.policy.clone();
+            self.best_iteration = self.iteration;
+        }
+        let or_nan = |f: fn(&ars::IterationStats) -> f64| stats.map_or(f64::NAN, f);
+        self.log.push(LogRow {
+            iteration: self.iteration,
+            stage: stage.to_string(),
+            rollout_mean: or_nan(|s| s.mean),
+            rollout_max: or_nan(|s| s.max),
+            rollout_min: or_nan(|s| s.min),
+            sigma_r: or_nan(|s| s.sigma_r),
+            update_norm: stats.map_or(0.0, |s| s.update_norm),
             eval_mean,
             eval_per_slope,
             eval_distance_m,
             eval_falls,
-            env_steps: st.env_steps,
-            elapsed_s: base_elapsed + started.elapsed().as_secs_f64(),
+            env_steps: self.env_steps,
+            elapsed_s,
         });
-        if root {
-            write_checkpoint(dir, setup, &st)?;
-            if let Some(r) = st.log.last() {
-                on_row(r, &TrainSummaryView { total, best_eval: st.best_eval, best_iteration: st.best_iteration });
-            }
-        }
     }
-    Ok(TrainSummary { run_dir: dir.to_path_buf(), log: st.log, best_iteration: st.best_iteration, interrupted })
 }
 
 /// What a progress display needs besides the row.
