@@ -11,23 +11,9 @@ use crate::sim::sensors::{Imu, ImuReading};
 use crate::sim::terrain::{Terrain, TerrainKind};
 use crate::sim::{BodyState, Euler, World};
 
-/// Dimension of the observation (paper eq. 15).
-pub const OBS_DIM: usize = 11;
-
-/// Names of the observation components, in order.
-pub const OBS_NAMES: [&str; OBS_DIM] = [
-    "roll_t-2",
-    "pitch_t-2",
-    "yaw_t-2",
-    "roll_t-1",
-    "pitch_t-1",
-    "yaw_t-1",
-    "roll_t",
-    "pitch_t",
-    "yaw_t",
-    "slope_roll_t",
-    "slope_pitch_t",
-];
+pub use crate::obs::{OBS_DIM, OBS_NAMES};
+pub use crate::onboard::{SETTLE_S, observation_of};
+pub use crate::sim::wrap_angle;
 
 /// Why an episode ended early.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -118,10 +104,6 @@ pub struct Scenario {
     /// Seed of the sensor noise.
     pub seed: u64,
 }
-
-/// Settling time before the first control step: the robot stands while the filters
-/// converge (s).
-pub const SETTLE_S: f64 = 0.2;
 
 /// What the robot's sensors read and its servos were told, tick by tick: the input and
 /// output of the on-board controller ([`crate::onboard`]), kept by [`Env::recording`].
@@ -435,18 +417,4 @@ impl Env {
         };
         Step { obs: self.observation(), reward, done: self.done, termination, info }
     }
-}
-
-/// The observation (paper eq. 15) from the attitude at t−2, t−1, t and the slope
-/// (roll, pitch; rad), in the order of [`OBS_NAMES`].
-pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64)) -> [f64; OBS_DIM] {
-    let [a, b, c] = history;
-    let (sr, sp) = slope_rad;
-    [a.roll_rad, a.pitch_rad, a.yaw_rad, b.roll_rad, b.pitch_rad, b.yaw_rad, c.roll_rad, c.pitch_rad, c.yaw_rad, sr, sp]
-}
-
-/// An angle wrapped into (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    let w = (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
-    if w <= -std::f64::consts::PI { w + 2.0 * std::f64::consts::PI } else { w }
 }

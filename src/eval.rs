@@ -11,6 +11,7 @@ use crate::env::{Env, OBS_DIM, Scenario, StepInfo, Termination, wrap_angle};
 use crate::gait::{ACTION_DIM, LEG_NAMES, LEGS};
 use crate::kinematics::KinematicsError;
 use crate::onboard::{OnboardError, ServoController};
+use crate::policy::LinearPolicy;
 
 /// Metrics are taken after this much walking (s), so the start-up transient is excluded.
 pub const WARMUP_S: f64 = 1.0;
@@ -23,6 +24,22 @@ pub trait Controller {
     fn name(&self) -> &str;
     /// The raw action for this control step.
     fn act(&mut self, obs: &[f64; OBS_DIM]) -> [f64; ACTION_DIM];
+}
+
+/// A policy as a controller for evaluation.
+#[derive(Debug, Clone)]
+pub struct PolicyController {
+    /// The policy.
+    pub policy: LinearPolicy,
+}
+
+impl Controller for PolicyController {
+    fn name(&self) -> &str {
+        "policy"
+    }
+    fn act(&mut self, obs: &[f64; OBS_DIM]) -> [f64; ACTION_DIM] {
+        self.policy.act(obs)
+    }
 }
 
 /// The fixed trot: always the zero action, i.e. the nominal gait.
@@ -285,6 +302,10 @@ fn walk(
     Outcome { metrics, trace }
 }
 
+/// A walk whose heading drifts by more than this (deg) has `turned` (and does not pass
+/// the evaluation grid).
+pub const PASS_YAW_DRIFT_DEG: f64 = 20.0;
+
 /// Below this mean forward speed (m/s) a walk that completed has `stopped` (the trot
 /// walks at about 0.3 m/s).
 pub const STOPPED_SPEED_MPS: f64 = 0.05;
@@ -306,7 +327,7 @@ pub fn outcome(m: &Metrics) -> String {
         "slid back".into()
     } else if m.speed_mps < STOPPED_SPEED_MPS {
         "stopped".into()
-    } else if m.yaw_drift_deg.abs() > crate::grid::PASS_YAW_DRIFT_DEG {
+    } else if m.yaw_drift_deg.abs() > PASS_YAW_DRIFT_DEG {
         "turned".into()
     } else {
         "completed".into()

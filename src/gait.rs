@@ -15,8 +15,59 @@
 //! FL and RR have phase offset 0, FR and RL offset ½. The trajectory parameters follow a
 //! new action at no more than `param_rate_mps`, so targets stay continuous.
 
-use crate::config::{ActionRange, GaitConfig};
+use serde::{Deserialize, Serialize};
+
 use crate::kinematics::{FiveBar, JointAngles, KinematicsError, Point2};
+
+/// Bounds of the action and the trot's settings live with the gait (`[gait]` of the
+/// robot file).
+/// A bounded action component: raw policy output −1 maps to `min`, 0 to `nominal`, +1 to
+/// `max` (piecewise linear); outputs beyond ±1 are clipped.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActionRange {
+    /// Value at raw −1 and below (m).
+    pub min: f64,
+    /// Value at raw 0: the open-loop gait (m).
+    pub nominal: f64,
+    /// Value at raw +1 and above (m).
+    pub max: f64,
+}
+
+/// The trot generator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaitConfig {
+    /// Gait cycle frequency (Hz).
+    pub frequency_hz: f64,
+    /// Swing height: semi-minor axis of the ellipse (m).
+    pub clearance_m: f64,
+    /// Fraction of the cycle each foot spends in stance (0.5 = no double support).
+    pub duty_factor: f64,
+    /// Largest rate at which any trajectory parameter follows a new action (m/s), so foot
+    /// targets stay continuous when the action changes.
+    pub param_rate_mps: f64,
+    /// Smallest transmission angle allowed anywhere in the gait envelope (deg): the
+    /// workspace margin.
+    pub min_transmission_deg: f64,
+    /// Step length per leg, the ellipse's major axis (m).
+    pub step_length_m: ActionRange,
+    /// Forward shift of the ellipse centre (m).
+    pub x_shift_m: ActionRange,
+    /// Upward shift of the ellipse centre (m).
+    pub z_shift_m: ActionRange,
+    /// Soft start (s): from standing, the step length grows linearly from 0 to full over
+    /// this time, so the trunk speeds up gently instead of within one step cycle (which
+    /// sets it rocking for ~1.5 s). 0 = full step from the first cycle (and left out of
+    /// resolved configs, so runs from before the key keep their hash).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub start_ramp_s: f64,
+}
+
+/// Leaves a zero soft start out of a resolved config (runs from before it keep their hash).
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
 
 /// Number of legs.
 pub const LEGS: usize = 4;

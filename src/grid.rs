@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::config::{RobotConfig, SimConfig};
 use crate::env::Scenario;
-use crate::eval::{self, Controller, Metrics};
+use crate::eval::{self, Controller, Metrics, OpenLoop, PolicyController};
 use crate::kinematics::KinematicsError;
 use crate::sim::terrain::TerrainKind;
 
@@ -36,7 +36,7 @@ pub const PUSH_FORCE_N: f64 = 5.0;
 /// after the first second (m)…
 pub const PASS_DISTANCE_M: f64 = 1.0;
 /// …and its heading drifts by at most this much (deg).
-pub const PASS_YAW_DRIFT_DEG: f64 = 20.0;
+pub use crate::eval::PASS_YAW_DRIFT_DEG;
 
 impl Condition {
     /// Every condition of the robustness grid, nominal first.
@@ -95,6 +95,26 @@ impl Condition {
 
 /// A controller that can be cloned for every walk of the grid.
 pub type ControllerFactory = Box<dyn Fn() -> Box<dyn Controller> + Sync>;
+
+/// The grid's controllers, named, in the order of its tables: the policy, the PID
+/// baseline and the open loop, each if given.
+pub fn controllers(
+    policy: Option<crate::policy::LinearPolicy>,
+    pid: Option<crate::pid::PidConfig>,
+    open_loop: bool,
+) -> Vec<(String, ControllerFactory)> {
+    let mut out: Vec<(String, ControllerFactory)> = Vec::new();
+    if let Some(policy) = policy {
+        out.push(("policy".into(), Box::new(move || Box::new(PolicyController { policy: policy.clone() }))));
+    }
+    if let Some(pid) = pid {
+        out.push(("pid".into(), Box::new(move || Box::new(crate::pid::Pid::new(pid.clone())))));
+    }
+    if open_loop {
+        out.push(("open-loop".into(), Box::new(|| Box::new(OpenLoop))));
+    }
+    out
+}
 
 /// One cell of the grid.
 #[derive(Debug, Clone, Serialize)]

@@ -6,14 +6,19 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use clap::{Parser, Subcommand, ValueEnum};
+use anyhow::anyhow;
+use clap::Parser;
 use spotdog::cluster::Cluster;
 use spotdog::config::Setup;
 use spotdog::env::Scenario;
+use spotdog::eval::PolicyController;
 use spotdog::eval::{self, Controller, OpenLoop};
-use spotdog::policy::{self, PolicyController};
-use spotdog::sim::terrain::{MAX_SLOPE_DEG, TerrainKind};
+use spotdog::policy;
+use spotdog::sim::terrain::TerrainKind;
 use spotdog::train::{self, LogRow, TrainSummaryView};
+
+mod cli;
+use cli::*;
 
 /// `println!` that survives a closed pipe (see [`write_stdout`]).
 macro_rules! outln {
@@ -25,322 +30,9 @@ macro_rules! out {
     ($($arg:tt)*) => { write_stdout(format_args!($($arg)*), false) };
 }
 
-/// Train and evaluate a slope-adaptive trot gait for the Spot Dog quadruped.
-#[derive(Debug, Parser)]
-#[command(name = "spotdog", version, about, long_about = None)]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Debug, Subcommand)]
-enum Command {
-    /// Train a policy with ARS over the staged curriculum of a run file.
-    Train(TrainArgs),
-    /// Walk the robot on a slope for a while and report how it went.
-    Eval(EvalArgs),
-    /// Redraw the reward curve of a run (RUN_DIR/reward.png and .svg).
-    Plot {
-        /// The run directory.
-        run_dir: PathBuf,
-    },
-    /// Walk the policy, PID and open loop; draw the paper's figures and write a report.
-    Report(ReportArgs),
-    /// The built-in configs: `spotdog config dump --out DIR` writes them for editing.
-    #[command(subcommand)]
-    Config(ConfigCommand),
-    /// Choose the policy to ship from a run: walk every iteration's policy (RUN/history/)
-    /// on held-out sensor seeds and keep the steadiest one within the deviation limits.
-    Select(SelectArgs),
-    /// Write the on-board controller (estimator, policy, trot generator, IK) as a portable
-    /// C99 library with an example program, for the real robot.
-    Export(ExportArgs),
-    /// Train a grid of runs (recipes from --set × seeds), each in its own run directory,
-    /// judge each best policy on the results table's claims, and summarise per recipe.
-    Sweep(SweepArgs),
-}
-
-#[derive(Debug, clap::Args)]
-struct SweepArgs {
-    /// The run file every recipe starts from (default: the built-in configs/train.toml).
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Training seeds: seeds and ranges, comma-separated (e.g. 1-8).
-    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds)]
-    seeds: Seeds,
-    /// A key of the resolved config and the values to try, e.g. ars.step_size=0.01,0.02
-    /// (repeat for a grid; keys as in a run directory's config.toml: ars.noise,
-    /// sim.reward.w_pitch, robot.gait.frequency_hz, stage.1.iterations).
-    #[arg(long = "set", value_name = "KEY=V1,V2,...", value_parser = spotdog::sweep::parse_set)]
-    sets: Vec<spotdog::sweep::Override>,
-    /// Override the total number of iterations of every run.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
-    iterations: Option<u64>,
-    /// The sweep folder: OUT/<recipe>/seed-<seed>/ per run, OUT/summary.md and .csv
-    /// (default: runs/sweep-<timestamp>). Runs already there are resumed.
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// Sensor seeds the claims are judged over (one 10 s walk per seed on 5° and 11°).
-    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::report::DEFAULT_CLAIM_SEEDS)]
-    claim_seeds: Seeds,
-    /// Worker threads (per rank under MPI; default: all cores). Does not change the result.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
-    threads: Option<u64>,
-}
-
-#[derive(Debug, clap::Args)]
-struct ExportArgs {
-    /// The policy to export (default: the shipped policies/spotdog.toml).
-    #[arg(long, value_name = "FILE")]
-    policy: Option<PathBuf>,
-    /// A run file naming the robot and sim configs (default: the built-in configs/): the
-    /// geometry, gait, estimator and calibration come from it.
-    #[arg(long, value_name = "FILE")]
-    config: Option<PathBuf>,
-    /// The folder to write (new, empty, or an earlier export, which is replaced).
-    #[arg(long, value_name = "DIR")]
-    out: PathBuf,
-}
-
-#[derive(Debug, Subcommand)]
-enum ConfigCommand {
-    /// Write the built-in train.toml, robot.toml, sim.toml, pid.toml and smoke.toml into
-    /// a folder (refusing to overwrite), to edit and pass to `train --config`.
-    Dump {
-        /// The folder to write into (created if missing).
-        #[arg(long, value_name = "DIR")]
-        out: PathBuf,
-    },
-}
-
-#[derive(Debug, clap::Args)]
-struct SelectArgs {
-    /// The run directory (its config.toml and history/).
-    #[arg(long, value_name = "DIR")]
-    run: PathBuf,
-    /// Slopes to walk straight up (degrees, comma-separated).
-    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_slope, value_delimiter = ',', allow_negative_numbers = true, default_values_t = [5.0, 11.0])]
-    slopes: Vec<f64>,
-    /// Largest max(roll, pitch) deviation allowed on each slope, worst over the seeds
-    /// (degrees, one per slope; the paper's 2° on 5° and 3.5° on 11°).
-    #[arg(long, value_name = "DEG,DEG,...", value_delimiter = ',', default_values_t = [2.0, 3.5])]
-    limits: Vec<f64>,
-    /// Sensor-noise seeds, one walk each per slope: seeds and ranges, comma-separated
-    /// (keep them apart from the seeds you report on: `spotdog report` and the results
-    /// tables use 1-20 and 1-40).
-    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = "101-110")]
-    seeds: Seeds,
-    /// How long each walk is (seconds; metrics from second 1).
-    #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
-    seconds: f64,
-    /// Consider iterations from this one on.
-    #[arg(long, default_value_t = 0)]
-    from: usize,
-    /// Consider iterations up to this one (default: the last).
-    #[arg(long)]
-    to: Option<usize>,
-    /// Also require, of a candidate within the limits, every walk of the slope × heading
-    /// grid (−11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180°, the first of --seeds) and a walk
-    /// on hills per seed of --seeds to pass (complete, ≥ 1 m forward, heading within 20°).
-    #[arg(long)]
-    any_heading: bool,
-    /// Where to write the chosen policy (default: RUN/policy_selected.toml).
-    #[arg(long, value_name = "FILE")]
-    out: Option<PathBuf>,
-    /// Worker threads (default: all cores). Does not change the result.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
-    threads: Option<u64>,
-}
-
-#[derive(Debug, clap::Args)]
-struct ReportArgs {
-    /// The policy to report on (default: the run's policy_best.toml with --run, else the
-    /// shipped policies/spotdog.toml).
-    #[arg(long, value_name = "FILE")]
-    policy: Option<PathBuf>,
-    /// A run directory: its reward curve goes in the report too.
-    #[arg(long, value_name = "DIR")]
-    run: Option<PathBuf>,
-    /// Where to write the figures and report.md.
-    #[arg(long, value_name = "DIR")]
-    out: PathBuf,
-    /// PID gains (default: the built-in configs/pid.toml).
-    #[arg(long, value_name = "FILE")]
-    pid: Option<PathBuf>,
-    /// A run file naming the robot and sim configs (default: the built-in configs/).
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Sensor-noise seeds the claims are judged over, one 10 s walk per seed, slope and
-    /// controller: seeds and ranges, comma-separated (e.g. 1-40 or 101-120).
-    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::report::DEFAULT_CLAIM_SEEDS)]
-    seeds: Seeds,
-    /// Only the paper's figures and claims: skip the slope × heading grids and the hills
-    /// walks (about 600 more 10 s walks).
-    #[arg(long)]
-    paper_only: bool,
-}
-
-/// A list of sensor seeds from the command line (`1-20`, `101,103,110-115`).
-#[derive(Debug, Clone)]
-struct Seeds(Vec<u64>);
-
-fn parse_seeds(s: &str) -> Result<Seeds, String> {
-    spotdog::report::parse_seeds(s).map(Seeds)
-}
-
-#[derive(Debug, clap::Args)]
-struct TrainArgs {
-    /// The run file (robot, sim, ARS and curriculum; default: the built-in
-    /// configs/train.toml, which `spotdog config dump` writes out for editing).
-    #[arg(long, conflicts_with = "resume")]
-    config: Option<PathBuf>,
-    /// The run directory to create (default: runs/<timestamp>).
-    #[arg(long, conflicts_with = "resume")]
-    out: Option<PathBuf>,
-    /// Continue the run in this directory; it ends bit-identical to an uninterrupted run.
-    #[arg(long, value_name = "DIR")]
-    resume: Option<PathBuf>,
-    /// Override the seed of the run file.
-    #[arg(long, conflicts_with = "resume")]
-    seed: Option<u64>,
-    /// Worker threads for the rollouts (default: all cores). Does not change the result.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
-    threads: Option<u64>,
-    /// Override the total number of iterations (the curriculum is cut or its last stage
-    /// extended).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
-    iterations: Option<u64>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum ControllerArg {
-    /// The fixed nominal trot (zero action).
-    OpenLoop,
-    /// A trained linear policy (`--policy FILE`, or the shipped one).
-    Policy,
-    /// The PID posture baseline (gains in configs/pid.toml, or `--pid FILE`).
-    Pid,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum TerrainArg {
-    /// One incline of the given slope and heading.
-    Plane,
-    /// Flat run-up, incline, crest and plateau (paper Fig. 6).
-    Ramp,
-    /// Smooth random hills (seeded by --seed; shape in the sim config's [terrain.hills])
-    /// on top of the incline of --slope and --heading.
-    Hills,
-}
-
-#[derive(Debug, clap::Args)]
-struct EvalArgs {
-    /// Slope of the incline (degrees; negative walks downhill), within ±45.
-    #[arg(long, default_value_t = 0.0, value_parser = parse_slope, allow_negative_numbers = true)]
-    slope: f64,
-    /// Walking direction relative to the uphill fall line (degrees): 0 straight up, 90
-    /// across with the uphill side on the right, 180 straight down.
-    #[arg(long, default_value_t = 0.0, value_parser = parse_heading, allow_negative_numbers = true)]
-    heading: f64,
-    /// Terrain shape.
-    #[arg(long, value_enum, default_value_t = TerrainArg::Plane)]
-    terrain: TerrainArg,
-    /// How long to walk (seconds, more than 0 and at most 3600).
-    #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
-    seconds: f64,
-    /// What chooses the actions (default: `policy`, the shipped one unless --policy;
-    /// with --grid, all three unless this names one).
-    #[arg(long, value_enum)]
-    controller: Option<ControllerArg>,
-    /// A trained policy file (policy_best.toml of a run; default: the shipped
-    /// policies/spotdog.toml, built in).
-    #[arg(long, value_name = "FILE")]
-    policy: Option<PathBuf>,
-    /// Walk with an exported controller instead: PROGRAM is the example program built
-    /// from `spotdog export` (`make` in the export folder), driven over its line protocol
-    /// at the physics rate.
-    #[arg(long, value_name = "PROGRAM", conflicts_with_all = ["controller", "policy", "grid"])]
-    onboard: Option<PathBuf>,
-    /// PID gains for `--controller pid` (default: the built-in configs/pid.toml).
-    #[arg(long, value_name = "FILE")]
-    pid: Option<PathBuf>,
-    /// Seed of the sensor noise.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// A run file naming the robot and sim configs (default: the built-in configs/).
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Print exactly one JSON object with the metrics instead of the summary.
-    #[arg(long)]
-    json: bool,
-    /// Write one CSV row per control step to this file.
-    #[arg(long, value_name = "FILE.csv")]
-    trace: Option<PathBuf>,
-    /// Draw the walk (side and top view of the body and linkages) as an animated GIF.
-    #[arg(long, value_name = "FILE.gif")]
-    animate: Option<PathBuf>,
-    /// Walk a grid of slopes × headings with the policy, PID and open loop,
-    /// in parallel; print a table and write grid.csv and grid.json to --out.
-    #[arg(long, conflicts_with_all = ["trace", "animate"])]
-    grid: bool,
-    /// Slopes of the grid (degrees, comma-separated, e.g. `--grid-slopes -11,0,11`;
-    /// default -15 to 15 by 2).
-    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_slope, value_delimiter = ',', allow_hyphen_values = true, requires = "grid")]
-    grid_slopes: Vec<f64>,
-    /// Headings of the grid (degrees, comma-separated; default 0,45,90,180).
-    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_heading, value_delimiter = ',', allow_negative_numbers = true, requires = "grid")]
-    grid_headings: Vec<f64>,
-    /// Sensor seeds of the grid (on hills also the field's seed), each cell walked with
-    /// each: seeds and ranges, comma-separated, e.g. 1-20 (default: --seed).
-    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, requires = "grid")]
-    grid_seeds: Option<Seeds>,
-    /// Conditions to walk the grid under (comma-separated, or `all`): nominal, imu-x2,
-    /// friction-0.5, friction-1.0, payload+20%, torque-20%, push-5N (default: nominal).
-    #[arg(long, value_name = "NAME,NAME,...", value_delimiter = ',', requires = "grid")]
-    conditions: Vec<String>,
-    /// Folder for the grid's CSV and JSON.
-    #[arg(long, value_name = "DIR", default_value = "grid", requires = "grid")]
-    out: PathBuf,
-}
-
-fn finite(s: &str, what: &str) -> Result<f64, String> {
-    let v: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number; {what}"))?;
-    if !v.is_finite() {
-        return Err(format!("`{s}` is not a finite number; {what}"));
-    }
-    Ok(v)
-}
-
-fn parse_slope(s: &str) -> Result<f64, String> {
-    let what = format!("the slope must be between -{MAX_SLOPE_DEG} and {MAX_SLOPE_DEG} degrees");
-    let v = finite(s, &what)?;
-    if v.abs() > MAX_SLOPE_DEG {
-        return Err(format!("{v}° is too steep: {what}"));
-    }
-    Ok(v)
-}
-
-fn parse_heading(s: &str) -> Result<f64, String> {
-    let what = "the heading is an angle in degrees between -360 and 360, e.g. 0, 45, 90 or 180";
-    let v = finite(s, what)?;
-    if !(-360.0..=360.0).contains(&v) {
-        return Err(format!("{v}°: {what}"));
-    }
-    Ok(v)
-}
-
-fn parse_seconds(s: &str) -> Result<f64, String> {
-    let what = "the duration must be more than 0 and at most 3600 seconds";
-    let v = finite(s, what)?;
-    if !(v > 0.0 && v <= 3600.0) {
-        return Err(format!("{v} s: {what}"));
-    }
-    Ok(v)
-}
-
-fn run_report(args: &ReportArgs) -> Result<(), String> {
+fn run_report(args: &ReportArgs) -> anyhow::Result<()> {
     let setup = match &args.config {
-        Some(path) => Setup::load(path).map_err(|e| e.to_string())?,
+        Some(path) => Setup::load(path)?,
         None => Setup::builtin(),
     };
     let policy_path = match (&args.policy, &args.run) {
@@ -348,10 +40,10 @@ fn run_report(args: &ReportArgs) -> Result<(), String> {
         (None, Some(run)) => Some(spotdog::rundir::RunDir::new(run).best()),
         (None, None) => None,
     };
-    let (policy, prov) = policy::load_or_shipped(policy_path.as_deref()).map_err(|e| e.to_string())?;
+    let (policy, prov) = policy::load_or_shipped(policy_path.as_deref())?;
     let policy_name = policy::describe(policy_path.as_deref(), &policy, &prov);
     let pid = match &args.pid {
-        Some(path) => spotdog::pid::PidConfig::load(path).map_err(|e| e.to_string())?,
+        Some(path) => spotdog::pid::PidConfig::load(path)?,
         None => spotdog::pid::PidConfig::builtin(),
     };
     let beyond = spotdog::report::BeyondWalks::default();
@@ -364,8 +56,7 @@ fn run_report(args: &ReportArgs) -> Result<(), String> {
         args.run.as_deref(),
         &args.seeds.0,
         beyond,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     for f in &r.files {
         outln!("wrote {}", f.display());
     }
@@ -373,7 +64,7 @@ fn run_report(args: &ReportArgs) -> Result<(), String> {
 }
 
 /// `spotdog config dump`: the built-in configs as files, never over an existing one.
-fn run_config_dump(out: &Path) -> Result<(), String> {
+fn run_config_dump(out: &Path) -> anyhow::Result<()> {
     let files = [
         ("train.toml", spotdog::config::DEFAULT_TRAIN_TOML),
         ("robot.toml", spotdog::config::DEFAULT_ROBOT_TOML),
@@ -382,14 +73,14 @@ fn run_config_dump(out: &Path) -> Result<(), String> {
         ("smoke.toml", spotdog::config::DEFAULT_SMOKE_TOML),
     ];
     if let Some((name, _)) = files.iter().find(|(name, _)| out.join(name).exists()) {
-        return Err(format!(
+        return Err(anyhow!(
             "{} already exists: nothing written; choose an empty folder for --out",
             out.join(name).display()
         ));
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|e| anyhow!("cannot create {}: {e}", out.display()))?;
     for (name, text) in files {
-        spotdog::io::write_atomic(&out.join(name), text.as_bytes()).map_err(|e| e.to_string())?;
+        spotdog::io::write_atomic(&out.join(name), text.as_bytes())?;
         outln!("wrote {}", out.join(name).display());
     }
     outln!(
@@ -399,15 +90,15 @@ fn run_config_dump(out: &Path) -> Result<(), String> {
     Ok(())
 }
 
-fn load_pid(path: Option<&Path>) -> Result<spotdog::pid::PidConfig, String> {
+fn load_pid(path: Option<&Path>) -> anyhow::Result<spotdog::pid::PidConfig> {
     match path {
-        Some(path) => spotdog::pid::PidConfig::load(path).map_err(|e| e.to_string()),
+        Some(path) => spotdog::pid::PidConfig::load(path).map_err(anyhow::Error::msg),
         None => Ok(spotdog::pid::PidConfig::builtin()),
     }
 }
 
 /// `--conditions`: names of [`Condition::ALL`], or `all`; nominal when none are given.
-fn parse_conditions(names: &[String]) -> Result<Vec<spotdog::grid::Condition>, String> {
+fn parse_conditions(names: &[String]) -> anyhow::Result<Vec<spotdog::grid::Condition>> {
     use spotdog::grid::Condition;
     if names.is_empty() {
         return Ok(vec![Condition::Nominal]);
@@ -415,11 +106,11 @@ fn parse_conditions(names: &[String]) -> Result<Vec<spotdog::grid::Condition>, S
     if names.iter().any(|n| n == "all") {
         return Ok(Condition::ALL.to_vec());
     }
-    names.iter().map(|n| Condition::parse(n.trim()).map_err(|e| format!("--conditions: {e}, or `all`"))).collect()
+    names.iter().map(|n| Condition::parse(n.trim()).map_err(|e| anyhow!("--conditions: {e}, or `all`"))).collect()
 }
 
-fn run_grid(args: &EvalArgs, setup: &Setup) -> Result<(), String> {
-    use spotdog::grid::{self, ControllerFactory};
+fn run_grid(args: &EvalArgs, setup: &Setup) -> anyhow::Result<()> {
+    use spotdog::grid;
     let slopes = if args.grid_slopes.is_empty() { grid::default_slopes_deg() } else { args.grid_slopes.clone() };
     let headings =
         if args.grid_headings.is_empty() { grid::default_headings_deg() } else { args.grid_headings.clone() };
@@ -428,24 +119,18 @@ fn run_grid(args: &EvalArgs, setup: &Setup) -> Result<(), String> {
         TerrainArg::Plane => TerrainKind::Plane,
         TerrainArg::Hills => TerrainKind::Hills,
         TerrainArg::Ramp => {
-            return Err("--grid walks a plane or hills (--terrain plane or hills); walk the ramp without --grid".into());
+            anyhow::bail!("--grid walks a plane or hills (--terrain plane or hills); walk the ramp without --grid");
         }
     };
     let seeds = args.grid_seeds.as_ref().map_or_else(|| vec![args.seed], |s| s.0.clone());
     // With --controller, only that one; otherwise the policy, the PID and the open loop.
     let wanted = |c: ControllerArg| args.controller.is_none_or(|k| k == c);
-    let mut controllers: Vec<(String, ControllerFactory)> = Vec::new();
-    if wanted(ControllerArg::Policy) {
-        let (policy, _) = policy::load_or_shipped(args.policy.as_deref()).map_err(|e| e.to_string())?;
-        controllers.push(("policy".into(), Box::new(move || Box::new(PolicyController { policy: policy.clone() }))));
-    }
-    if wanted(ControllerArg::Pid) {
-        let pid = load_pid(args.pid.as_deref())?;
-        controllers.push(("pid".into(), Box::new(move || Box::new(spotdog::pid::Pid::new(pid.clone())))));
-    }
-    if wanted(ControllerArg::OpenLoop) {
-        controllers.push(("open-loop".into(), Box::new(|| Box::new(OpenLoop))));
-    }
+    let policy = match wanted(ControllerArg::Policy) {
+        true => Some(policy::load_or_shipped(args.policy.as_deref())?.0),
+        false => None,
+    };
+    let pid = if wanted(ControllerArg::Pid) { Some(load_pid(args.pid.as_deref())?) } else { None };
+    let controllers = grid::controllers(policy, pid, wanted(ControllerArg::OpenLoop));
     let started = std::time::Instant::now();
     let walks = grid::Grid {
         controllers: &controllers,
@@ -456,14 +141,14 @@ fn run_grid(args: &EvalArgs, setup: &Setup) -> Result<(), String> {
         seeds: &seeds,
         terrain,
     };
-    let cells = grid::run(&setup.robot, &setup.sim, &walks).map_err(|e| format!("cannot build the robot: {e}"))?;
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
-    let csv = grid::csv(&cells).map_err(|e| format!("cannot format the grid: {e}"))?;
-    spotdog::io::write_atomic(&args.out.join("grid.csv"), &csv).map_err(|e| e.to_string())?;
-    let json = serde_json::to_string_pretty(&cells).map_err(|e| format!("cannot format the grid: {e}"))?;
-    spotdog::io::write_atomic(&args.out.join("grid.json"), json.as_bytes()).map_err(|e| e.to_string())?;
+    let cells = grid::run(&setup.robot, &setup.sim, &walks).map_err(|e| anyhow!("cannot build the robot: {e}"))?;
+    std::fs::create_dir_all(&args.out).map_err(|e| anyhow!("cannot create {}: {e}", args.out.display()))?;
+    let csv = grid::csv(&cells).map_err(|e| anyhow!("cannot format the grid: {e}"))?;
+    spotdog::io::write_atomic(&args.out.join("grid.csv"), &csv)?;
+    let json = serde_json::to_string_pretty(&cells).map_err(|e| anyhow!("cannot format the grid: {e}"))?;
+    spotdog::io::write_atomic(&args.out.join("grid.json"), json.as_bytes())?;
     let table = grid::text_table(&cells, &slopes, &headings);
-    spotdog::io::write_atomic(&args.out.join("grid.txt"), table.as_bytes()).map_err(|e| e.to_string())?;
+    spotdog::io::write_atomic(&args.out.join("grid.txt"), table.as_bytes())?;
     out!("{table}");
     outln!(
         "{} walks of {:.0} s in {:.1} s; written {}/grid.txt, grid.csv, grid.json",
@@ -475,9 +160,9 @@ fn run_grid(args: &EvalArgs, setup: &Setup) -> Result<(), String> {
     Ok(())
 }
 
-fn run_eval(args: &EvalArgs) -> Result<(), String> {
+fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
     let setup = match &args.config {
-        Some(path) => Setup::load(path).map_err(|e| e.to_string())?,
+        Some(path) => Setup::load(path)?,
         None => Setup::builtin(),
     };
     if args.grid {
@@ -494,7 +179,7 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
         seed: args.seed,
     };
     if let Some(program) = &args.onboard {
-        let mut controller = spotdog::onboard::ExternalProgram::spawn(program).map_err(|e| e.to_string())?;
+        let mut controller = spotdog::onboard::ExternalProgram::spawn(program)?;
         let name = format!("onboard {}", program.display());
         let outcome = eval::evaluate_onboard(
             &setup.robot,
@@ -504,36 +189,35 @@ fn run_eval(args: &EvalArgs) -> Result<(), String> {
             &name,
             &mut controller,
             args.trace.is_some() || args.animate.is_some(),
-        )
-        .map_err(|e| e.to_string())?;
+        )?;
         return finish_eval(args, &setup, scenario, &outcome);
     }
     let kind = args.controller.unwrap_or(ControllerArg::Policy);
     let mut controller: Box<dyn Controller> = match kind {
         ControllerArg::OpenLoop => Box::new(OpenLoop),
         ControllerArg::Policy => {
-            let (policy, _) = policy::load_or_shipped(args.policy.as_deref()).map_err(|e| e.to_string())?;
+            let (policy, _) = policy::load_or_shipped(args.policy.as_deref())?;
             Box::new(PolicyController { policy })
         }
         ControllerArg::Pid => Box::new(spotdog::pid::Pid::new(load_pid(args.pid.as_deref())?)),
     };
     let keep_trace = args.trace.is_some() || args.animate.is_some();
     let outcome = eval::evaluate(&setup.robot, &setup.sim, scenario, args.seconds, controller.as_mut(), keep_trace)
-        .map_err(|e| format!("cannot build the robot: {e}"))?;
+        .map_err(|e| anyhow!("cannot build the robot: {e}"))?;
     finish_eval(args, &setup, scenario, &outcome)
 }
 
-fn run_export(args: &ExportArgs) -> Result<(), String> {
+fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
     let setup = match &args.config {
-        Some(path) => Setup::load(path).map_err(|e| e.to_string())?,
+        Some(path) => Setup::load(path)?,
         None => Setup::builtin(),
     };
-    let (policy, provenance) = policy::load_or_shipped(args.policy.as_deref()).map_err(|e| e.to_string())?;
+    let (policy, provenance) = policy::load_or_shipped(args.policy.as_deref())?;
     let source = match &args.policy {
         Some(p) => format!("{}", p.display()),
         None => "the shipped policies/spotdog.toml".to_string(),
     };
-    let done = spotdog::export::export(&setup, &policy, &provenance, &source, &args.out).map_err(|e| e.to_string())?;
+    let done = spotdog::export::export(&setup, &policy, &provenance, &source, &args.out)?;
     outln!(
         "spotdog export: {} -> {} (policy hash {}, config hash {})",
         source,
@@ -555,10 +239,10 @@ fn run_export(args: &ExportArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn finish_eval(args: &EvalArgs, setup: &Setup, scenario: Scenario, outcome: &eval::Outcome) -> Result<(), String> {
+fn finish_eval(args: &EvalArgs, setup: &Setup, scenario: Scenario, outcome: &eval::Outcome) -> anyhow::Result<()> {
     if let Some(path) = &args.trace {
-        let bytes = eval::trace_csv(&outcome.trace).map_err(|e| format!("cannot format the trace: {e}"))?;
-        spotdog::io::write_atomic(path, &bytes).map_err(|e| e.to_string())?;
+        let bytes = eval::trace_csv(&outcome.trace).map_err(|e| anyhow!("cannot format the trace: {e}"))?;
+        spotdog::io::write_atomic(path, &bytes)?;
     }
     if let Some(path) = &args.animate {
         let terrain = spotdog::sim::terrain::Terrain::new(
@@ -568,10 +252,10 @@ fn finish_eval(args: &EvalArgs, setup: &Setup, scenario: Scenario, outcome: &eva
             scenario.seed,
             &setup.sim.terrain,
         );
-        spotdog::replay::animate(path, &setup.robot, &terrain, &outcome.trace).map_err(|e| e.to_string())?;
+        spotdog::replay::animate(path, &setup.robot, &terrain, &outcome.trace)?;
     }
     if args.json {
-        let json = serde_json::to_string(&outcome.metrics).map_err(|e| format!("cannot format the metrics: {e}"))?;
+        let json = serde_json::to_string(&outcome.metrics).map_err(|e| anyhow!("cannot format the metrics: {e}"))?;
         outln!("{json}");
     } else {
         outln!("{}", eval::summary(&outcome.metrics));
@@ -582,28 +266,12 @@ fn finish_eval(args: &EvalArgs, setup: &Setup, scenario: Scenario, outcome: &eva
     Ok(())
 }
 
-fn timestamp_dir() -> PathBuf {
-    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
-    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm), UTC.
-    let days = (secs / 86_400) as i64;
-    let (z, rem) = (days + 719_468, secs % 86_400);
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    PathBuf::from(format!("runs/{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60))
-}
-
 /// The ranks of the MPI job this process is in (with the `mpi` feature), else this
 /// process alone.
-fn cluster() -> Result<Cluster, String> {
+fn cluster() -> anyhow::Result<Cluster> {
     #[cfg(feature = "mpi")]
     {
-        Cluster::mpi().ok_or_else(|| "cannot initialise MPI".to_string())
+        Cluster::mpi().ok_or_else(|| anyhow!("cannot initialise MPI"))
     }
     #[cfg(not(feature = "mpi"))]
     {
@@ -613,46 +281,45 @@ fn cluster() -> Result<Cluster, String> {
 
 /// Runs `f` on the cluster with `threads` worker threads (per rank); under MPI an error
 /// on one rank ends the whole job, never a hang.
-fn on_cluster(threads: Option<u64>, f: impl FnOnce(&Cluster) -> Result<ExitCode, String>) -> Result<ExitCode, String> {
+fn on_cluster(threads: Option<u64>, f: impl FnOnce(&Cluster) -> anyhow::Result<ExitCode>) -> anyhow::Result<ExitCode> {
     let cluster = cluster()?.with_pool(train_pool(threads)?);
     let result = f(&cluster);
     if let Err(e) = &result {
-        cluster.abort_on_error(e);
+        cluster.abort_on_error(&e.to_string());
     }
     result
 }
 
-fn train_pool(threads: Option<u64>) -> Result<rayon::ThreadPool, String> {
+fn train_pool(threads: Option<u64>) -> anyhow::Result<rayon::ThreadPool> {
     let threads = threads
         .map(|t| t as usize)
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| format!("cannot start {threads} threads: {e}"))
+        .map_err(|e| anyhow!("cannot start {threads} threads: {e}"))
 }
 
 /// A rank other than 0 of an MPI training job: takes rank 0's resolved config and walks
 /// its share of every iteration; rank 0 owns the run directory and the terminal.
-fn run_train_worker(cluster: &Cluster) -> Result<ExitCode, String> {
+fn run_train_worker(cluster: &Cluster) -> anyhow::Result<ExitCode> {
     let text: String = cluster.share(None);
-    let setup: Setup =
-        spotdog::config::from_toml_str(&text, Path::new("the config rank 0 resolved")).map_err(|e| e.to_string())?;
+    let setup: Setup = spotdog::config::from_toml_str(&text, Path::new("the config rank 0 resolved"))?;
     let never = AtomicBool::new(false);
-    train::run_on(&setup, Path::new(""), &never, &mut |_, _| {}, cluster).map_err(|e| e.to_string())?;
+    train::run_on(&setup, Path::new(""), &never, &mut |_, _| {}, cluster)?;
     Ok(ExitCode::SUCCESS)
 }
 
-fn run_sweep(args: &SweepArgs, cluster: &Cluster) -> Result<(), String> {
+fn run_sweep(args: &SweepArgs, cluster: &Cluster) -> anyhow::Result<()> {
     let root = cluster.is_root();
     // Rank 0 reads the config and names the folder; every rank builds the same recipes.
     let shared: Option<(String, String)> = if root {
         let base = match &args.config {
-            Some(path) => Setup::load(path).map_err(|e| e.to_string())?,
+            Some(path) => Setup::load(path)?,
             None => Setup::builtin(),
         };
         let out = args.out.clone().unwrap_or_else(|| {
-            let t = timestamp_dir();
+            let t = spotdog::rundir::timestamped("runs");
             let name = t.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             PathBuf::from(format!("runs/sweep-{name}"))
         });
@@ -662,17 +329,16 @@ fn run_sweep(args: &SweepArgs, cluster: &Cluster) -> Result<(), String> {
     };
     let (text, out) = cluster.share(shared);
     let out = PathBuf::from(out);
-    let mut base: Setup =
-        spotdog::config::from_toml_str(&text, Path::new("the sweep's base config")).map_err(|e| e.to_string())?;
+    let mut base: Setup = spotdog::config::from_toml_str(&text, Path::new("the sweep's base config"))?;
     if let Some(n) = args.iterations {
         let mut t = base.settings();
         t.set_total_iterations(n as usize);
         base.set_settings(t);
     }
-    let recipes = spotdog::sweep::recipes(&base, &args.sets).map_err(|e| e.to_string())?;
+    let recipes = spotdog::sweep::recipes(&base, &args.sets)?;
     let seeds = &args.seeds.0;
     if root {
-        std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+        std::fs::create_dir_all(&out).map_err(|e| anyhow!("cannot create {}: {e}", out.display()))?;
         outln!(
             "spotdog sweep: {} recipe{} × {} seed{} = {} runs -> {} ({} thread{}{})",
             recipes.len(),
@@ -703,11 +369,9 @@ fn run_sweep(args: &SweepArgs, cluster: &Cluster) -> Result<(), String> {
         ),
         Err(e) => eprintln!("spotdog sweep: {e}"),
     };
-    let results = spotdog::sweep::sweep(&recipes, seeds, &out, &args.claim_seeds.0, cluster, &on_done)
-        .map_err(|e| e.to_string())?;
+    let results = spotdog::sweep::sweep(&recipes, seeds, &out, &args.claim_seeds.0, cluster, &on_done)?;
     if root {
-        let [csv, md] =
-            spotdog::sweep::write_summary(&out, &results, &args.claim_seeds.0).map_err(|e| e.to_string())?;
+        let [csv, md] = spotdog::sweep::write_summary(&out, &results, &args.claim_seeds.0)?;
         outln!("{}", spotdog::sweep::recipe_table(&results));
         outln!("summary: {} and {}", md.display(), csv.display());
     }
@@ -715,42 +379,25 @@ fn run_sweep(args: &SweepArgs, cluster: &Cluster) -> Result<(), String> {
 }
 
 /// Trains; the exit code is 130 when Ctrl-C stopped the run early (after a checkpoint).
-fn run_train(args: &TrainArgs, cluster: &Cluster) -> Result<ExitCode, String> {
+fn run_train(args: &TrainArgs, cluster: &Cluster) -> anyhow::Result<ExitCode> {
     if !cluster.is_root() {
         return run_train_worker(cluster);
     }
     let (setup, dir) = match &args.resume {
         Some(dir) => {
-            if !spotdog::rundir::RunDir::new(dir).holds_run() {
-                return Err(format!(
-                    "{} is not a run directory (it has no config.toml): --resume takes a folder that `spotdog train --out` made",
-                    dir.display()
-                ));
-            }
-            let mut setup = spotdog::config::Setup::load_resolved(&spotdog::rundir::RunDir::new(dir).config())
-                .map_err(|e| e.to_string())?;
-            if let Some(n) = args.iterations {
-                let now = setup.settings().total_iterations();
-                let n = n as usize;
-                if n > now {
-                    // A longer last stage: the iterations so far stay this run's.
-                    setup = train::extend(&setup, dir, n).map_err(|e| e.to_string())?;
-                    outln!(
-                        "spotdog train: {} extended from {now} to {n} iterations (its last stage is longer)",
-                        dir.display()
-                    );
-                } else if n < now {
-                    return Err(format!(
-                        "--iterations {n} would cut {} short (it has {now} iterations); a resumed run can only be extended",
-                        dir.display()
-                    ));
-                }
+            let (setup, extended) = train::resume_setup(dir, args.iterations.map(|n| n as usize))?;
+            if let Some(before) = extended {
+                outln!(
+                    "spotdog train: {} extended from {before} to {} iterations (its last stage is longer)",
+                    dir.display(),
+                    setup.settings().total_iterations()
+                );
             }
             (setup, dir.clone())
         }
         None => {
             let mut setup = match &args.config {
-                Some(path) => Setup::load(path).map_err(|e| e.to_string())?,
+                Some(path) => Setup::load(path)?,
                 None => Setup::builtin(),
             };
             let mut t = setup.settings();
@@ -761,8 +408,8 @@ fn run_train(args: &TrainArgs, cluster: &Cluster) -> Result<ExitCode, String> {
                 t.set_total_iterations(n as usize);
             }
             setup.set_settings(t);
-            let dir = args.out.clone().unwrap_or_else(timestamp_dir);
-            train::start(&setup, &dir).map_err(|e| e.to_string())?;
+            let dir = args.out.clone().unwrap_or_else(|| spotdog::rundir::timestamped("runs"));
+            train::start(&setup, &dir)?;
             (setup, dir)
         }
     };
@@ -837,7 +484,7 @@ fn run_train(args: &TrainArgs, cluster: &Cluster) -> Result<ExitCode, String> {
             ),
         }
     };
-    let summary = train::run_on(&setup, &dir, &stop, &mut on_row, cluster).map_err(|e| e.to_string())?;
+    let summary = train::run_on(&setup, &dir, &stop, &mut on_row, cluster)?;
     if let Some(b) = &bar {
         if summary.interrupted { b.abandon() } else { b.finish() }
     }
@@ -894,48 +541,38 @@ fn write_stdout(args: std::fmt::Arguments, newline: bool) {
     }
 }
 
-fn run_select(args: &SelectArgs) -> Result<(), String> {
+fn run_select(args: &SelectArgs) -> anyhow::Result<()> {
     use spotdog::select;
     let config = spotdog::rundir::RunDir::new(&args.run).config();
     if !config.exists() {
-        return Err(format!("{} is not a run directory: it has no config.toml", args.run.display()));
+        return Err(anyhow!("{} is not a run directory: it has no config.toml", args.run.display()));
     }
-    let setup = Setup::load_resolved(&config).map_err(|e| e.to_string())?;
+    let setup = Setup::load_resolved(&config)?;
     let spec = select::SelectSpec {
         slopes_deg: args.slopes.clone(),
         limits_deg: args.limits.clone(),
         seeds: args.seeds.0.clone(),
         seconds: args.seconds,
-        max_drift_pct: 5.0,
-        any_heading: args.any_heading.then(|| select::AnyHeading {
-            slopes_deg: vec![-11.0, -7.0, -3.0, 3.0, 7.0, 11.0],
-            headings_deg: vec![0.0, 45.0, 90.0, 135.0, 180.0],
-            hills_seeds: args.seeds.0.clone(),
-        }),
+        max_drift_pct: select::DEFAULT_MAX_DRIFT_PCT,
+        any_heading: args.any_heading.then(|| select::AnyHeading::coarse(&args.seeds.0)),
     };
-    let candidates: Vec<_> = select::history(&args.run)
-        .map_err(|e| e.to_string())?
+    let candidates: Vec<_> = select::history(&args.run)?
         .into_iter()
         .filter(|(it, _)| *it >= args.from && args.to.is_none_or(|to| *it <= to))
         .collect();
     if candidates.is_empty() {
         let to = args.to.map_or_else(|| "the last".to_string(), |t| t.to_string());
-        return Err(format!("--from {} --to {to}: {} has no iteration in that range", args.from, args.run.display()));
+        return Err(anyhow!("--from {} --to {to}: {} has no iteration in that range", args.from, args.run.display()));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.map_or(0, |t| t as usize))
         .build()
-        .map_err(|e| format!("cannot start the worker threads: {e}"))?;
+        .map_err(|e| anyhow!("cannot start the worker threads: {e}"))?;
     let started = std::time::Instant::now();
-    let judged = pool.install(|| select::judge(&setup, &candidates, &spec)).map_err(|e| e.to_string())?;
+    let judged = pool.install(|| select::judge(&setup, &candidates, &spec))?;
     let csv_path = args.run.join(spotdog::rundir::SELECT_CSV);
-    spotdog::io::write_atomic(&csv_path, select::csv(&spec, &judged).as_bytes()).map_err(|e| e.to_string())?;
-    let mut ranked: Vec<&select::Candidate> = judged.iter().collect();
-    // Passing first; then, with --any-heading, the most heading and hills walks passed.
-    let any_passed = |c: &select::Candidate| c.any_heading.map_or(0, |(p, _)| p + 1);
-    ranked.sort_by(|a, b| {
-        b.passes.cmp(&a.passes).then(any_passed(b).cmp(&any_passed(a))).then(a.score_deg.total_cmp(&b.score_deg))
-    });
+    spotdog::io::write_atomic(&csv_path, select::csv(&spec, &judged).as_bytes())?;
+    let ranked = select::rank(&judged);
     let slopes = spec.slopes_deg.iter().map(|s| format!("{s}°")).collect::<Vec<_>>().join(", ");
     outln!(
         "walked {} policies × {} slopes ({slopes}) × {} seeds in {:.0} s; the best ten (worst roll / pitch per slope, score = mean largest deviation):",
@@ -960,7 +597,7 @@ fn run_select(args: &SelectArgs) -> Result<(), String> {
         outln!("  iteration {:4}  score {:.2}°  {per}  {verdict}", c.iteration, c.score_deg);
     }
     let Some(best) = select::choose(&judged) else {
-        return Err(format!(
+        return Err(anyhow!(
             "no iteration of {} meets the limits ({}){}; nothing written but {}",
             args.run.display(),
             spec.slopes_deg
@@ -974,8 +611,8 @@ fn run_select(args: &SelectArgs) -> Result<(), String> {
         ));
     };
     let out = args.out.clone().unwrap_or_else(|| args.run.join(spotdog::rundir::SELECTED));
-    let bytes = std::fs::read(&best.path).map_err(|e| format!("cannot read {}: {e}", best.path.display()))?;
-    spotdog::io::write_atomic(&out, &bytes).map_err(|e| e.to_string())?;
+    let bytes = std::fs::read(&best.path).map_err(|e| anyhow!("cannot read {}: {e}", best.path.display()))?;
+    spotdog::io::write_atomic(&out, &bytes)?;
     outln!(
         "chosen: iteration {} (score {:.2}°) → {}; every candidate in {}",
         best.iteration,
@@ -996,7 +633,7 @@ fn main() -> ExitCode {
                 outln!("wrote {} and {}", png.display(), svg.display());
                 ExitCode::SUCCESS
             })
-            .map_err(|e| e.to_string()),
+            .map_err(anyhow::Error::from),
         Command::Report(args) => run_report(args).map(|()| ExitCode::SUCCESS),
         Command::Config(ConfigCommand::Dump { out }) => run_config_dump(out).map(|()| ExitCode::SUCCESS),
         Command::Select(args) => run_select(args).map(|()| ExitCode::SUCCESS),

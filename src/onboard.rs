@@ -19,14 +19,18 @@ use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use nalgebra::Vector3;
 
 use crate::config::{EstimatorKind, RobotConfig, SimConfig};
-use crate::env::{OBS_DIM, SETTLE_S, observation_of};
 use crate::estimate::{AttitudeFilter, LegOdometry, SlopeEstimator};
 use crate::gait::{ActionMap, LEGS, TrotGenerator};
 use crate::kinematics::{FiveBar, JointAngles, KinematicsError};
+use crate::obs::OBS_DIM;
 use crate::policy::LinearPolicy;
 use crate::sim::Euler;
 use crate::sim::robot::hip_a_in_body;
 use crate::sim::sensors::ImuReading;
+
+/// Settling time before the first control step: the robot stands while the filters
+/// converge (s).
+pub const SETTLE_S: f64 = 0.2;
 
 /// Eight servo targets (rad), per leg (θ1, θ2), legs FL, FR, RL, RR.
 pub type Targets = [JointAngles; LEGS];
@@ -245,6 +249,14 @@ impl ServoController for Onboard {
         }
         Ok(self.targets)
     }
+}
+
+/// The observation from the attitude at t−2, t−1, t and the slope (roll, pitch; rad), in
+/// the order of [`crate::obs::OBS_NAMES`].
+pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64)) -> [f64; OBS_DIM] {
+    let [a, b, c] = history;
+    let (sr, sp) = slope_rad;
+    [a.roll_rad, a.pitch_rad, a.yaw_rad, b.roll_rad, b.pitch_rad, b.yaw_rad, c.roll_rad, c.pitch_rad, c.yaw_rad, sr, sp]
 }
 
 /// Number of fields of a sample line: gyro (3), accelerometer (3), encoders (8), contacts (4).

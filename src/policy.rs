@@ -5,9 +5,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::env::{OBS_DIM, OBS_NAMES};
-use crate::eval::Controller;
 use crate::gait::{ACTION_DIM, action_names};
+use crate::obs::{OBS_DIM, OBS_NAMES};
 
 /// The file format tag written into every policy file.
 pub const FORMAT: &str = "spotdog-policy-1";
@@ -153,22 +152,6 @@ impl crate::cluster::Wire for LinearPolicy {
             }
         };
         Some(p)
-    }
-}
-
-/// A policy as a controller for evaluation.
-#[derive(Debug, Clone)]
-pub struct PolicyController {
-    /// The policy.
-    pub policy: LinearPolicy,
-}
-
-impl Controller for PolicyController {
-    fn name(&self) -> &str {
-        "policy"
-    }
-    fn act(&mut self, obs: &[f64; OBS_DIM]) -> [f64; ACTION_DIM] {
-        self.policy.act(obs)
     }
 }
 

@@ -10,11 +10,12 @@ use rayon::prelude::*;
 
 use crate::config::Setup;
 use crate::env::{Scenario, StepInfo};
+use crate::eval::PolicyController;
 use crate::eval::{self, Controller, Metrics, OpenLoop};
 use crate::grid::{self, Condition, ControllerFactory};
 use crate::pid::{Pid, PidConfig};
 use crate::plot::{self, HeatPanel, Panel, PlotError, Series};
-use crate::policy::{LinearPolicy, PolicyController};
+use crate::policy::LinearPolicy;
 use crate::rundir::RunDir;
 use crate::sim::terrain::TerrainKind;
 

@@ -154,6 +154,23 @@ impl RunDir {
     }
 }
 
+/// `folder/YYYYMMDD-HHMMSS` for now (UTC): the default name of a new run directory.
+pub fn timestamped(folder: &str) -> PathBuf {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm), UTC.
+    let days = (secs / 86_400) as i64;
+    let (z, rem) = (days + 719_468, secs % 86_400);
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    Path::new(folder).join(format!("{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60))
+}
+
 /// A training log as read back.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Log {

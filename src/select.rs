@@ -17,10 +17,11 @@ use rayon::prelude::*;
 
 use crate::config::Setup;
 use crate::env::Scenario;
+use crate::eval::PolicyController;
 use crate::eval::{self, Metrics};
 use crate::grid;
 use crate::kinematics::KinematicsError;
-use crate::policy::{self, LinearPolicy, PolicyController, PolicyError};
+use crate::policy::{self, LinearPolicy, PolicyError};
 use crate::rundir::RunDir;
 use crate::sim::terrain::TerrainKind;
 
@@ -231,6 +232,33 @@ fn slope_score(slope_deg: f64, walks: &[Metrics]) -> SlopeScore {
         mean_reward: mean(&|m| m.total_reward),
         all_completed: walks.iter().all(Metrics::completed),
     }
+}
+
+/// The largest sideways drift a candidate may have (% of the distance): the results
+/// table's limit.
+pub const DEFAULT_MAX_DRIFT_PCT: f64 = 5.0;
+
+impl AnyHeading {
+    /// The heading walks `spotdog report` judges beside the fall line: the coarse grid
+    /// (−11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180°) and a hills walk per seed.
+    pub fn coarse(hills_seeds: &[u64]) -> Self {
+        Self {
+            slopes_deg: vec![-11.0, -7.0, -3.0, 3.0, 7.0, 11.0],
+            headings_deg: vec![0.0, 45.0, 90.0, 135.0, 180.0],
+            hills_seeds: hills_seeds.to_vec(),
+        }
+    }
+}
+
+/// The candidates best first: those within the limits, then (with [`AnyHeading`]) those
+/// that pass the most heading and hills walks, then by score.
+pub fn rank(candidates: &[Candidate]) -> Vec<&Candidate> {
+    let mut ranked: Vec<&Candidate> = candidates.iter().collect();
+    let any_passed = |c: &Candidate| c.any_heading.map_or(0, |(p, _)| p + 1);
+    ranked.sort_by(|a, b| {
+        b.passes.cmp(&a.passes).then(any_passed(b).cmp(&any_passed(a))).then(a.score_deg.total_cmp(&b.score_deg))
+    });
+    ranked
 }
 
 /// The candidate to ship: the lowest score among those that pass (ties: the earlier

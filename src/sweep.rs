@@ -17,8 +17,9 @@ use crate::cluster::{Cluster, Wire};
 use crate::config::{self, Setup};
 use crate::env::Scenario;
 use crate::eval;
+use crate::eval::PolicyController;
 use crate::io::write_atomic;
-use crate::policy::{self, PolicyController};
+use crate::policy;
 use crate::sim::terrain::TerrainKind;
 use crate::train;
 

@@ -11,8 +11,9 @@ use crate::cluster::{Cluster, Wire};
 use crate::config::{Algorithm, ConfigError, RobotConfig, Setup, SimConfig, StageConfig, stage_of};
 use crate::env::{Env, OBS_DIM, OBS_NAMES, Scenario};
 use crate::eval;
+use crate::eval::PolicyController;
 use crate::io::write_atomic;
-use crate::policy::{self, LinearPolicy, PolicyController, PolicyError, Provenance};
+use crate::policy::{self, LinearPolicy, PolicyError, Provenance};
 use crate::rundir::RunDir;
 use crate::sim::terrain::TerrainKind;
 
@@ -287,6 +288,29 @@ fn load_state(setup: &Setup, dir: &Path) -> Result<Option<State>, TrainError> {
         elapsed_before_s: last.elapsed_s,
         log,
     }))
+}
+
+/// The config of the run in `dir` to resume, extended first to `iterations` if that is
+/// more than it has ([`extend`]; the second value is then the total before). Fewer than it
+/// has is refused: a resumed run can only be extended.
+pub fn resume_setup(dir: &Path, iterations: Option<usize>) -> Result<(Setup, Option<usize>), TrainError> {
+    let run = RunDir::new(dir);
+    if !run.holds_run() {
+        return Err(TrainError::RunDir(format!(
+            "{} is not a run directory (it has no config.toml): --resume takes a folder that `spotdog train --out` made",
+            dir.display()
+        )));
+    }
+    let setup = Setup::load_resolved(&run.config())?;
+    let now = setup.settings().total_iterations();
+    match iterations {
+        Some(n) if n > now => Ok((extend(&setup, dir, n)?, Some(now))),
+        Some(n) if n < now => Err(TrainError::RunDir(format!(
+            "--iterations {n} would cut {} short (it has {now} iterations); a resumed run can only be extended",
+            dir.display()
+        ))),
+        _ => Ok((setup, None)),
+    }
 }
 
 /// Extends the run in `dir` (whose resolved config is `setup`) to `total` iterations by

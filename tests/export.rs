@@ -7,10 +7,11 @@ use std::process::{Command, Stdio};
 
 use spotdog::config::Setup;
 use spotdog::env::{Env, Recording, Scenario};
+use spotdog::eval::PolicyController;
 use spotdog::eval::{self, Metrics};
 use spotdog::export;
 use spotdog::onboard::{self, ContactSource, ExternalProgram, Onboard, ServoController, Targets};
-use spotdog::policy::{self, LinearPolicy, PolicyController, Provenance};
+use spotdog::policy::{self, LinearPolicy, Provenance};
 use spotdog::sim::terrain::TerrainKind;
 
 /// Exports `policy` into `dir` and builds its example program with `defines`.

@@ -5,7 +5,8 @@
 use spotdog::config::{RobotConfig, SimConfig};
 use spotdog::env::Scenario;
 use spotdog::eval;
-use spotdog::policy::{self, PolicyController};
+use spotdog::eval::PolicyController;
+use spotdog::policy;
 use spotdog::sim::terrain::TerrainKind;
 
 #[test]

@@ -175,3 +175,9 @@ impl World {
         self.robot.max_loop_gap_m(&self.physics)
     }
 }
+
+/// An angle wrapped into (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let w = (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+    if w <= -std::f64::consts::PI { w + 2.0 * std::f64::consts::PI } else { w }
+}

@@ -333,7 +333,7 @@ impl Robot {
             for (k, target) in [t.theta1_rad, t.theta2_rad].into_iter().enumerate() {
                 // Angles from IK live in (−π, π]; the joint coordinate is relative to the
                 // standing pose, so a target that crosses ±π stays continuous.
-                let target = crate::env::wrap_angle(target - zero[k]);
+                let target = super::wrap_angle(target - zero[k]);
                 let step = (target - self.setpoint[i][k]).clamp(-max_step, max_step);
                 self.setpoint[i][k] += step;
                 rates[i][k] = step / dt_s;
@@ -366,7 +366,7 @@ impl Robot {
             let hip = world.bodies[leg.hip].rotation();
             let angle = |h: RigidBodyHandle, zero: f64| {
                 let dir = (hip.inverse() * *world.bodies[h].rotation()) * Vector::X;
-                zero + crate::env::wrap_angle((dir.z as f64).atan2(dir.x as f64) - zero)
+                zero + super::wrap_angle((dir.z as f64).atan2(dir.x as f64) - zero)
             };
             JointAngles {
                 theta1_rad: angle(leg.crank_a, self.stand.theta1_rad),

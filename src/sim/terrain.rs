@@ -10,39 +10,7 @@ use rapier3d::prelude::*;
 
 use crate::config::{HillsConfig, TerrainConfig};
 
-/// Which surface.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum TerrainKind {
-    /// One infinite incline through the origin.
-    Plane,
-    /// Flat run-up, incline, crest, plateau (paper Fig. 6).
-    Ramp,
-    /// A smooth random height field (seeded by the walk's seed) on top of the incline.
-    Hills,
-}
-
-impl std::str::FromStr for TerrainKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "plane" => Ok(Self::Plane),
-            "ramp" => Ok(Self::Ramp),
-            "hills" => Ok(Self::Hills),
-            other => Err(format!("unknown terrain `{other}`: expected `plane`, `ramp` or `hills`")),
-        }
-    }
-}
-
-impl std::fmt::Display for TerrainKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::Plane => "plane",
-            Self::Ramp => "ramp",
-            Self::Hills => "hills",
-        })
-    }
-}
+pub use crate::config::TerrainKind;
 
 /// The largest slope magnitude a terrain accepts (deg).
 pub const MAX_SLOPE_DEG: f64 = 45.0;

@@ -1,0 +1,320 @@
+//! The command line's types: every subcommand, flag and value parser (clap), and nothing
+//! else; `main.rs` turns them into library calls.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use spotdog::sim::terrain::MAX_SLOPE_DEG;
+
+/// Train and evaluate a slope-adaptive trot gait for the Spot Dog quadruped.
+#[derive(Debug, Parser)]
+#[command(name = "spotdog", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Train a policy with ARS over the staged curriculum of a run file.
+    Train(TrainArgs),
+    /// Walk the robot on a slope for a while and report how it went.
+    Eval(EvalArgs),
+    /// Redraw the reward curve of a run (RUN_DIR/reward.png and .svg).
+    Plot {
+        /// The run directory.
+        run_dir: PathBuf,
+    },
+    /// Walk the policy, PID and open loop; draw the paper's figures and write a report.
+    Report(ReportArgs),
+    /// The built-in configs: `spotdog config dump --out DIR` writes them for editing.
+    #[command(subcommand)]
+    Config(ConfigCommand),
+    /// Choose the policy to ship from a run: walk every iteration's policy (RUN/history/)
+    /// on held-out sensor seeds and keep the steadiest one within the deviation limits.
+    Select(SelectArgs),
+    /// Write the on-board controller (estimator, policy, trot generator, IK) as a portable
+    /// C99 library with an example program, for the real robot.
+    Export(ExportArgs),
+    /// Train a grid of runs (recipes from --set × seeds), each in its own run directory,
+    /// judge each best policy on the results table's claims, and summarise per recipe.
+    Sweep(SweepArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// The run file every recipe starts from (default: the built-in configs/train.toml).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Training seeds: seeds and ranges, comma-separated (e.g. 1-8).
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds)]
+    pub seeds: Seeds,
+    /// A key of the resolved config and the values to try, e.g. ars.step_size=0.01,0.02
+    /// (repeat for a grid; keys as in a run directory's config.toml: ars.noise,
+    /// sim.reward.w_pitch, robot.gait.frequency_hz, stage.1.iterations).
+    #[arg(long = "set", value_name = "KEY=V1,V2,...", value_parser = spotdog::sweep::parse_set)]
+    pub sets: Vec<spotdog::sweep::Override>,
+    /// Override the total number of iterations of every run.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub iterations: Option<u64>,
+    /// The sweep folder: OUT/<recipe>/seed-<seed>/ per run, OUT/summary.md and .csv
+    /// (default: runs/sweep-<timestamp>). Runs already there are resumed.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Sensor seeds the claims are judged over (one 10 s walk per seed on 5° and 11°).
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::report::DEFAULT_CLAIM_SEEDS)]
+    pub claim_seeds: Seeds,
+    /// Worker threads (per rank under MPI; default: all cores). Does not change the result.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub threads: Option<u64>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ExportArgs {
+    /// The policy to export (default: the shipped policies/spotdog.toml).
+    #[arg(long, value_name = "FILE")]
+    pub policy: Option<PathBuf>,
+    /// A run file naming the robot and sim configs (default: the built-in configs/): the
+    /// geometry, gait, estimator and calibration come from it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// The folder to write (new, empty, or an earlier export, which is replaced).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum ConfigCommand {
+    /// Write the built-in train.toml, robot.toml, sim.toml, pid.toml and smoke.toml into
+    /// a folder (refusing to overwrite), to edit and pass to `train --config`.
+    Dump {
+        /// The folder to write into (created if missing).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SelectArgs {
+    /// The run directory (its config.toml and history/).
+    #[arg(long, value_name = "DIR")]
+    pub run: PathBuf,
+    /// Slopes to walk straight up (degrees, comma-separated).
+    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_slope, value_delimiter = ',', allow_negative_numbers = true, default_values_t = [5.0, 11.0])]
+    pub slopes: Vec<f64>,
+    /// Largest max(roll, pitch) deviation allowed on each slope, worst over the seeds
+    /// (degrees, one per slope; the paper's 2° on 5° and 3.5° on 11°).
+    #[arg(long, value_name = "DEG,DEG,...", value_delimiter = ',', default_values_t = [2.0, 3.5])]
+    pub limits: Vec<f64>,
+    /// Sensor-noise seeds, one walk each per slope: seeds and ranges, comma-separated
+    /// (keep them apart from the seeds you report on: `spotdog report` and the results
+    /// tables use 1-20 and 1-40).
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = "101-110")]
+    pub seeds: Seeds,
+    /// How long each walk is (seconds; metrics from second 1).
+    #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
+    pub seconds: f64,
+    /// Consider iterations from this one on.
+    #[arg(long, default_value_t = 0)]
+    pub from: usize,
+    /// Consider iterations up to this one (default: the last).
+    #[arg(long)]
+    pub to: Option<usize>,
+    /// Also require, of a candidate within the limits, every walk of the slope × heading
+    /// grid (−11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180°, the first of --seeds) and a walk
+    /// on hills per seed of --seeds to pass (complete, ≥ 1 m forward, heading within 20°).
+    #[arg(long)]
+    pub any_heading: bool,
+    /// Where to write the chosen policy (default: RUN/policy_selected.toml).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: all cores). Does not change the result.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub threads: Option<u64>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// The policy to report on (default: the run's policy_best.toml with --run, else the
+    /// shipped policies/spotdog.toml).
+    #[arg(long, value_name = "FILE")]
+    pub policy: Option<PathBuf>,
+    /// A run directory: its reward curve goes in the report too.
+    #[arg(long, value_name = "DIR")]
+    pub run: Option<PathBuf>,
+    /// Where to write the figures and report.md.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// PID gains (default: the built-in configs/pid.toml).
+    #[arg(long, value_name = "FILE")]
+    pub pid: Option<PathBuf>,
+    /// A run file naming the robot and sim configs (default: the built-in configs/).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Sensor-noise seeds the claims are judged over, one 10 s walk per seed, slope and
+    /// controller: seeds and ranges, comma-separated (e.g. 1-40 or 101-120).
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::report::DEFAULT_CLAIM_SEEDS)]
+    pub seeds: Seeds,
+    /// Only the paper's figures and claims: skip the slope × heading grids and the hills
+    /// walks (about 600 more 10 s walks).
+    #[arg(long)]
+    pub paper_only: bool,
+}
+
+/// A list of sensor seeds from the command line (`1-20`, `101,103,110-115`).
+#[derive(Debug, Clone)]
+pub struct Seeds(pub Vec<u64>);
+
+pub fn parse_seeds(s: &str) -> Result<Seeds, String> {
+    spotdog::report::parse_seeds(s).map(Seeds)
+}
+
+#[derive(Debug, clap::Args)]
+pub struct TrainArgs {
+    /// The run file (robot, sim, ARS and curriculum; default: the built-in
+    /// configs/train.toml, which `spotdog config dump` writes out for editing).
+    #[arg(long, conflicts_with = "resume")]
+    pub config: Option<PathBuf>,
+    /// The run directory to create (default: runs/<timestamp>).
+    #[arg(long, conflicts_with = "resume")]
+    pub out: Option<PathBuf>,
+    /// Continue the run in this directory; it ends bit-identical to an uninterrupted run.
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+    /// Override the seed of the run file.
+    #[arg(long, conflicts_with = "resume")]
+    pub seed: Option<u64>,
+    /// Worker threads for the rollouts (default: all cores). Does not change the result.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub threads: Option<u64>,
+    /// Override the total number of iterations (the curriculum is cut or its last stage
+    /// extended).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub iterations: Option<u64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ControllerArg {
+    /// The fixed nominal trot (zero action).
+    OpenLoop,
+    /// A trained linear policy (`--policy FILE`, or the shipped one).
+    Policy,
+    /// The PID posture baseline (gains in configs/pid.toml, or `--pid FILE`).
+    Pid,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TerrainArg {
+    /// One incline of the given slope and heading.
+    Plane,
+    /// Flat run-up, incline, crest and plateau (paper Fig. 6).
+    Ramp,
+    /// Smooth random hills (seeded by --seed; shape in the sim config's [terrain.hills])
+    /// on top of the incline of --slope and --heading.
+    Hills,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// Slope of the incline (degrees; negative walks downhill), within ±45.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_slope, allow_negative_numbers = true)]
+    pub slope: f64,
+    /// Walking direction relative to the uphill fall line (degrees): 0 straight up, 90
+    /// across with the uphill side on the right, 180 straight down.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_heading, allow_negative_numbers = true)]
+    pub heading: f64,
+    /// Terrain shape.
+    #[arg(long, value_enum, default_value_t = TerrainArg::Plane)]
+    pub terrain: TerrainArg,
+    /// How long to walk (seconds, more than 0 and at most 3600).
+    #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
+    pub seconds: f64,
+    /// What chooses the actions (default: `policy`, the shipped one unless --policy;
+    /// with --grid, all three unless this names one).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
+    /// A trained policy file (policy_best.toml of a run; default: the shipped
+    /// policies/spotdog.toml, built in).
+    #[arg(long, value_name = "FILE")]
+    pub policy: Option<PathBuf>,
+    /// Walk with an exported controller instead: PROGRAM is the example program built
+    /// from `spotdog export` (`make` in the export folder), driven over its line protocol
+    /// at the physics rate.
+    #[arg(long, value_name = "PROGRAM", conflicts_with_all = ["controller", "policy", "grid"])]
+    pub onboard: Option<PathBuf>,
+    /// PID gains for `--controller pid` (default: the built-in configs/pid.toml).
+    #[arg(long, value_name = "FILE")]
+    pub pid: Option<PathBuf>,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// A run file naming the robot and sim configs (default: the built-in configs/).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Print exactly one JSON object with the metrics instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Write one CSV row per control step to this file.
+    #[arg(long, value_name = "FILE.csv")]
+    pub trace: Option<PathBuf>,
+    /// Draw the walk (side and top view of the body and linkages) as an animated GIF.
+    #[arg(long, value_name = "FILE.gif")]
+    pub animate: Option<PathBuf>,
+    /// Walk a grid of slopes × headings with the policy, PID and open loop,
+    /// in parallel; print a table and write grid.csv and grid.json to --out.
+    #[arg(long, conflicts_with_all = ["trace", "animate"])]
+    pub grid: bool,
+    /// Slopes of the grid (degrees, comma-separated, e.g. `--grid-slopes -11,0,11`;
+    /// default -15 to 15 by 2).
+    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_slope, value_delimiter = ',', allow_hyphen_values = true, requires = "grid")]
+    pub grid_slopes: Vec<f64>,
+    /// Headings of the grid (degrees, comma-separated; default 0,45,90,180).
+    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_heading, value_delimiter = ',', allow_negative_numbers = true, requires = "grid")]
+    pub grid_headings: Vec<f64>,
+    /// Sensor seeds of the grid (on hills also the field's seed), each cell walked with
+    /// each: seeds and ranges, comma-separated, e.g. 1-20 (default: --seed).
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, requires = "grid")]
+    pub grid_seeds: Option<Seeds>,
+    /// Conditions to walk the grid under (comma-separated, or `all`): nominal, imu-x2,
+    /// friction-0.5, friction-1.0, payload+20%, torque-20%, push-5N (default: nominal).
+    #[arg(long, value_name = "NAME,NAME,...", value_delimiter = ',', requires = "grid")]
+    pub conditions: Vec<String>,
+    /// Folder for the grid's CSV and JSON.
+    #[arg(long, value_name = "DIR", default_value = "grid", requires = "grid")]
+    pub out: PathBuf,
+}
+
+pub fn finite(s: &str, what: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number; {what}"))?;
+    if !v.is_finite() {
+        return Err(format!("`{s}` is not a finite number; {what}"));
+    }
+    Ok(v)
+}
+
+pub fn parse_slope(s: &str) -> Result<f64, String> {
+    let what = format!("the slope must be between -{MAX_SLOPE_DEG} and {MAX_SLOPE_DEG} degrees");
+    let v = finite(s, &what)?;
+    if v.abs() > MAX_SLOPE_DEG {
+        return Err(format!("{v}° is too steep: {what}"));
+    }
+    Ok(v)
+}
+
+pub fn parse_heading(s: &str) -> Result<f64, String> {
+    let what = "the heading is an angle in degrees between -360 and 360, e.g. 0, 45, 90 or 180";
+    let v = finite(s, what)?;
+    if !(-360.0..=360.0).contains(&v) {
+        return Err(format!("{v}°: {what}"));
+    }
+    Ok(v)
+}
+
+pub fn parse_seconds(s: &str) -> Result<f64, String> {
+    let what = "the duration must be more than 0 and at most 3600 seconds";
+    let v = finite(s, what)?;
+    if !(v > 0.0 && v <= 3600.0) {
+        return Err(format!("{v} s: {what}"));
+    }
+    Ok(v)
+}

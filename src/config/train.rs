@@ -1,0 +1,427 @@
+//! The training settings (`configs/train.toml`): ARS, the per-iteration evaluation, the
+//! curriculum and domain randomisation; the run file that names the robot and sim files;
+//! and [`Setup`], everything a run needs, resolved.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::{Checker, ConfigError, RobotConfig, SimConfig, TerrainKind, Validate, builtin, load};
+use crate::obs::OBS_NAMES;
+
+/// Which ARS variant (Mania et al. 2018).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Algorithm {
+    /// V1-t: plain parameters, top-b directions.
+    #[serde(rename = "v1-t")]
+    V1t,
+    /// V2-t: V1-t on states normalised by their running mean and std.
+    #[serde(rename = "v2-t")]
+    V2t,
+}
+
+impl std::fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::V1t => "v1-t",
+            Self::V2t => "v2-t",
+        })
+    }
+}
+
+/// Augmented Random Search settings (paper §III-E, §IV).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArsConfig {
+    /// `v1-t` (the paper's) or `v2-t`.
+    pub algorithm: Algorithm,
+    /// Step size α.
+    pub step_size: f64,
+    /// Exploration noise ν (std of the parameter perturbation).
+    pub noise: f64,
+    /// Directions N sampled per iteration (2N rollouts).
+    pub directions: usize,
+    /// Top directions b used in the update (b ≤ N).
+    pub top_directions: usize,
+    /// Control steps per training rollout (500 × 20 ms = 10 s).
+    pub episode_steps: usize,
+    /// Standard deviation of the random initial W (Algorithm 1, line 1); 0 starts from
+    /// W = 0, the open-loop gait.
+    pub init_std: f64,
+}
+
+/// Evaluation of the current policy after every iteration (no exploration noise).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainEvalConfig {
+    /// Slopes evaluated (deg).
+    pub slopes_deg: Vec<f64>,
+    /// Heading of the evaluation walks (deg).
+    pub heading_deg: f64,
+    /// Control steps per evaluation walk.
+    pub episode_steps: usize,
+    /// Sensor-noise seed of the evaluation walks (the same every iteration).
+    pub seed: u64,
+}
+
+/// One stage of the curriculum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageConfig {
+    /// Name for logs.
+    pub name: String,
+    /// ARS iterations in this stage.
+    pub iterations: usize,
+    /// Slopes a rollout is drawn from (deg; one per direction, uniformly).
+    pub slopes_deg: Vec<f64>,
+    /// Headings a rollout is drawn from (deg).
+    pub headings_deg: Vec<f64>,
+    /// Terrains a rollout is drawn from (`plane`, `ramp`, `hills`; the slope and heading
+    /// above lie under hills too). Left out, or `["plane"]`, it is not written to the
+    /// resolved config, so older runs keep their hash.
+    #[serde(default = "plane_only", skip_serializing_if = "is_plane_only")]
+    pub terrains: Vec<TerrainKind>,
+    /// The observation components (names of the policy file's `observation`) whose
+    /// columns of W this stage trains, and whose normaliser statistics it updates; the
+    /// rest of the policy is frozen exactly. Empty (the default): all of them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub train_observations: Vec<String>,
+}
+
+fn plane_only() -> Vec<TerrainKind> {
+    vec![TerrainKind::Plane]
+}
+
+fn is_plane_only(t: &[TerrainKind]) -> bool {
+    t == [TerrainKind::Plane]
+}
+
+/// Domain randomisation of the training rollouts: each direction (both of its signs)
+/// walks a robot and ground drawn uniformly from these ranges, keyed on (seed,
+/// iteration, direction) like its slope. The per-iteration evaluation walks the nominal
+/// robot, so the log stays comparable from run to run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomizeConfig {
+    /// Foot–ground friction coefficient, [low, high].
+    pub friction: [f64; 2],
+    /// Factor on the trunk mass, [low, high] (1 = nominal).
+    pub body_mass_scale: [f64; 2],
+    /// Factor on the servos' maximum torque, [low, high] (1 = nominal).
+    pub servo_torque_scale: [f64; 2],
+    /// The gait's soft start `gait.start_ramp_s`, [low, high] (s); absent = the robot's.
+    /// A short ramp starts the walk with the trunk rocking: a disturbance to learn from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_ramp_s: Option<[f64; 2]>,
+}
+
+impl RandomizeConfig {
+    /// Checks every range under `randomize.*`.
+    fn validate(&self, check: &mut Checker) {
+        let ramp = self.start_ramp_s.map(|r| ("randomize.start_ramp_s", r, 0.0, 10.0));
+        for (key, [lo, hi], min, max) in [
+            ("randomize.friction", self.friction, 0.05, 2.0),
+            ("randomize.body_mass_scale", self.body_mass_scale, 0.5, 2.0),
+            ("randomize.servo_torque_scale", self.servo_torque_scale, 0.3, 2.0),
+        ]
+        .into_iter()
+        .chain(ramp)
+        {
+            check.within(key, lo, min, max);
+            check.within(key, hi, min, max);
+            if lo > hi {
+                check.fail(key, format!("[{lo}, {hi}]"), "must be [low, high] with low <= high");
+            }
+        }
+    }
+}
+
+/// The training settings of a run (everything but the robot and the sim).
+///
+/// [`TrainFile`] and [`Setup`] repeat these fields instead of holding a `TrainSettings`:
+/// serde cannot combine `#[serde(flatten)]` with `deny_unknown_fields`, and the files keep
+/// both their flat layout and the refusal of unknown keys. `TrainSettings::from_fields`
+/// (private) is the one conversion from them (`Setup::set_settings` the way back).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainSettings {
+    /// Seed of everything random in training.
+    pub seed: u64,
+    /// ARS.
+    pub ars: ArsConfig,
+    /// Per-iteration evaluation.
+    pub eval: TrainEvalConfig,
+    /// The curriculum, in order.
+    pub stage: Vec<StageConfig>,
+    /// Domain randomisation of the training rollouts (none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomize: Option<RandomizeConfig>,
+}
+
+impl TrainSettings {
+    /// The settings from copies of their parts (a run file and a resolved config both
+    /// hold them as loose fields).
+    fn from_fields(
+        seed: u64,
+        ars: &ArsConfig,
+        eval: &TrainEvalConfig,
+        stage: &[StageConfig],
+        randomize: &Option<RandomizeConfig>,
+    ) -> Self {
+        Self { seed, ars: ars.clone(), eval: eval.clone(), stage: stage.to_vec(), randomize: randomize.clone() }
+    }
+
+    /// Total iterations of the curriculum.
+    pub fn total_iterations(&self) -> usize {
+        self.stage.iter().map(|s| s.iterations).sum()
+    }
+
+    /// The stage (index) that iteration `it` (0-based) belongs to; iterations past the
+    /// curriculum stay in the last stage.
+    pub fn stage_of(&self, it: usize) -> usize {
+        stage_of(&self.stage, it)
+    }
+
+    /// Sets the total number of iterations: the curriculum is cut after `total` (stages
+    /// that would get no iterations are dropped) or its last stage is lengthened.
+    pub fn set_total_iterations(&mut self, total: usize) {
+        let mut left = total;
+        for s in &mut self.stage {
+            s.iterations = s.iterations.min(left);
+            left -= s.iterations;
+        }
+        if let Some(last) = self.stage.last_mut() {
+            last.iterations += left;
+        }
+        let keep_first = self.stage.first().cloned();
+        self.stage.retain(|s| s.iterations > 0);
+        if self.stage.is_empty()
+            && let Some(first) = keep_first
+        {
+            self.stage.push(first); // total = 0: keep a stage so the curriculum stays valid
+        }
+    }
+}
+
+/// The index of the stage of `stages` that iteration `it` (0-based) belongs to; iterations
+/// past the curriculum stay in the last stage.
+pub fn stage_of(stages: &[StageConfig], it: usize) -> usize {
+    let mut end = 0;
+    for (i, s) in stages.iter().enumerate() {
+        end += s.iterations;
+        if it < end {
+            return i;
+        }
+    }
+    stages.len().saturating_sub(1)
+}
+
+fn check_slopes(check: &mut Checker, key: &str, slopes: &[f64]) {
+    if slopes.is_empty() {
+        check.fail(key, "[]", "needs at least one slope");
+    }
+    for v in slopes {
+        check.within(key, *v, -45.0, 45.0);
+    }
+}
+
+impl Validate for TrainSettings {
+    fn validate(&self, check: &mut Checker) {
+        let a = &self.ars;
+        check.positive("ars.step_size", a.step_size);
+        check.positive("ars.noise", a.noise);
+        if a.directions == 0 {
+            check.fail("ars.directions", a.directions, "needs at least 1 direction");
+        }
+        if a.top_directions == 0 || a.top_directions > a.directions {
+            check.fail(
+                "ars.top_directions",
+                a.top_directions,
+                format!("must be between 1 and ars.directions = {}", a.directions),
+            );
+        }
+        if a.episode_steps == 0 {
+            check.fail("ars.episode_steps", a.episode_steps, "must be at least 1");
+        }
+        check.within("ars.init_std", a.init_std, 0.0, 10.0);
+        check_slopes(check, "eval.slopes_deg", &self.eval.slopes_deg);
+        check.within("eval.heading_deg", self.eval.heading_deg, -360.0, 360.0);
+        if self.eval.episode_steps == 0 {
+            check.fail("eval.episode_steps", self.eval.episode_steps, "must be at least 1");
+        }
+        if self.stage.is_empty() {
+            check.fail("stage", "[]", "the curriculum needs at least one [[stage]]");
+        }
+        for (i, s) in self.stage.iter().enumerate() {
+            if s.iterations == 0 {
+                check.fail(&format!("stage[{i}].iterations"), s.iterations, "must be at least 1");
+            }
+            check_slopes(check, &format!("stage[{i}].slopes_deg"), &s.slopes_deg);
+            if s.headings_deg.is_empty() {
+                check.fail(&format!("stage[{i}].headings_deg"), "[]", "needs at least one heading (e.g. [0.0])");
+            }
+            for name in &s.train_observations {
+                if !OBS_NAMES.contains(&name.as_str()) {
+                    check.fail(
+                        &format!("stage[{i}].train_observations"),
+                        format!("{name:?}"),
+                        format!("must name observation components: {}", OBS_NAMES.join(", ")),
+                    );
+                }
+            }
+            if s.terrains.is_empty() {
+                check.fail(&format!("stage[{i}].terrains"), "[]", "needs at least one terrain (e.g. [\"plane\"])");
+            }
+            for h in &s.headings_deg {
+                check.within(&format!("stage[{i}].headings_deg"), *h, -360.0, 360.0);
+            }
+        }
+        if let Some(r) = &self.randomize {
+            r.validate(check);
+        }
+    }
+}
+
+/// The top-level file a run is described by (`configs/train.toml`): which robot and
+/// which simulation settings (paths relative to this file), and the training settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainFile {
+    /// The robot description, relative to this file.
+    pub robot: PathBuf,
+    /// The simulation settings, relative to this file.
+    pub sim: PathBuf,
+    /// Seed of everything random in training.
+    pub seed: u64,
+    /// ARS.
+    pub ars: ArsConfig,
+    /// Per-iteration evaluation.
+    pub eval: TrainEvalConfig,
+    /// The curriculum.
+    pub stage: Vec<StageConfig>,
+    /// Domain randomisation of the training rollouts (`[randomize]`; none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomize: Option<RandomizeConfig>,
+}
+
+impl Validate for TrainFile {
+    fn validate(&self, check: &mut Checker) {
+        self.settings().validate(check);
+    }
+}
+
+impl TrainFile {
+    fn settings(&self) -> TrainSettings {
+        TrainSettings::from_fields(self.seed, &self.ars, &self.eval, &self.stage, &self.randomize)
+    }
+}
+
+/// Everything a run needs, resolved: what a run directory's `config.toml` holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Setup {
+    /// Seed of everything random in training.
+    pub seed: u64,
+    /// ARS.
+    pub ars: ArsConfig,
+    /// Per-iteration evaluation.
+    pub eval: TrainEvalConfig,
+    /// The curriculum.
+    pub stage: Vec<StageConfig>,
+    /// Domain randomisation of the training rollouts (none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomize: Option<RandomizeConfig>,
+    /// The robot.
+    pub robot: RobotConfig,
+    /// The simulation settings.
+    pub sim: SimConfig,
+    /// Hashes of the configs this run was extended from (`train --resume DIR
+    /// --iterations N` past its end): checkpoints written under them are this run's, since
+    /// a longer last stage leaves every earlier iteration as it was.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub extended_from: Vec<String>,
+}
+
+impl Validate for Setup {
+    fn validate(&self, check: &mut Checker) {
+        self.settings().validate(check);
+        self.robot.validate(check);
+        self.sim.validate(check);
+    }
+}
+
+/// The built-in default run file, `configs/train.toml`.
+pub const DEFAULT_TRAIN_TOML: &str = include_str!("../../configs/train.toml");
+/// The smoke run file, `configs/smoke.toml` (a few tiny iterations), compiled in.
+pub const DEFAULT_SMOKE_TOML: &str = include_str!("../../configs/smoke.toml");
+
+impl Setup {
+    /// The built-in defaults (`configs/train.toml` with `configs/robot.toml` and
+    /// `configs/sim.toml`).
+    pub fn builtin() -> Self {
+        let file: TrainFile = builtin(DEFAULT_TRAIN_TOML, "configs/train.toml");
+        Self::from_parts(file.settings(), RobotConfig::default_robot(), SimConfig::default_sim())
+    }
+
+    fn from_parts(t: TrainSettings, robot: RobotConfig, sim: SimConfig) -> Self {
+        Self {
+            seed: t.seed,
+            ars: t.ars,
+            eval: t.eval,
+            stage: t.stage,
+            randomize: t.randomize,
+            robot,
+            sim,
+            extended_from: Vec::new(),
+        }
+    }
+
+    /// The training settings alone.
+    pub fn settings(&self) -> TrainSettings {
+        TrainSettings::from_fields(self.seed, &self.ars, &self.eval, &self.stage, &self.randomize)
+    }
+
+    /// Replaces the training settings.
+    pub fn set_settings(&mut self, t: TrainSettings) {
+        self.seed = t.seed;
+        self.ars = t.ars;
+        self.eval = t.eval;
+        self.stage = t.stage;
+        self.randomize = t.randomize;
+    }
+
+    /// Loads a run file and the robot and sim files it names (relative to it).
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let run: TrainFile = load(path)?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        // A missing robot or sim file: say where it was looked for and why there.
+        let named = |key: &str, name: &Path, e: ConfigError| match e {
+            ConfigError::Io { path: p, source } => ConfigError::Named {
+                key: key.to_string(),
+                name: name.display().to_string(),
+                run_file: path.to_path_buf(),
+                path: p,
+                source,
+            },
+            other => other,
+        };
+        let robot = load(&base.join(&run.robot)).map_err(|e| named("robot", &run.robot, e))?;
+        let sim = load(&base.join(&run.sim)).map_err(|e| named("sim", &run.sim, e))?;
+        Ok(Self::from_parts(run.settings(), robot, sim))
+    }
+
+    /// Loads a resolved config (a run directory's `config.toml`).
+    pub fn load_resolved(path: &Path) -> Result<Self, ConfigError> {
+        load(path)
+    }
+
+    /// The resolved config as TOML text.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# could not serialise the config: {e}\n"))
+    }
+
+    /// A stable 64-bit FNV-1a hash of the resolved config, as hex.
+    pub fn hash(&self) -> String {
+        crate::io::fnv1a_hex(self.to_toml().bytes())
+    }
+}
