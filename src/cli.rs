@@ -74,8 +74,9 @@ pub struct ExportArgs {
     /// The policy to export (default: the shipped policies/spotdog.toml).
     #[arg(long, value_name = "FILE")]
     pub policy: Option<PathBuf>,
-    /// A run file naming the robot and sim configs (default: the built-in configs/): the
-    /// geometry, gait, estimator and calibration come from it.
+    /// A run file naming the robot and sim configs: the geometry, gait, estimator and
+    /// calibration come from it (default: the config.toml of the run the policy file
+    /// belongs to, if the policy was trained with it; else the built-in configs/).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// The folder to write (new, empty, or an earlier export, which is replaced).

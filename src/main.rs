@@ -208,11 +208,19 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
 }
 
 fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
-    let setup = match &args.config {
-        Some(path) => Setup::load(path)?,
-        None => Setup::builtin(),
-    };
     let (policy, provenance) = policy::load_or_shipped(args.policy.as_deref())?;
+    let setup = match (&args.config, &args.policy) {
+        (Some(path), _) => Setup::load(path)?,
+        // A policy of a run directory: the config it was trained with.
+        (None, Some(file)) => match train::trained_config(file, &provenance.config_hash) {
+            Some(setup) => {
+                outln!("spotdog export: the config of {} (the run the policy comes from)", file.display());
+                setup
+            }
+            None => Setup::builtin(),
+        },
+        (None, None) => Setup::builtin(),
+    };
     let source = match &args.policy {
         Some(p) => format!("{}", p.display()),
         None => "the shipped policies/spotdog.toml".to_string(),

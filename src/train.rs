@@ -290,6 +290,19 @@ fn load_state(setup: &Setup, dir: &Path) -> Result<Option<State>, TrainError> {
     }))
 }
 
+/// The resolved config of the run that `policy_file` belongs to (its folder, or the
+/// folder above `history/`), if that run's `config.toml` has hash `config_hash` (the
+/// policy's provenance) or was extended from it.
+pub fn trained_config(policy_file: &Path, config_hash: &str) -> Option<Setup> {
+    let folder = policy_file.parent()?;
+    let candidates =
+        [Some(folder), folder.parent().filter(|_| folder.file_name() == Some(crate::rundir::HISTORY.as_ref()))];
+    candidates.into_iter().flatten().find_map(|dir| {
+        let setup = Setup::load_resolved(&RunDir::new(dir).config()).ok()?;
+        (setup.hash() == config_hash || setup.extended_from.iter().any(|h| h == config_hash)).then_some(setup)
+    })
+}
+
 /// The config of the run in `dir` to resume, extended first to `iterations` if that is
 /// more than it has ([`extend`]; the second value is then the total before). Fewer than it
 /// has is refused: a resumed run can only be extended.
