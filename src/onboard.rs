@@ -269,18 +269,12 @@ pub const COMMAND_FIELDS: usize = 16;
 /// and the four contacts FL FR RL RR (0 or 1), separated by spaces. Numbers are written
 /// so that `strtod` reads back the same bits.
 pub fn sample_line(s: &Sample) -> String {
+    use std::fmt::Write as _;
     let mut out = String::with_capacity(400);
-    let g = s.imu.gyro_rad_s;
-    let a = s.imu.accel_mps2;
-    let mut push = |x: f64| {
-        out.push_str(&format!("{x:e} "));
-    };
-    for x in [g.x, g.y, g.z, a.x, a.y, a.z] {
-        push(x);
-    }
-    for j in &s.encoders {
-        push(j.theta1_rad);
-        push(j.theta2_rad);
+    let (g, a) = (s.imu.gyro_rad_s, s.imu.accel_mps2);
+    let angles = s.encoders.iter().flat_map(|j| [j.theta1_rad, j.theta2_rad]);
+    for x in [g.x, g.y, g.z, a.x, a.y, a.z].into_iter().chain(angles) {
+        let _ = write!(out, "{x:e} ");
     }
     let contacts: Vec<&str> = s.contacts.iter().map(|&c| if c { "1" } else { "0" }).collect();
     out.push_str(&contacts.join(" "));

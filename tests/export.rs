@@ -100,7 +100,7 @@ fn c_commands(exe: &Path, rec: &Recording) -> Vec<(Targets, [f64; 8])> {
 }
 
 fn angles(t: &Targets) -> [f64; 8] {
-    std::array::from_fn(|i| if i % 2 == 0 { t[i / 2].theta1_rad } else { t[i / 2].theta2_rad })
+    export::servo_angles(t)
 }
 
 fn same_bits(a: &(Targets, [f64; 8]), b: &(Targets, [f64; 8])) -> bool {

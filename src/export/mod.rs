@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use crate::config::{SERVOS, Setup};
 use crate::env::{OBS_DIM, SETTLE_S};
-use crate::gait::{ACTION_DIM, LEGS};
+use crate::gait::LEGS;
 use crate::onboard::{Onboard, OnboardError};
 use crate::policy::{self, LinearPolicy, Provenance};
 use crate::sim::robot::hip_a_in_body;
@@ -203,17 +203,11 @@ pub fn params_header(
     p.array("SPOTDOG_OBS_MEAN", &mean, "observation mean")?;
     p.array("SPOTDOG_OBS_STD", &std, "observation standard deviation")?;
     let w: Vec<Vec<f64>> = policy.w.iter().map(|r| r.to_vec()).collect();
-    debug_assert_eq!(w.len(), ACTION_DIM);
     p.rows("SPOTDOG_W", &w, "W: one row per action component, one column per observation component")?;
     p.text.push_str("\n/* servo calibration: pulse = neutral + direction * us_per_rad * (angle - zero), clamped */\n");
     let c = &robot.calibration;
-    let zero: Vec<f64> = if c.zero_rad.is_empty() {
-        (0..SERVOS).map(|i| if i % 2 == 0 { stand.theta1_rad } else { stand.theta2_rad }).collect()
-    } else {
-        c.zero_rad.clone()
-    };
     p.array("SPOTDOG_CAL_NEUTRAL_US", &c.neutral_us, "pulse at the zero angle (us)")?;
-    p.array("SPOTDOG_CAL_ZERO_RAD", &zero, "servo angle of the neutral pulse (rad)")?;
+    p.array("SPOTDOG_CAL_ZERO_RAD", &zero_angles(setup, stand), "servo angle of the neutral pulse (rad)")?;
     p.array("SPOTDOG_CAL_DIRECTION", &c.direction, "+1 or -1")?;
     p.array("SPOTDOG_CAL_US_PER_RAD", &c.us_per_rad, "us per rad")?;
     p.scalar("SPOTDOG_CAL_MIN_US", c.min_us, "shortest pulse")?;
@@ -231,6 +225,21 @@ pub fn controller_config_hash(setup: &Setup) -> String {
     s.hash()
 }
 
+/// Eight servo angles in the exported order (FL θ1, FL θ2, FR θ1, … RR θ2).
+pub fn servo_angles(targets: &crate::onboard::Targets) -> [f64; SERVOS] {
+    std::array::from_fn(|i| if i % 2 == 0 { targets[i / 2].theta1_rad } else { targets[i / 2].theta2_rad })
+}
+
+/// The angle (rad) that gets each servo's neutral pulse: the calibration's `zero_rad`, or
+/// the standing pose's angles when it gives none.
+fn zero_angles(setup: &Setup, stand: crate::kinematics::JointAngles) -> [f64; SERVOS] {
+    let c = &setup.robot.calibration;
+    match <[f64; SERVOS]>::try_from(c.zero_rad.as_slice()) {
+        Ok(z) => z,
+        Err(_) => servo_angles(&[stand; LEGS]),
+    }
+}
+
 /// Pulse widths (µs) for servo targets, by the robot's calibration, in the exported C's
 /// order of operations.
 pub fn pulse_widths(
@@ -239,14 +248,9 @@ pub fn pulse_widths(
     targets: &crate::onboard::Targets,
 ) -> [f64; 8] {
     let c = &setup.robot.calibration;
+    let (angle, zero) = (servo_angles(targets), zero_angles(setup, stand));
     std::array::from_fn(|i| {
-        let angle = if i % 2 == 0 { targets[i / 2].theta1_rad } else { targets[i / 2].theta2_rad };
-        let zero = match c.zero_rad.get(i) {
-            Some(z) => *z,
-            None if i % 2 == 0 => stand.theta1_rad,
-            None => stand.theta2_rad,
-        };
-        let pulse = c.neutral_us[i] + c.direction[i] * c.us_per_rad[i] * (angle - zero);
+        let pulse = c.neutral_us[i] + c.direction[i] * c.us_per_rad[i] * (angle[i] - zero[i]);
         pulse.clamp(c.min_us, c.max_us)
     })
 }
