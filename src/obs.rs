@@ -1,8 +1,17 @@
-//! The observation the policy sees (paper eq. 15): its size and its components' names
-//! (the controller puts it together: [`crate::onboard::observation_of`]).
+//! The observation the policy sees: the paper's 11 components (eq. 15) and, for the
+//! `cross-slope` layout, three more that are zero on the fall line (the controller puts
+//! them together: [`crate::onboard::observation_of`]).
+//!
+//! The environment always computes all [`OBS_DIM`] components; a policy reads the first
+//! [`ObsLayout::dim`] of them. The paper's components come first, so a `paper` policy sees
+//! exactly what it always saw.
 
-/// Dimension of the observation (paper eq. 15).
-pub const OBS_DIM: usize = 11;
+/// Number of observation components the environment computes (the largest layout).
+pub const OBS_DIM: usize = 14;
+
+/// Number of the paper's components (eq. 15): attitude at t−2, t−1, t and the slope.
+/// Only these are normalised by the V2-t state normaliser.
+pub const PAPER_DIM: usize = 11;
 
 /// Names of the observation components, in order.
 pub const OBS_NAMES: [&str; OBS_DIM] = [
@@ -17,4 +26,108 @@ pub const OBS_NAMES: [&str; OBS_DIM] = [
     "yaw_t",
     "slope_roll_t",
     "slope_pitch_t",
+    "cross_slope_t",
+    "cross_slope_x_yaw_t",
+    "cross_slope_x_roll_t",
 ];
+
+/// Scale of `cross_slope_t`: |slope roll| / this (rad), so 0.1 rad (5.7°) across reads 1.
+pub const CROSS_SLOPE_SCALE_RAD: f64 = 0.1;
+/// Scale of the yaw in `cross_slope_x_yaw_t` (rad).
+pub const CROSS_YAW_SCALE_RAD: f64 = 0.2;
+/// Scale of the roll in `cross_slope_x_roll_t` (rad).
+pub const CROSS_ROLL_SCALE_RAD: f64 = 0.05;
+
+/// The observation a policy reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum ObsLayout {
+    /// The paper's 11 components (eq. 15): roll, pitch and yaw at t−2, t−1 and t, and the
+    /// slope's roll and pitch. W is 12×11.
+    #[default]
+    #[serde(rename = "paper")]
+    Paper,
+    /// The paper's 11 and three components that vanish on the fall line, so that the
+    /// linear policy can schedule its gains on how much of the slope runs across it:
+    /// `cross_slope_t` = |slope roll| / 0.1 rad, `cross_slope_x_yaw_t` = that × yaw_t /
+    /// 0.2 rad and `cross_slope_x_roll_t` = that × roll_t / 0.05 rad. They are scaled by
+    /// these constants, not by the state normaliser, so that they stay zero on the fall
+    /// line (a running mean would shift them). W is 12×14.
+    #[serde(rename = "cross-slope")]
+    CrossSlope,
+}
+
+impl ObsLayout {
+    /// Every layout.
+    pub const ALL: [ObsLayout; 2] = [ObsLayout::Paper, ObsLayout::CrossSlope];
+
+    /// The name in configs and on the command line.
+    pub fn key(self) -> &'static str {
+        match self {
+            ObsLayout::Paper => "paper",
+            ObsLayout::CrossSlope => "cross-slope",
+        }
+    }
+
+    /// True for the paper's layout (the default, left out of written configs).
+    pub fn is_paper(&self) -> bool {
+        *self == ObsLayout::Paper
+    }
+
+    /// The layout named `key`.
+    pub fn from_key(key: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|l| l.key() == key)
+    }
+
+    /// Number of components the policy reads (columns of W).
+    pub fn dim(self) -> usize {
+        match self {
+            ObsLayout::Paper => PAPER_DIM,
+            ObsLayout::CrossSlope => OBS_DIM,
+        }
+    }
+
+    /// The components' names, in order.
+    pub fn names(self) -> &'static [&'static str] {
+        &OBS_NAMES[..self.dim()]
+    }
+
+    /// The layout whose names are `names`, in order.
+    pub fn from_names(names: &[String]) -> Option<Self> {
+        Self::ALL.into_iter().find(|l| l.names().iter().copied().eq(names.iter().map(String::as_str)))
+    }
+}
+
+/// The three cross-slope components from the slope roll and the attitude at t (rad).
+pub fn cross_slope(slope_roll_rad: f64, roll_rad: f64, yaw_rad: f64) -> [f64; OBS_DIM - PAPER_DIM] {
+    let across = slope_roll_rad.abs() / CROSS_SLOPE_SCALE_RAD;
+    [across, across * (yaw_rad / CROSS_YAW_SCALE_RAD), across * (roll_rad / CROSS_ROLL_SCALE_RAD)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layouts_are_prefixes_named_by_their_key_and_their_names() {
+        for l in ObsLayout::ALL {
+            assert_eq!(ObsLayout::from_key(l.key()), Some(l));
+            let names: Vec<String> = l.names().iter().map(|s| s.to_string()).collect();
+            assert_eq!(ObsLayout::from_names(&names), Some(l));
+            assert_eq!(l.names().len(), l.dim());
+        }
+        assert_eq!(ObsLayout::Paper.dim(), 11);
+        assert_eq!(ObsLayout::from_key("wide"), None);
+        assert_eq!(ObsLayout::from_names(&["roll_t".to_string()]), None);
+    }
+
+    #[test]
+    fn cross_slope_vanishes_on_the_fall_line_and_is_even_in_the_slope_roll() {
+        assert_eq!(cross_slope(0.0, 0.03, -0.2), [0.0, 0.0, 0.0]);
+        let left = cross_slope(0.19, 0.02, 0.1);
+        let right = cross_slope(-0.19, 0.02, 0.1);
+        assert_eq!(left, right);
+        assert!((left[0] - 1.9).abs() < 1e-12);
+        assert!((left[1] - 1.9 * 0.5).abs() < 1e-12);
+        assert!((left[2] - 1.9 * 0.4).abs() < 1e-12);
+    }
+}

@@ -22,7 +22,7 @@ use crate::config::{EstimatorKind, RobotConfig, SimConfig};
 use crate::estimate::{AttitudeFilter, LegOdometry, SlopeEstimator};
 use crate::gait::{ActionMap, LEGS, TrotGenerator};
 use crate::kinematics::{FiveBar, JointAngles, KinematicsError};
-use crate::obs::OBS_DIM;
+use crate::obs::{OBS_DIM, cross_slope};
 use crate::policy::LinearPolicy;
 use crate::sim::Euler;
 use crate::sim::robot::hip_a_in_body;
@@ -252,11 +252,28 @@ impl ServoController for Onboard {
 }
 
 /// The observation from the attitude at t−2, t−1, t and the slope (roll, pitch; rad), in
-/// the order of [`crate::obs::OBS_NAMES`].
+/// the order of [`crate::obs::OBS_NAMES`]: the paper's 11 components, then the
+/// cross-slope ones ([`crate::obs::cross_slope`]).
 pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64)) -> [f64; OBS_DIM] {
     let [a, b, c] = history;
     let (sr, sp) = slope_rad;
-    [a.roll_rad, a.pitch_rad, a.yaw_rad, b.roll_rad, b.pitch_rad, b.yaw_rad, c.roll_rad, c.pitch_rad, c.yaw_rad, sr, sp]
+    let [across, across_yaw, across_roll] = cross_slope(sr, c.roll_rad, c.yaw_rad);
+    [
+        a.roll_rad,
+        a.pitch_rad,
+        a.yaw_rad,
+        b.roll_rad,
+        b.pitch_rad,
+        b.yaw_rad,
+        c.roll_rad,
+        c.pitch_rad,
+        c.yaw_rad,
+        sr,
+        sp,
+        across,
+        across_yaw,
+        across_roll,
+    ]
 }
 
 /// Number of fields of a sample line: gyro (3), accelerometer (3), encoders (8), contacts (4).

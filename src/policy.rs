@@ -1,17 +1,19 @@
-//! The linear policy a = W·s (paper eq. 18), W ∈ R^{12×11}, with an optional running
-//! mean/std state normaliser (ARS V2-t), and its human-readable TOML file.
+//! The linear policy a = W·s (paper eq. 18), W ∈ R^{12×11} (or 12×14 with the
+//! `cross-slope` observation layout), with an optional running mean/std state normaliser
+//! of the paper's components (ARS V2-t), and its human-readable TOML file.
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
 use crate::gait::{ACTION_DIM, action_names};
-use crate::obs::{OBS_DIM, OBS_NAMES};
+use crate::obs::{OBS_DIM, ObsLayout, PAPER_DIM};
 
 /// The file format tag written into every policy file.
 pub const FORMAT: &str = "spotdog-policy-1";
 
-/// Running mean and variance of the observations (Welford), for V2-t.
+/// Running mean and variance of the paper's observation components (Welford), for V2-t.
+/// The `cross-slope` components are scaled by constants instead ([`crate::obs`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Normalizer {
@@ -31,13 +33,13 @@ pub struct Normalizer {
 impl Normalizer {
     /// A normaliser that has seen nothing (identity transform).
     pub fn new() -> Self {
-        Self { count: 0, mean: vec![0.0; OBS_DIM], m2: vec![0.0; OBS_DIM], counts: Vec::new() }
+        Self { count: 0, mean: vec![0.0; PAPER_DIM], m2: vec![0.0; PAPER_DIM], counts: Vec::new() }
     }
 
-    /// Adds one state.
-    pub fn push(&mut self, s: &[f64; OBS_DIM]) {
+    /// Adds one state (its paper components).
+    pub fn push(&mut self, s: &[f64; PAPER_DIM]) {
         if !self.counts.is_empty() {
-            return self.push_only(s, &[true; OBS_DIM]);
+            return self.push_only(s, &[true; PAPER_DIM]);
         }
         self.count += 1;
         let n = self.count as f64;
@@ -50,12 +52,12 @@ impl Normalizer {
 
     /// Adds one state to the statistics of the components where `which` is true; the
     /// others keep their mean and variance exactly (their own count stops).
-    pub fn push_only(&mut self, s: &[f64; OBS_DIM], which: &[bool; OBS_DIM]) {
+    pub fn push_only(&mut self, s: &[f64; PAPER_DIM], which: &[bool; PAPER_DIM]) {
         if self.counts.is_empty() {
-            self.counts = vec![self.count; OBS_DIM];
+            self.counts = vec![self.count; PAPER_DIM];
         }
         self.count += 1;
-        for i in (0..OBS_DIM).filter(|&i| which[i]) {
+        for i in (0..PAPER_DIM).filter(|&i| which[i]) {
             self.counts[i] += 1;
             let n = self.counts[i] as f64;
             let d = s[i] - self.mean[i];
@@ -79,9 +81,9 @@ impl Normalizer {
         (self.m2[i] / (count - 1) as f64).sqrt().max(1e-2)
     }
 
-    /// (s − mean) / std.
+    /// (s − mean) / std of the paper's components; the others as they are.
     pub fn apply(&self, s: &[f64; OBS_DIM]) -> [f64; OBS_DIM] {
-        std::array::from_fn(|i| (s[i] - self.mean[i]) / self.std(i))
+        std::array::from_fn(|i| if i < PAPER_DIM { (s[i] - self.mean[i]) / self.std(i) } else { s[i] })
     }
 }
 
@@ -91,40 +93,70 @@ impl Default for Normalizer {
     }
 }
 
-/// The policy parameters: W and, for V2-t, the normaliser.
+/// The policy parameters: the observation it reads, W and, for V2-t, the normaliser.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearPolicy {
-    /// W, row-major: `w[a][s]` maps observation component s to action component a.
+    /// The observation components W reads (its columns).
+    pub layout: ObsLayout,
+    /// W, row-major: `w[a][s]` maps observation component s to action component a. The
+    /// columns past `layout.dim()` are zero.
     pub w: [[f64; OBS_DIM]; ACTION_DIM],
     /// The state normaliser (V2-t); `None` for V1-t.
     pub normalizer: Option<Normalizer>,
 }
 
 impl LinearPolicy {
-    /// W = 0: the open-loop gait.
+    /// W = 0 (the open-loop gait) over the paper's observation.
     pub fn zeros(normalized: bool) -> Self {
-        Self { w: [[0.0; OBS_DIM]; ACTION_DIM], normalizer: normalized.then(Normalizer::new) }
+        Self::zeros_with(ObsLayout::Paper, normalized)
     }
 
-    /// The parameters as one flat vector (row-major).
-    pub fn flat(&self) -> Vec<f64> {
-        self.w.iter().flatten().copied().collect()
+    /// W = 0 over `layout`.
+    pub fn zeros_with(layout: ObsLayout, normalized: bool) -> Self {
+        Self { layout, w: [[0.0; OBS_DIM]; ACTION_DIM], normalizer: normalized.then(Normalizer::new) }
     }
 
-    /// W from a flat row-major vector of length 12·11.
-    pub fn set_flat(&mut self, theta: &[f64]) {
-        for (k, v) in theta.iter().enumerate().take(ACTION_DIM * OBS_DIM) {
-            self.w[k / OBS_DIM][k % OBS_DIM] = *v;
+    /// Number of parameters: 12 × the layout's dimension.
+    pub fn num_params(&self) -> usize {
+        ACTION_DIM * self.layout.dim()
+    }
+
+    /// The observation component that parameter `k` of [`Self::flat`] multiplies.
+    pub fn param_column(&self, k: usize) -> usize {
+        if k < ACTION_DIM * PAPER_DIM {
+            k % PAPER_DIM
+        } else {
+            PAPER_DIM + (k - ACTION_DIM * PAPER_DIM) % (OBS_DIM - PAPER_DIM)
         }
     }
 
-    /// a = W · normalise(s).
+    /// The parameters as one flat vector: the 12×11 block of the paper's components
+    /// row-major, then (`cross-slope`) the 12×3 block of the others row-major. So the
+    /// paper's block is perturbed by the same draws whatever the layout.
+    pub fn flat(&self) -> Vec<f64> {
+        let dim = self.layout.dim();
+        let mut v: Vec<f64> = self.w.iter().flat_map(|r| r[..PAPER_DIM].iter().copied()).collect();
+        v.extend(self.w.iter().flat_map(|r| r[PAPER_DIM..dim].iter().copied()));
+        v
+    }
+
+    /// W from a flat vector in the order of [`Self::flat`].
+    pub fn set_flat(&mut self, theta: &[f64]) {
+        let extra = self.layout.dim() - PAPER_DIM;
+        for (k, v) in theta.iter().enumerate().take(self.num_params()) {
+            let row = if k < ACTION_DIM * PAPER_DIM { k / PAPER_DIM } else { (k - ACTION_DIM * PAPER_DIM) / extra };
+            self.w[row][self.param_column(k)] = *v;
+        }
+    }
+
+    /// a = W · normalise(s), over the layout's components.
     pub fn act(&self, s: &[f64; OBS_DIM]) -> [f64; ACTION_DIM] {
         let s = match &self.normalizer {
             Some(n) => n.apply(s),
             None => *s,
         };
-        std::array::from_fn(|a| self.w[a].iter().zip(&s).map(|(w, x)| w * x).sum())
+        let dim = self.layout.dim();
+        std::array::from_fn(|a| self.w[a][..dim].iter().zip(&s).map(|(w, x)| w * x).sum())
     }
 }
 
@@ -137,15 +169,15 @@ impl crate::cluster::Wire for LinearPolicy {
         let w = Vec::<f64>::take(input)?;
         type Stats = (u64, (Vec<f64>, (Vec<f64>, Vec<u64>)));
         let normalizer = <Option<Stats> as crate::cluster::Wire>::take(input)?;
-        if w.len() != ACTION_DIM * OBS_DIM {
-            return None;
-        }
-        let mut p = Self::zeros(false);
+        // The layout is the one whose W has this many parameters.
+        let layout = ObsLayout::ALL.into_iter().find(|l| ACTION_DIM * l.dim() == w.len())?;
+        let mut p = Self::zeros_with(layout, false);
         p.set_flat(&w);
         p.normalizer = match normalizer {
             None => None,
             Some((count, (mean, (m2, counts)))) => {
-                if mean.len() != OBS_DIM || m2.len() != OBS_DIM || !(counts.is_empty() || counts.len() == OBS_DIM) {
+                if mean.len() != PAPER_DIM || m2.len() != PAPER_DIM || !(counts.is_empty() || counts.len() == PAPER_DIM)
+                {
                     return None;
                 }
                 Some(Normalizer { count, mean, m2, counts })
@@ -215,9 +247,9 @@ pub fn to_toml(policy: &LinearPolicy, provenance: &Provenance) -> String {
     let file = PolicyFile {
         format: FORMAT.to_string(),
         provenance: provenance.clone(),
-        observation: OBS_NAMES.iter().map(|s| s.to_string()).collect(),
+        observation: policy.layout.names().iter().map(|s| s.to_string()).collect(),
         action: action_names().to_vec(),
-        w: policy.w.iter().map(|r| r.to_vec()).collect(),
+        w: policy.w.iter().map(|r| r[..policy.layout.dim()].to_vec()).collect(),
         normalizer: policy.normalizer.clone(),
     };
     // Written by hand so W reads as a matrix, one commented row per action component.
@@ -253,10 +285,15 @@ pub fn from_toml(text: &str, path: &str) -> Result<(LinearPolicy, Provenance), P
     if file.format != FORMAT {
         return Err(bad(format!("`format` = {:?}: expected {FORMAT:?}", file.format)));
     }
-    let names: Vec<String> = OBS_NAMES.iter().map(|s| s.to_string()).collect();
-    if file.observation != names {
-        return Err(bad(format!("`observation` = {:?}: expected the layout {:?}", file.observation, names)));
-    }
+    let Some(layout) = ObsLayout::from_names(&file.observation) else {
+        let layouts: Vec<String> = ObsLayout::ALL.iter().map(|l| format!("{} {:?}", l.key(), l.names())).collect();
+        return Err(bad(format!(
+            "`observation` = {:?}: expected one of the layouts {}",
+            file.observation,
+            layouts.join(" or ")
+        )));
+    };
+    let dim = layout.dim();
     if file.action != action_names().to_vec() {
         return Err(bad(format!("`action` = {:?}: expected the layout {:?}", file.action, action_names())));
     }
@@ -265,8 +302,12 @@ pub fn from_toml(text: &str, path: &str) -> Result<(LinearPolicy, Provenance), P
     }
     let mut w = [[0.0; OBS_DIM]; ACTION_DIM];
     for (r, row) in file.w.iter().enumerate() {
-        if row.len() != OBS_DIM {
-            return Err(bad(format!("`w` row {r} ({}) has {} entries: expected {OBS_DIM}", file.action[r], row.len())));
+        if row.len() != dim {
+            return Err(bad(format!(
+                "`w` row {r} ({}) has {} entries: expected {dim} (one per observation component)",
+                file.action[r],
+                row.len()
+            )));
         }
         for (c, v) in row.iter().enumerate() {
             if !v.is_finite() {
@@ -276,9 +317,9 @@ pub fn from_toml(text: &str, path: &str) -> Result<(LinearPolicy, Provenance), P
         }
     }
     if let Some(n) = &file.normalizer {
-        if n.mean.len() != OBS_DIM || n.m2.len() != OBS_DIM {
+        if n.mean.len() != PAPER_DIM || n.m2.len() != PAPER_DIM {
             return Err(bad(format!(
-                "`normalizer` has {} means and {} m2 values: expected {OBS_DIM} of each",
+                "`normalizer` has {} means and {} m2 values: expected {PAPER_DIM} of each (the paper's components)",
                 n.mean.len(),
                 n.m2.len()
             )));
@@ -289,14 +330,14 @@ pub fn from_toml(text: &str, path: &str) -> Result<(LinearPolicy, Provenance), P
         if n.m2.iter().any(|v| *v < 0.0) {
             return Err(bad("`normalizer.m2` has a negative entry: it is a sum of squares".into()));
         }
-        if !n.counts.is_empty() && (n.counts.len() != OBS_DIM || n.counts.iter().any(|c| *c > n.count)) {
+        if !n.counts.is_empty() && (n.counts.len() != PAPER_DIM || n.counts.iter().any(|c| *c > n.count)) {
             return Err(bad(format!(
-                "`normalizer.counts` = {:?}: expected none or {OBS_DIM} counts, each at most `count` ({})",
+                "`normalizer.counts` = {:?}: expected none or {PAPER_DIM} counts, each at most `count` ({})",
                 n.counts, n.count
             )));
         }
     }
-    Ok((LinearPolicy { w, normalizer: file.normalizer }, file.provenance))
+    Ok((LinearPolicy { layout, w, normalizer: file.normalizer }, file.provenance))
 }
 
 /// Reads a policy file.
@@ -331,7 +372,7 @@ pub fn shipped() -> (LinearPolicy, Provenance) {
 /// A 64-bit FNV-1a hash (hex) of what the policy computes: W and the normaliser, bit for
 /// bit. Two files with the same fingerprint walk the same.
 pub fn fingerprint(policy: &LinearPolicy) -> String {
-    let mut words: Vec<u64> = policy.w.iter().flatten().map(|v| v.to_bits()).collect();
+    let mut words: Vec<u64> = policy.flat().iter().map(|v| v.to_bits()).collect();
     if let Some(n) = &policy.normalizer {
         words.push(n.count);
         words.extend(n.mean.iter().chain(&n.m2).map(|v| v.to_bits()));
@@ -362,5 +403,63 @@ pub fn load_or_shipped(path: Option<&Path>) -> Result<(LinearPolicy, Provenance)
     match path {
         Some(p) => load(p),
         None => Ok(shipped()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn prov() -> Provenance {
+        Provenance {
+            seed: 1,
+            iteration: 3,
+            eval_reward: None,
+            config_hash: "0".into(),
+            spotdog_version: "test".into(),
+            algorithm: "v2-t".into(),
+        }
+    }
+
+    #[test]
+    fn a_cross_slope_policy_round_trips_and_reads_its_extra_columns_unnormalised() {
+        let mut p = LinearPolicy::zeros_with(ObsLayout::CrossSlope, true);
+        let theta: Vec<f64> = (0..p.num_params()).map(|k| (k as f64 * 0.37).sin() * 0.1).collect();
+        p.set_flat(&theta);
+        assert_eq!(p.flat(), theta);
+        let n = p.normalizer.as_mut().unwrap();
+        for k in 0..5 {
+            n.push(&std::array::from_fn(|i| (i * k) as f64 * 0.01));
+        }
+        let (back, _) = from_toml(&to_toml(&p, &prov()), "mem").unwrap();
+        assert_eq!(back, p);
+        assert_eq!(fingerprint(&back), fingerprint(&p));
+        // W's last three columns multiply the cross-slope components as they are.
+        let mut s = [0.0; OBS_DIM];
+        s[..PAPER_DIM].copy_from_slice(&p.normalizer.as_ref().unwrap().mean);
+        s[13] = 2.0;
+        let a = p.act(&s);
+        for (r, out) in a.iter().enumerate() {
+            assert_eq!(*out, p.w[r][13] * 2.0, "action {r}");
+        }
+        // The paper block is the first 132 parameters, in the paper layout's order.
+        let mut paper = LinearPolicy::zeros(true);
+        paper.set_flat(&theta[..132]);
+        assert!((0..ACTION_DIM).all(|r| paper.w[r][..PAPER_DIM] == p.w[r][..PAPER_DIM]));
+    }
+
+    #[test]
+    fn a_policy_file_with_another_layout_is_refused_by_name() {
+        let text = to_toml(&LinearPolicy::zeros(true), &prov());
+        let bad = text.replace("\"slope_pitch_t\"]", "\"slope_pitch_t\", \"slope_yaw_t\"]");
+        let err = from_toml(&bad, "p.toml").unwrap_err().to_string();
+        assert!(err.contains("p.toml") && err.contains("slope_yaw_t") && err.contains("cross-slope"), "{err}");
+        // The cross-slope names with 11 weights per row.
+        let cross = LinearPolicy::zeros_with(ObsLayout::CrossSlope, true);
+        let names = to_toml(&cross, &prov());
+        let line = names.lines().find(|l| l.starts_with("observation")).unwrap();
+        let short = text.replace(text.lines().find(|l| l.starts_with("observation")).unwrap(), line);
+        let err = from_toml(&short, "q.toml").unwrap_err().to_string();
+        assert!(err.contains("has 11 entries: expected 14"), "{err}");
     }
 }

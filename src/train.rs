@@ -13,6 +13,7 @@ use crate::env::{Env, OBS_DIM, OBS_NAMES, Scenario};
 use crate::eval;
 use crate::eval::PolicyController;
 use crate::io::write_atomic;
+use crate::obs::PAPER_DIM;
 use crate::policy::{self, LinearPolicy, PolicyError, Provenance};
 use crate::rundir::RunDir;
 use crate::sim::terrain::TerrainKind;
@@ -126,14 +127,15 @@ fn evaluate_policy(setup: &Setup, policy: &LinearPolicy, cluster: &Cluster) -> R
 }
 
 /// One training rollout of `policy` on `scenario` with `robot` in `sim`: the sum of the
-/// rewards of one episode; with `states`, every observation it saw is appended (for V2-t).
+/// rewards of one episode; with `states`, the paper's components of every observation it
+/// saw are appended (for V2-t).
 fn rollout(
     setup: &Setup,
     policy: &LinearPolicy,
     robot: &RobotConfig,
     mut sim: SimConfig,
     scenario: Scenario,
-    states: Option<&mut Vec<[f64; OBS_DIM]>>,
+    states: Option<&mut Vec<[f64; PAPER_DIM]>>,
 ) -> Result<(f64, u64), TrainError> {
     sim.episode.steps = setup.ars.episode_steps;
     let mut env = Env::new(robot, &sim, scenario)?;
@@ -142,7 +144,7 @@ fn rollout(
     let mut seen = states;
     loop {
         if let Some(s) = seen.as_deref_mut() {
-            s.push(obs);
+            s.push(std::array::from_fn(|i| obs[i]));
         }
         let step = env.step(&policy.act(&obs));
         total += step.reward;
@@ -413,8 +415,8 @@ pub fn run_on(
 }
 
 /// What one rollout brings back besides its return: its control steps and (V2-t) the
-/// states it saw.
-type Seen = (u64, Vec<[f64; OBS_DIM]>);
+/// states it saw (their paper components, all the normaliser reads).
+type Seen = (u64, Vec<[f64; PAPER_DIM]>);
 
 /// Rank 0's checkpoint in `dir`, on every rank (the other ranks get the policy and the
 /// iteration, all they need), or `None` to start afresh.
@@ -449,7 +451,7 @@ fn explore(
     cluster: &Cluster,
 ) -> Result<(ars::IterationStats, Vec<(Seen, Seen)>), TrainError> {
     let mut theta = policy.flat();
-    let mask: Option<Vec<bool>> = trained.map(|c| (0..theta.len()).map(|j| c[j % OBS_DIM]).collect());
+    let mask: Option<Vec<bool>> = trained.map(|c| (0..theta.len()).map(|j| c[policy.param_column(j)]).collect());
     let step = ars::Step {
         seed: setup.seed,
         iteration: it as u64,
@@ -478,9 +480,10 @@ fn explore(
 /// normaliser (only the components of `trained`, if given); nothing for V1-t.
 fn normalise(policy: &mut LinearPolicy, rollouts: &[(Seen, Seen)], trained: Option<&[bool; OBS_DIM]>) {
     let Some(n) = policy.normalizer.as_mut() else { return };
+    let paper: Option<[bool; PAPER_DIM]> = trained.map(|c| std::array::from_fn(|i| c[i]));
     for ((_, xp), (_, xm)) in rollouts {
         for s in xp.iter().chain(xm) {
-            match trained {
+            match &paper {
                 Some(c) => n.push_only(s, c),
                 None => n.push(s),
             }
@@ -506,7 +509,7 @@ fn publish(
 impl State {
     /// Iteration 0 before its evaluation: W drawn with `ars.init_std` (0: the open loop).
     fn initial(setup: &Setup) -> Self {
-        let mut policy = LinearPolicy::zeros(setup.ars.algorithm == Algorithm::V2t);
+        let mut policy = LinearPolicy::zeros_with(setup.ars.observation, setup.ars.algorithm == Algorithm::V2t);
         let init: Vec<f64> = ars::perturbation(setup.seed, u64::MAX, 0, policy.flat().len())
             .into_iter()
             .map(|d| d * setup.ars.init_std)

@@ -172,15 +172,44 @@ fn exported_double_matches_without_normaliser_and_without_leg_odometry() {
     policy.set_flat(&theta);
     let dir = tempfile::tempdir().unwrap();
     let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
-    for sc in [scenario(TerrainKind::Plane, 9.0, 0.0, 7), scenario(TerrainKind::Plane, -7.0, 45.0, 8)] {
-        let rec = record(&setup, &policy, sc);
-        let rust = rust_commands(&setup, &policy, &rec, ContactSource::Switches);
-        let c = c_commands(&exe, &rec);
+    let scenarios = [scenario(TerrainKind::Plane, 9.0, 0.0, 7), scenario(TerrainKind::Plane, -7.0, 45.0, 8)];
+    assert_same_commands(&setup, &policy, &exe, &scenarios);
+}
+
+/// The C program's commands equal the Rust controller's to the bit on walks of `scenarios`
+/// (with foot switches); returns the ticks compared.
+fn assert_same_commands(setup: &Setup, policy: &LinearPolicy, exe: &Path, scenarios: &[Scenario]) -> usize {
+    let mut compared = 0;
+    for &sc in scenarios {
+        let rec = record(setup, policy, sc);
+        let rust = rust_commands(setup, policy, &rec, ContactSource::Switches);
+        let c = c_commands(exe, &rec);
         assert_eq!(rust.len(), c.len());
         for (k, (r, c)) in rust.iter().zip(&c).enumerate() {
             assert!(same_bits(r, c), "{sc:?}, tick {k}");
         }
+        compared += rust.len();
     }
+    compared
+}
+
+#[test]
+fn exported_double_matches_a_cross_slope_policy() {
+    // The shipped policy's normaliser and paper block with made-up cross-slope weights,
+    // on walks across the slope where those components are far from zero.
+    let (setup, shipped, prov) = shipped();
+    let mut policy = LinearPolicy::zeros_with(spotdog::obs::ObsLayout::CrossSlope, true);
+    let mut theta = shipped.flat();
+    theta.extend((0..36).map(|k| 0.02 * ((k * 29 % 13) as f64 - 6.0) / 6.0));
+    policy.set_flat(&theta);
+    policy.normalizer = shipped.normalizer.clone();
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
+    let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
+    assert!(params.contains("#define SPOTDOG_OBS_DIM 14"), "{params}");
+    let across = [scenario(TerrainKind::Plane, 11.0, 90.0, 3), scenario(TerrainKind::Plane, -9.0, 135.0, 4)];
+    let compared = assert_same_commands(&setup, &policy, &exe, &across);
+    assert!(compared > 2 * 2400, "{compared} ticks compared");
 }
 
 /// The float build's largest difference from the Rust (double) controller over the

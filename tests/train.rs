@@ -222,7 +222,7 @@ fn v2t_saves_and_restores_its_normaliser() {
     assert!(n.count > 100);
     assert!(n.mean[10] < -0.05, "slope pitch mean {} on 5–11° uphill", n.mean[10]);
     // The normaliser changes what the policy does: it is part of the policy.
-    let obs = [0.01; 11];
+    let obs = [0.01; spotdog::obs::OBS_DIM];
     let mut plain = p.clone();
     plain.normalizer = None;
     assert_ne!(p.act(&obs), plain.act(&obs));
@@ -358,7 +358,7 @@ fn a_stage_that_trains_some_observations_leaves_the_rest_of_the_policy_exactly()
     let (last, _) = policy::load(&dir.path().join("policy_latest.toml")).unwrap();
     let (n1, n3) = (after_first.normalizer.unwrap(), last.normalizer.unwrap());
     let roll = spotdog::env::OBS_NAMES.iter().position(|n| *n == "slope_roll_t").unwrap();
-    for i in 0..spotdog::env::OBS_DIM {
+    for i in 0..spotdog::obs::PAPER_DIM {
         let same = (0..12).all(|a| after_first.w[a][i].to_bits() == last.w[a][i].to_bits())
             && n1.mean[i].to_bits() == n3.mean[i].to_bits()
             && n1.std(i).to_bits() == n3.std(i).to_bits();
@@ -369,6 +369,66 @@ fn a_stage_that_trains_some_observations_leaves_the_rest_of_the_policy_exactly()
     // Saved and reloaded, the per-component counts come back.
     let text = read(dir.path(), "policy_latest.toml");
     assert!(text.contains("counts = ["), "{text}");
+}
+
+#[test]
+fn a_cross_slope_run_trains_the_paper_block_as_a_paper_run_until_a_stage_adds_the_rest() {
+    // Stage 1 trains the paper's components only: its iterations are the paper run's, to
+    // the bit (the paper block of W is perturbed by the same draws, the extra columns stay
+    // zero). Stage 2 trains the cross-slope components only, on headings across the slope.
+    let paper_names: Vec<String> = spotdog::obs::ObsLayout::Paper.names().iter().map(|s| s.to_string()).collect();
+    let mut paper = smoke();
+    paper.ars.algorithm = Algorithm::V2t;
+    let mut cross = paper.clone();
+    cross.ars.observation = spotdog::obs::ObsLayout::CrossSlope;
+    cross.stage[0].train_observations = paper_names;
+    cross.stage[1].headings_deg = vec![90.0, 270.0];
+    cross.stage[1].train_observations =
+        vec!["cross_slope_t".into(), "cross_slope_x_yaw_t".into(), "cross_slope_x_roll_t".into()];
+    let (dp, dc) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    train_in(&paper, dp.path(), 2, None);
+    train_in(&cross, dc.path(), 2, None);
+    let first = cross.stage[0].iterations;
+    let name = format!("history/iteration_{first:04}.toml");
+    let (p, _) = policy::load(&dp.path().join(&name)).unwrap();
+    let (c, _) = policy::load(&dc.path().join(&name)).unwrap();
+    assert_eq!(c.layout, spotdog::obs::ObsLayout::CrossSlope);
+    assert_eq!(c.flat()[..132], p.flat()[..], "the paper block after stage 1");
+    assert!(c.flat()[132..].iter().all(|v| *v == 0.0), "the cross-slope columns wait for stage 2");
+    assert_eq!(
+        c.normalizer,
+        p.normalizer.map(|mut n| {
+            n.counts = vec![n.count; 11];
+            n
+        })
+    );
+    // After stage 2 the paper block is as it was and the cross-slope columns have moved.
+    let (end, _) = policy::load(&dc.path().join("policy_latest.toml")).unwrap();
+    assert_eq!(end.flat()[..132], c.flat()[..132]);
+    assert!(end.flat()[132..].iter().any(|v| *v != 0.0));
+    let text = read(dc.path(), "policy_latest.toml");
+    assert!(text.contains("\"cross_slope_x_roll_t\"]"), "{text}");
+}
+
+#[test]
+fn a_paper_run_naming_a_cross_slope_component_is_refused() {
+    refused(
+        |t| {
+            t.replace(
+                "headings_deg = [0.0]\n\n[[stage]]\nname = \"steep\"",
+                "headings_deg = [0.0]\ntrain_observations = [\"cross_slope_t\"]\n\n[[stage]]\nname = \"steep\"",
+            )
+        },
+        &["stage[0].train_observations", "cross_slope_t", "paper observation (ars.observation)"],
+    );
+}
+
+#[test]
+fn an_unknown_observation_layout_is_refused() {
+    refused(
+        |t| t.replace("init_std = 0.0", "init_std = 0.0\nobservation = \"wide\""),
+        &["observation", "wide", "paper", "cross-slope"],
+    );
 }
 
 #[test]

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::{Checker, ConfigError, RobotConfig, SimConfig, TerrainKind, Validate, builtin, load};
-use crate::obs::OBS_NAMES;
+use crate::obs::ObsLayout;
 
 /// Which ARS variant (Mania et al. 2018).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -48,6 +48,11 @@ pub struct ArsConfig {
     /// Standard deviation of the random initial W (Algorithm 1, line 1); 0 starts from
     /// W = 0, the open-loop gait.
     pub init_std: f64,
+    /// The observation the policy reads: `paper` (the paper's 11 components, the
+    /// default, left out of written configs so their hash stays) or `cross-slope` (those
+    /// and three that vanish on the fall line; see [`ObsLayout`]).
+    #[serde(default, skip_serializing_if = "ObsLayout::is_paper")]
+    pub observation: ObsLayout,
 }
 
 /// Evaluation of the current policy after every iteration (no exploration noise).
@@ -260,12 +265,17 @@ impl Validate for TrainSettings {
             if s.headings_deg.is_empty() {
                 check.fail(&format!("stage[{i}].headings_deg"), "[]", "needs at least one heading (e.g. [0.0])");
             }
+            let names = a.observation.names();
             for name in &s.train_observations {
-                if !OBS_NAMES.contains(&name.as_str()) {
+                if !names.contains(&name.as_str()) {
                     check.fail(
                         &format!("stage[{i}].train_observations"),
                         format!("{name:?}"),
-                        format!("must name observation components: {}", OBS_NAMES.join(", ")),
+                        format!(
+                            "must name components of the {} observation (ars.observation): {}",
+                            a.observation.key(),
+                            names.join(", ")
+                        ),
                     );
                 }
             }

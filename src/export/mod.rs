@@ -12,8 +12,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::config::{SERVOS, Setup};
-use crate::env::{OBS_DIM, SETTLE_S};
+use crate::env::SETTLE_S;
 use crate::gait::LEGS;
+use crate::obs::{CROSS_ROLL_SCALE_RAD, CROSS_SLOPE_SCALE_RAD, CROSS_YAW_SCALE_RAD, PAPER_DIM};
 use crate::onboard::{Onboard, OnboardError};
 use crate::policy::{self, LinearPolicy, Provenance};
 use crate::sim::robot::hip_a_in_body;
@@ -195,14 +196,27 @@ pub fn params_header(
         [g.step_length_m, g.x_shift_m, g.z_shift_m].iter().map(|r| vec![r.min, r.nominal, r.max]).collect();
     p.rows("SPOTDOG_ACTION_RANGES", &ranges, "step length, x shift, z shift (m): min, nominal, max")?;
     p.text.push_str("\n/* the policy a = W (s - mean) / std */\n");
+    let dim = policy.layout.dim();
+    p.int("SPOTDOG_OBS_DIM", dim, &format!("observation components ({} layout)", policy.layout.key()));
+    p.scalar("SPOTDOG_CROSS_SLOPE_SCALE_RAD", CROSS_SLOPE_SCALE_RAD, "cross_slope_t = |slope roll| / this")?;
+    p.scalar("SPOTDOG_CROSS_YAW_SCALE_RAD", CROSS_YAW_SCALE_RAD, "cross_slope_x_yaw_t = cross_slope_t * yaw_t / this")?;
+    p.scalar(
+        "SPOTDOG_CROSS_ROLL_SCALE_RAD",
+        CROSS_ROLL_SCALE_RAD,
+        "cross_slope_x_roll_t = cross_slope_t * roll_t / this",
+    )?;
     p.int("SPOTDOG_NORMALIZED", usize::from(policy.normalizer.is_some()), "1: normalise the observation (V2-t)");
-    let (mean, std): (Vec<f64>, Vec<f64>) = match &policy.normalizer {
-        Some(n) => (0..OBS_DIM).map(|i| (n.mean[i], n.std(i))).unzip(),
-        None => (vec![0.0; OBS_DIM], vec![1.0; OBS_DIM]),
-    };
+    // The normaliser covers the paper's components; mean 0 and std 1 leave the others as
+    // they are, to the bit.
+    let (mean, std): (Vec<f64>, Vec<f64>) = (0..dim)
+        .map(|i| match &policy.normalizer {
+            Some(n) if i < PAPER_DIM => (n.mean[i], n.std(i)),
+            _ => (0.0, 1.0),
+        })
+        .unzip();
     p.array("SPOTDOG_OBS_MEAN", &mean, "observation mean")?;
     p.array("SPOTDOG_OBS_STD", &std, "observation standard deviation")?;
-    let w: Vec<Vec<f64>> = policy.w.iter().map(|r| r.to_vec()).collect();
+    let w: Vec<Vec<f64>> = policy.w.iter().map(|r| r[..dim].to_vec()).collect();
     p.rows("SPOTDOG_W", &w, "W: one row per action component, one column per observation component")?;
     p.text.push_str("\n/* servo calibration: pulse = neutral + direction * us_per_rad * (angle - zero), clamped */\n");
     let c = &robot.calibration;

@@ -504,6 +504,15 @@ void spotdog_observation(const spotdog_state *s, spotdog_real obs[SPOTDOG_OBS_DI
     }
     obs[9] = s->slope_roll_rad;
     obs[10] = s->slope_pitch_rad;
+#if SPOTDOG_OBS_DIM > 11
+    {
+        /* cross-slope components: zero on the fall line, even in the slope roll */
+        real across = M(fabs)(s->slope_roll_rad) / K(SPOTDOG_CROSS_SLOPE_SCALE_RAD);
+        obs[11] = across;
+        obs[12] = across * (s->history[2][2] / K(SPOTDOG_CROSS_YAW_SCALE_RAD));
+        obs[13] = across * (s->history[2][0] / K(SPOTDOG_CROSS_ROLL_SCALE_RAD));
+    }
+#endif
 }
 
 void spotdog_attitude(const spotdog_state *s, spotdog_real rpy[3]) {

@@ -35,7 +35,8 @@ typedef double spotdog_real;
 
 #define SPOTDOG_LEGS 4
 #define SPOTDOG_SERVOS 8
-#define SPOTDOG_OBS_DIM 11
+/* SPOTDOG_OBS_DIM (11: the paper's observation; 14: with the cross-slope components)
+   comes from spotdog_params.h, with the policy. */
 #define SPOTDOG_ACTION_DIM 12
 
 /* What the sensors read once per tick. */
