@@ -1,6 +1,7 @@
 //! The shipped policy (`policies/spotdog.toml`, built into the binary): it parses, it is
 //! the file on disk, it comes from the default config, and it walks 10 s up 11° without
-//! falling, forward and straight. (The two policies beside it are checked to parse.)
+//! falling, forward and straight. (The policies beside it are checked to parse with the
+//! configs they were trained with.)
 
 use spotdog::config::{RobotConfig, SimConfig};
 use spotdog::env::Scenario;
@@ -35,12 +36,27 @@ fn the_shipped_policy_walks_ten_seconds_up_eleven_degrees() {
 }
 
 #[test]
-fn the_wide_curriculum_and_paper_reward_policies_parse_with_their_configs() {
-    for name in ["spotdog_wide", "spotdog_paper"] {
+fn the_other_shipped_policies_parse_with_their_configs() {
+    for name in ["spotdog_wide", "spotdog_paper", "spotdog_cross_slope"] {
         let dir = std::path::Path::new("policies");
         let (p, prov) = policy::load(&dir.join(format!("{name}.toml"))).unwrap();
         assert!(p.normalizer.is_some() && prov.algorithm == "v2-t", "{prov:?}");
         let setup = spotdog::config::Setup::load_resolved(&dir.join(format!("{name}.config.toml"))).unwrap();
         assert_eq!(prov.config_hash, setup.hash(), "{name}: the config beside it is not the one it was trained with");
     }
+}
+
+#[test]
+fn the_cross_slope_policy_comes_from_its_config_and_reads_the_cross_slope_observation() {
+    let (p, prov) = policy::load(std::path::Path::new("policies/spotdog_cross_slope.toml")).unwrap();
+    assert_eq!(p.layout, spotdog::obs::ObsLayout::CrossSlope);
+    let setup = spotdog::config::Setup::load(std::path::Path::new("configs/train_cross_slope.toml")).unwrap();
+    assert_eq!(setup.ars.observation, spotdog::obs::ObsLayout::CrossSlope);
+    assert_eq!(prov.config_hash, setup.hash(), "configs/train_cross_slope.toml no longer trains it");
+    // Its first stages train only the paper's components: they are the default run's.
+    let paper: Vec<String> = spotdog::obs::ObsLayout::Paper.names().iter().map(|s| s.to_string()).collect();
+    let default = spotdog::config::Setup::builtin();
+    assert_eq!(setup.stage[0].train_observations, paper);
+    assert_eq!(setup.stage[0].slopes_deg, default.stage[0].slopes_deg);
+    assert_eq!(setup.stage[0].iterations, default.stage[0].iterations);
 }
