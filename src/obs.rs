@@ -60,7 +60,7 @@ impl ObsLayout {
     /// Every layout.
     pub const ALL: [ObsLayout; 2] = [ObsLayout::Paper, ObsLayout::CrossSlope];
 
-    /// The name in configs and on the command line.
+    /// The name in configs (`ars.observation`) and in messages.
     pub fn key(self) -> &'static str {
         match self {
             ObsLayout::Paper => "paper",
