@@ -292,15 +292,21 @@ fn load_state(setup: &Setup, dir: &Path) -> Result<Option<State>, TrainError> {
     }))
 }
 
-/// The resolved config of the run that `policy_file` belongs to (its folder, or the
-/// folder above `history/`), if that run's `config.toml` has hash `config_hash` (the
-/// policy's provenance) or was extended from it.
+/// The resolved config `policy_file` was trained with, if one lies beside it with hash
+/// `config_hash` (the policy's provenance) or was extended from it: `NAME.config.toml`
+/// next to `NAME.toml` (how `policies/` keeps them), or the `config.toml` of the run it
+/// belongs to (its folder, or the folder above `history/`).
 pub fn trained_config(policy_file: &Path, config_hash: &str) -> Option<Setup> {
     let folder = policy_file.parent()?;
-    let candidates =
-        [Some(folder), folder.parent().filter(|_| folder.file_name() == Some(crate::rundir::HISTORY.as_ref()))];
-    candidates.into_iter().flatten().find_map(|dir| {
-        let setup = Setup::load_resolved(&RunDir::new(dir).config()).ok()?;
+    let beside = policy_file.file_stem().map(|stem| folder.join(format!("{}.config.toml", stem.to_string_lossy())));
+    let run = |dir: &Path| RunDir::new(dir).config();
+    let candidates = [
+        beside,
+        Some(run(folder)),
+        folder.parent().filter(|_| folder.file_name() == Some(crate::rundir::HISTORY.as_ref())).map(run),
+    ];
+    candidates.into_iter().flatten().find_map(|file| {
+        let setup = Setup::load_resolved(&file).ok()?;
         (setup.hash() == config_hash || setup.extended_from.iter().any(|h| h == config_hash)).then_some(setup)
     })
 }

@@ -53,6 +53,10 @@ fn the_cross_slope_policy_comes_from_its_config_and_reads_the_cross_slope_observ
     let setup = spotdog::config::Setup::load(std::path::Path::new("configs/train_cross_slope.toml")).unwrap();
     assert_eq!(setup.ars.observation, spotdog::obs::ObsLayout::CrossSlope);
     assert_eq!(prov.config_hash, setup.hash(), "configs/train_cross_slope.toml no longer trains it");
+    // `spotdog export` and the CLI find its resolved config beside it.
+    let beside =
+        spotdog::train::trained_config(std::path::Path::new("policies/spotdog_cross_slope.toml"), &prov.config_hash);
+    assert_eq!(beside.map(|s| s.hash()), Some(prov.config_hash.clone()));
     // Its first stages train only the paper's components: they are the default run's.
     let paper: Vec<String> = spotdog::obs::ObsLayout::Paper.names().iter().map(|s| s.to_string()).collect();
     let default = spotdog::config::Setup::builtin();
