@@ -73,11 +73,6 @@ impl ObsLayout {
         *self == ObsLayout::Paper
     }
 
-    /// The layout named `key`.
-    pub fn from_key(key: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|l| l.key() == key)
-    }
-
     /// Number of components the policy reads (columns of W).
     pub fn dim(self) -> usize {
         match self {
@@ -108,15 +103,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn layouts_are_prefixes_named_by_their_key_and_their_names() {
+    fn layouts_are_prefixes_known_by_their_names() {
         for l in ObsLayout::ALL {
-            assert_eq!(ObsLayout::from_key(l.key()), Some(l));
             let names: Vec<String> = l.names().iter().map(|s| s.to_string()).collect();
             assert_eq!(ObsLayout::from_names(&names), Some(l));
             assert_eq!(l.names().len(), l.dim());
         }
         assert_eq!(ObsLayout::Paper.dim(), 11);
-        assert_eq!(ObsLayout::from_key("wide"), None);
         assert_eq!(ObsLayout::from_names(&["roll_t".to_string()]), None);
     }
 
