@@ -121,9 +121,10 @@ pub struct SelectArgs {
     /// Consider iterations up to this one (default: the last).
     #[arg(long)]
     pub to: Option<usize>,
-    /// Also require, of a candidate within the limits, every walk of the slope × heading
-    /// grid (−11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180°, the first of --seeds) and a walk
-    /// on hills per seed of --seeds to pass (complete, ≥ 1 m forward, heading within 20°).
+    /// Also require, of a candidate within the limits, every walk of the report's two
+    /// slope × heading grids (−11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180° and −11…11° by
+    /// 2° × every 30°, the first of --seeds) and a walk on hills per seed of --seeds to
+    /// pass (complete, ≥ 1 m forward, heading within 20°).
     #[arg(long)]
     pub any_heading: bool,
     /// Where to write the chosen policy (default: RUN/policy_selected.toml).

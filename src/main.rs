@@ -562,7 +562,7 @@ fn run_select(args: &SelectArgs) -> anyhow::Result<()> {
         seeds: args.seeds.0.clone(),
         seconds: args.seconds,
         max_drift_pct: select::DEFAULT_MAX_DRIFT_PCT,
-        any_heading: args.any_heading.then(|| select::AnyHeading::coarse(&args.seeds.0)),
+        any_heading: args.any_heading.then(|| select::AnyHeading::report(&args.seeds.0)),
     };
     let candidates: Vec<_> = select::history(&args.run)?
         .into_iter()

@@ -62,10 +62,9 @@ pub struct SelectSpec {
 /// The walks beyond the fall line a candidate must pass ([`grid::passes`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct AnyHeading {
-    /// Slopes of the plane grid (deg).
-    pub slopes_deg: Vec<f64>,
-    /// Headings of the plane grid (deg); walked with the first of the spec's seeds.
-    pub headings_deg: Vec<f64>,
+    /// Plane grids: (slopes, headings) in degrees, each walked with the first of the
+    /// spec's seeds.
+    pub grids: Vec<(Vec<f64>, Vec<f64>)>,
     /// Hills walks (slope 0): one field per seed.
     pub hills_seeds: Vec<u64>,
 }
@@ -213,7 +212,10 @@ fn any_heading_walks(
             },
         )
     };
-    let mut cells = walk(&any.slopes_deg, &any.headings_deg, &spec.seeds[..1], TerrainKind::Plane)?;
+    let mut cells = Vec::new();
+    for (slopes, headings) in &any.grids {
+        cells.extend(walk(slopes, headings, &spec.seeds[..1], TerrainKind::Plane)?);
+    }
     cells.extend(walk(&[0.0], &[0.0], &any.hills_seeds, TerrainKind::Hills)?);
     Ok((cells.iter().filter(|c| c.passed).count(), cells.len()))
 }
@@ -240,13 +242,11 @@ pub const DEFAULT_MAX_DRIFT_PCT: f64 = 5.0;
 
 impl AnyHeading {
     /// The heading walks `spotdog report` judges beside the fall line: the coarse grid
-    /// (−11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180°) and a hills walk per seed.
-    pub fn coarse(hills_seeds: &[u64]) -> Self {
-        Self {
-            slopes_deg: vec![-11.0, -7.0, -3.0, 3.0, 7.0, 11.0],
-            headings_deg: vec![0.0, 45.0, 90.0, 135.0, 180.0],
-            hills_seeds: hills_seeds.to_vec(),
-        }
+    /// (−11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180°), the fine grid (−11…11° by 2° ×
+    /// every 30°) and a hills walk per seed.
+    pub fn report(hills_seeds: &[u64]) -> Self {
+        let walks = crate::report::BeyondWalks::default();
+        Self { grids: vec![walks.coarse, walks.fine], hills_seeds: hills_seeds.to_vec() }
     }
 }
 
