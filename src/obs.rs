@@ -1,5 +1,5 @@
 //! The observation the policy sees: the paper's 11 components (eq. 15) and, for the
-//! `cross-slope` layout, three more that are zero on the fall line (the controller puts
+//! `cross-slope` layout, four more that are zero on the fall line (the controller puts
 //! them together: [`crate::onboard::observation_of`]).
 //!
 //! The environment always computes all [`OBS_DIM`] components; a policy reads the first
@@ -7,7 +7,7 @@
 //! exactly what it always saw.
 
 /// Number of observation components the environment computes (the largest layout).
-pub const OBS_DIM: usize = 14;
+pub const OBS_DIM: usize = 15;
 
 /// Number of the paper's components (eq. 15): attitude at t−2, t−1, t and the slope.
 /// Only these are normalised by the V2-t state normaliser.
@@ -26,13 +26,21 @@ pub const OBS_NAMES: [&str; OBS_DIM] = [
     "yaw_t",
     "slope_roll_t",
     "slope_pitch_t",
+    "cross_slope_roll_t",
     "cross_slope_t",
     "cross_slope_x_yaw_t",
     "cross_slope_x_roll_t",
 ];
 
-/// Scale of `cross_slope_t`: |slope roll| / this (rad), so 0.1 rad (5.7°) across reads 1.
-pub const CROSS_SLOPE_SCALE_RAD: f64 = 0.1;
+/// Dead band of the cross-slope components (rad, 1.43°): a slope roll estimate within it
+/// reads as none. On the fall line the estimate stays under 0.5° (sensor seeds 1–20, 5°
+/// and 11°), so there every cross-slope component is exactly zero and a policy walks the
+/// fall line with its paper columns alone.
+pub const CROSS_SLOPE_DEADBAND_RAD: f64 = 0.025;
+/// Scale of `cross_slope_t`: (|slope roll| − dead band) / this (rad), so 11° across reads
+/// 5.6, about what the normalised paper components read on such a traverse (a smaller
+/// component learns that much more slowly under the same ARS step).
+pub const CROSS_SLOPE_SCALE_RAD: f64 = 0.03;
 /// Scale of the yaw in `cross_slope_x_yaw_t` (rad).
 pub const CROSS_YAW_SCALE_RAD: f64 = 0.2;
 /// Scale of the roll in `cross_slope_x_roll_t` (rad).
@@ -46,12 +54,14 @@ pub enum ObsLayout {
     #[default]
     #[serde(rename = "paper")]
     Paper,
-    /// The paper's 11 and three components that vanish on the fall line, so that the
-    /// linear policy can schedule its gains on how much of the slope runs across it:
-    /// `cross_slope_t` = |slope roll| / 0.1 rad, `cross_slope_x_yaw_t` = that × yaw_t /
-    /// 0.2 rad and `cross_slope_x_roll_t` = that × roll_t / 0.05 rad. They are scaled by
-    /// these constants, not by the state normaliser, so that they stay zero on the fall
-    /// line (a running mean would shift them). W is 12×14.
+    /// The paper's 11 and four components that vanish near the fall line, so that the
+    /// linear policy can schedule its gains on how much of the slope runs across it. With
+    /// a = max(|slope roll| − 0.025 rad, 0) / 0.03 rad (the slope roll past a dead band):
+    /// `cross_slope_roll_t` = a with the sign of the slope roll, `cross_slope_t` = a,
+    /// `cross_slope_x_yaw_t` = a × yaw_t / 0.2 rad and `cross_slope_x_roll_t` = a × roll_t
+    /// / 0.05 rad. They are scaled by these constants, not by the state normaliser, so
+    /// that they stay exactly zero on the fall line (a running mean would shift them),
+    /// where the slope roll estimate stays inside the dead band. W is 12×15.
     #[serde(rename = "cross-slope")]
     CrossSlope,
 }
@@ -92,10 +102,11 @@ impl ObsLayout {
     }
 }
 
-/// The three cross-slope components from the slope roll and the attitude at t (rad).
+/// The four cross-slope components from the slope roll and the attitude at t (rad).
 pub fn cross_slope(slope_roll_rad: f64, roll_rad: f64, yaw_rad: f64) -> [f64; OBS_DIM - PAPER_DIM] {
-    let across = slope_roll_rad.abs() / CROSS_SLOPE_SCALE_RAD;
-    [across, across * (yaw_rad / CROSS_YAW_SCALE_RAD), across * (roll_rad / CROSS_ROLL_SCALE_RAD)]
+    let across = (slope_roll_rad.abs() - CROSS_SLOPE_DEADBAND_RAD).max(0.0) / CROSS_SLOPE_SCALE_RAD;
+    let signed = if slope_roll_rad < 0.0 { -across } else { across };
+    [signed, across, across * (yaw_rad / CROSS_YAW_SCALE_RAD), across * (roll_rad / CROSS_ROLL_SCALE_RAD)]
 }
 
 #[cfg(test)]
@@ -114,13 +125,18 @@ mod tests {
     }
 
     #[test]
-    fn cross_slope_vanishes_on_the_fall_line_and_is_even_in_the_slope_roll() {
-        assert_eq!(cross_slope(0.0, 0.03, -0.2), [0.0, 0.0, 0.0]);
-        let left = cross_slope(0.19, 0.02, 0.1);
-        let right = cross_slope(-0.19, 0.02, 0.1);
-        assert_eq!(left, right);
+    fn cross_slope_vanishes_near_the_fall_line_and_is_even_in_the_slope_roll_but_one() {
+        assert_eq!(cross_slope(0.0, 0.03, -0.2), [0.0; 4]);
+        // Inside the dead band (the estimate's noise on the fall line): nothing.
+        assert_eq!(cross_slope(0.02, 0.03, -0.2), [0.0; 4]);
+        assert_eq!(cross_slope(-0.02, 0.03, -0.2), [0.0; 4]);
+        let left = cross_slope(0.082, 0.02, 0.1);
+        let right = cross_slope(-0.082, 0.02, 0.1);
+        assert_eq!(left[1..], right[1..]);
+        assert_eq!(left[0], -right[0]);
         assert!((left[0] - 1.9).abs() < 1e-12);
-        assert!((left[1] - 1.9 * 0.5).abs() < 1e-12);
-        assert!((left[2] - 1.9 * 0.4).abs() < 1e-12);
+        assert!((left[1] - 1.9).abs() < 1e-12);
+        assert!((left[2] - 1.9 * 0.5).abs() < 1e-12);
+        assert!((left[3] - 1.9 * 0.4).abs() < 1e-12);
     }
 }

@@ -257,7 +257,7 @@ impl ServoController for Onboard {
 pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64)) -> [f64; OBS_DIM] {
     let [a, b, c] = history;
     let (sr, sp) = slope_rad;
-    let [across, across_yaw, across_roll] = cross_slope(sr, c.roll_rad, c.yaw_rad);
+    let [across_signed, across, across_yaw, across_roll] = cross_slope(sr, c.roll_rad, c.yaw_rad);
     [
         a.roll_rad,
         a.pitch_rad,
@@ -270,6 +270,7 @@ pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64)) -> [f64; OBS_
         c.yaw_rad,
         sr,
         sp,
+        across_signed,
         across,
         across_yaw,
         across_roll,

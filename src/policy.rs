@@ -1,4 +1,4 @@
-//! The linear policy a = W·s (paper eq. 18), W ∈ R^{12×11} (or 12×14 with the
+//! The linear policy a = W·s (paper eq. 18), W ∈ R^{12×11} (or 12×15 with the
 //! `cross-slope` observation layout), with an optional running mean/std state normaliser
 //! of the paper's components (ARS V2-t), and its human-readable TOML file.
 
@@ -131,7 +131,7 @@ impl LinearPolicy {
     }
 
     /// The parameters as one flat vector: the 12×11 block of the paper's components
-    /// row-major, then (`cross-slope`) the 12×3 block of the others row-major. So the
+    /// row-major, then (`cross-slope`) the 12×4 block of the others row-major. So the
     /// paper's block is perturbed by the same draws whatever the layout.
     pub fn flat(&self) -> Vec<f64> {
         let dim = self.layout.dim();
@@ -434,13 +434,13 @@ mod tests {
         let (back, _) = from_toml(&to_toml(&p, &prov()), "mem").unwrap();
         assert_eq!(back, p);
         assert_eq!(fingerprint(&back), fingerprint(&p));
-        // W's last three columns multiply the cross-slope components as they are.
+        // W's last four columns multiply the cross-slope components as they are.
         let mut s = [0.0; OBS_DIM];
         s[..PAPER_DIM].copy_from_slice(&p.normalizer.as_ref().unwrap().mean);
-        s[13] = 2.0;
+        s[14] = 2.0;
         let a = p.act(&s);
         for (r, out) in a.iter().enumerate() {
-            assert_eq!(*out, p.w[r][13] * 2.0, "action {r}");
+            assert_eq!(*out, p.w[r][14] * 2.0, "action {r}");
         }
         // The paper block is the first 132 parameters, in the paper layout's order.
         let mut paper = LinearPolicy::zeros(true);
@@ -460,6 +460,6 @@ mod tests {
         let line = names.lines().find(|l| l.starts_with("observation")).unwrap();
         let short = text.replace(text.lines().find(|l| l.starts_with("observation")).unwrap(), line);
         let err = from_toml(&short, "q.toml").unwrap_err().to_string();
-        assert!(err.contains("has 11 entries: expected 14"), "{err}");
+        assert!(err.contains("has 11 entries: expected 15"), "{err}");
     }
 }

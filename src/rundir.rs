@@ -5,7 +5,7 @@
 //! RUN/config.toml                 the resolved config (robot, sim, training)
 //! RUN/log.csv                     one row per iteration (LogRow), 0 = the initial policy
 //! RUN/policy_latest.toml          the policy after the last iteration (the commit point)
-//! RUN/policy_best.toml            the best evaluation so far
+//! RUN/policy_best.toml            the best evaluation so far (a tie: the later iteration)
 //! RUN/history/iteration_NNNN.toml the policy after every iteration
 //! RUN/reward.png, reward.svg      the reward curve (spotdog plot)
 //! RUN/select.csv                  spotdog select's judgement

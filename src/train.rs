@@ -545,7 +545,10 @@ impl State {
     ) {
         let (eval_mean, eval_per_slope, eval_distance_m, eval_falls) = eval_row(eval);
         self.env_steps += rollout_steps + eval.iter().map(|m| m.control_steps as u64).sum::<u64>();
-        if self.log.is_empty() && self.iteration == 0 || eval_mean > self.best_eval {
+        // A tie goes to the later iteration: it has trained longer on what the evaluation
+        // does not see (a stage that trains only the cross-slope columns leaves the
+        // fall-line evaluation walks as they were, to the bit).
+        if self.log.is_empty() && self.iteration == 0 || eval_mean >= self.best_eval {
             self.best_eval = eval_mean;
             self.best_policy = self.policy.clone();
             self.best_iteration = self.iteration;

@@ -133,6 +133,9 @@ fn exported_double_gives_the_same_servo_targets_to_the_bit() {
     let dir = tempfile::tempdir().unwrap();
     let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
     let exe_gait = build(&setup, &policy, &prov, dir.path(), &["-DSPOTDOG_CONTACTS_FROM_GAIT=1"], "gait");
+    // The shipped policy reads the cross-slope observation: the C computes it too.
+    let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
+    assert!(params.contains("#define SPOTDOG_OBS_DIM 15"), "{params}");
     let (mut ticks, mut exact) = (0, 0);
     for sc in scenarios() {
         let rec = record(&setup, &policy, sc);
@@ -194,22 +197,20 @@ fn assert_same_commands(setup: &Setup, policy: &LinearPolicy, exe: &Path, scenar
 }
 
 #[test]
-fn exported_double_matches_a_cross_slope_policy() {
-    // The shipped policy's normaliser and paper block with made-up cross-slope weights,
-    // on walks across the slope where those components are far from zero.
-    let (setup, shipped, prov) = shipped();
-    let mut policy = LinearPolicy::zeros_with(spotdog::obs::ObsLayout::CrossSlope, true);
-    let mut theta = shipped.flat();
-    theta.extend((0..36).map(|k| 0.02 * ((k * 29 % 13) as f64 - 6.0) / 6.0));
-    policy.set_flat(&theta);
-    policy.normalizer = shipped.normalizer.clone();
-    let dir = tempfile::tempdir().unwrap();
-    let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
-    let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
-    assert!(params.contains("#define SPOTDOG_OBS_DIM 14"), "{params}");
-    let across = [scenario(TerrainKind::Plane, 11.0, 90.0, 3), scenario(TerrainKind::Plane, -9.0, 135.0, 4)];
-    let compared = assert_same_commands(&setup, &policy, &exe, &across);
-    assert!(compared > 2 * 2400, "{compared} ticks compared");
+fn exported_double_matches_a_paper_layout_policy() {
+    // The shipped policy reads the cross-slope observation (15 components); a policy of
+    // the paper's 11 (the paper run's, policies/spotdog_fall_line.toml) exports as well.
+    let dir = Path::new("policies");
+    let (policy, prov) = policy::load(&dir.join("spotdog_fall_line.toml")).unwrap();
+    let setup = Setup::load_resolved(&dir.join("spotdog_fall_line.config.toml")).unwrap();
+    assert_eq!(policy.layout, spotdog::obs::ObsLayout::Paper);
+    let out = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, out.path(), &[], "double");
+    let params = std::fs::read_to_string(out.path().join("spotdog_params.h")).unwrap();
+    assert!(params.contains("#define SPOTDOG_OBS_DIM 11"), "{params}");
+    let walks = [scenario(TerrainKind::Plane, 11.0, 0.0, 3), scenario(TerrainKind::Plane, -9.0, 135.0, 4)];
+    let compared = assert_same_commands(&setup, &policy, &exe, &walks);
+    assert!(compared > 2 * 400, "{compared} ticks compared");
 }
 
 /// The float build's largest difference from the Rust (double) controller over the

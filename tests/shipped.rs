@@ -36,8 +36,23 @@ fn the_shipped_policy_walks_ten_seconds_up_eleven_degrees() {
 }
 
 #[test]
+fn the_shipped_policy_walks_across_eleven_degrees_holding_its_heading() {
+    // The walk the paper-only policy fails (it slides back down): straight across 11°.
+    let (robot, sim) = (RobotConfig::default_robot(), SimConfig::default_sim());
+    let (p, _) = policy::shipped();
+    let scenario = Scenario {
+        terrain: TerrainKind::Plane,
+        slope_rad: 11f64.to_radians(),
+        heading_rad: 90f64.to_radians(),
+        seed: 1,
+    };
+    let m = eval::evaluate(&robot, &sim, scenario, 10.0, &mut PolicyController { policy: p }, false).unwrap().metrics;
+    assert!(spotdog::grid::passes(&m), "{m:?}");
+}
+
+#[test]
 fn the_other_shipped_policies_parse_with_their_configs() {
-    for name in ["spotdog_wide", "spotdog_paper", "spotdog_cross_slope"] {
+    for name in ["spotdog_wide", "spotdog_paper", "spotdog_fall_line"] {
         let dir = std::path::Path::new("policies");
         let (p, prov) = policy::load(&dir.join(format!("{name}.toml"))).unwrap();
         assert!(p.normalizer.is_some() && prov.algorithm == "v2-t", "{prov:?}");
@@ -47,20 +62,47 @@ fn the_other_shipped_policies_parse_with_their_configs() {
 }
 
 #[test]
-fn the_cross_slope_policy_comes_from_its_config_and_reads_the_cross_slope_observation() {
-    let (p, prov) = policy::load(std::path::Path::new("policies/spotdog_cross_slope.toml")).unwrap();
-    assert_eq!(p.layout, spotdog::obs::ObsLayout::CrossSlope);
-    let setup = spotdog::config::Setup::load(std::path::Path::new("configs/train_cross_slope.toml")).unwrap();
-    assert_eq!(setup.ars.observation, spotdog::obs::ObsLayout::CrossSlope);
-    assert_eq!(prov.config_hash, setup.hash(), "configs/train_cross_slope.toml no longer trains it");
-    // `spotdog export` and the CLI find its resolved config beside it.
-    let beside =
-        spotdog::train::trained_config(std::path::Path::new("policies/spotdog_cross_slope.toml"), &prov.config_hash);
-    assert_eq!(beside.map(|s| s.hash()), Some(prov.config_hash.clone()));
-    // Its first stages train only the paper's components: they are the default run's.
-    let paper: Vec<String> = spotdog::obs::ObsLayout::Paper.names().iter().map(|s| s.to_string()).collect();
+fn the_shipped_policy_is_the_paper_run_on_the_fall_line() {
+    // The default run is the paper run (configs/train_fall_line.toml) to iteration 89 and
+    // then trains only the cross-slope columns: the shipped policy's paper block and
+    // normaliser are those of the paper run's best policy, and up the fall line, where the
+    // cross-slope components stay zero, the two walk alike to the bit.
+    let (shipped, _) = policy::shipped();
+    let (fall_line, prov) = policy::load(std::path::Path::new("policies/spotdog_fall_line.toml")).unwrap();
+    assert_eq!(shipped.layout, spotdog::obs::ObsLayout::CrossSlope);
+    assert_eq!(fall_line.layout, spotdog::obs::ObsLayout::Paper);
+    assert_eq!(prov.iteration, 89);
+    assert_eq!(shipped.flat()[..132], fall_line.flat()[..]);
+    assert!(shipped.flat()[132..].iter().any(|v| *v != 0.0), "the cross-slope columns are trained");
+    // The normaliser's statistics stopped at iteration 89: the third stage counts states
+    // (`count`) but updates none of the paper's components (`counts`, mean, m2).
+    let (n, m) = (shipped.normalizer.as_ref().unwrap(), fall_line.normalizer.as_ref().unwrap());
+    assert_eq!((&n.mean, &n.m2), (&m.mean, &m.m2));
+    assert_eq!(n.counts, vec![m.count; 11]);
+    assert!((0..11).all(|i| n.std(i) == m.std(i)));
     let default = spotdog::config::Setup::builtin();
-    assert_eq!(setup.stage[0].train_observations, paper);
-    assert_eq!(setup.stage[0].slopes_deg, default.stage[0].slopes_deg);
-    assert_eq!(setup.stage[0].iterations, default.stage[0].iterations);
+    let paper = spotdog::config::Setup::load(std::path::Path::new("configs/train_fall_line.toml")).unwrap();
+    assert_eq!(paper.hash(), prov.config_hash, "configs/train_fall_line.toml no longer trains it");
+    assert_eq!(default.ars.observation, spotdog::obs::ObsLayout::CrossSlope);
+    let paper_names: Vec<String> = spotdog::obs::ObsLayout::Paper.names().iter().map(|s| s.to_string()).collect();
+    for (d, p) in default.stage.iter().zip(&paper.stage).take(2) {
+        assert_eq!(
+            (&d.slopes_deg, &d.headings_deg, &d.train_observations),
+            (&p.slopes_deg, &p.headings_deg, &paper_names)
+        );
+    }
+    let (robot, sim) = (RobotConfig::default_robot(), SimConfig::default_sim());
+    for (slope_deg, seed) in [(5.0f64, 20), (11.0, 3)] {
+        let scenario =
+            Scenario { terrain: TerrainKind::Plane, slope_rad: slope_deg.to_radians(), heading_rad: 0.0, seed };
+        let walk = |p: &policy::LinearPolicy| {
+            let mut m =
+                eval::evaluate(&robot, &sim, scenario, 10.0, &mut PolicyController { policy: p.clone() }, false)
+                    .unwrap()
+                    .metrics;
+            (m.realtime_factor, m.physics_steps_per_s) = (0.0, 0.0);
+            m
+        };
+        assert_eq!(walk(&shipped), walk(&fall_line), "{slope_deg}° seed {seed}");
+    }
 }

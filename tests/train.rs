@@ -233,7 +233,8 @@ fn setup_with(edit: impl Fn(&str) -> String) -> Result<Setup, ConfigError> {
     for f in ["robot.toml", "sim.toml"] {
         std::fs::copy(Path::new("configs").join(f), dir.path().join(f)).unwrap();
     }
-    let text = edit(&std::fs::read_to_string("configs/train.toml").unwrap());
+    // The paper run's config: the default's curriculum without the layout and the third stage.
+    let text = edit(&std::fs::read_to_string("configs/train_fall_line.toml").unwrap());
     std::fs::write(dir.path().join("train.toml"), text).unwrap();
     Setup::load(&dir.path().join("train.toml"))
 }
@@ -285,7 +286,8 @@ fn bad_training_configs_are_refused_by_name() {
     let err = Setup::load(Path::new("configs/missing.toml")).unwrap_err().to_string();
     assert!(err.contains("configs/missing.toml"), "{err}");
     // The defaults themselves are fine, and the built-in copy matches the files.
-    let on_disk = setup_with(|t| t.to_string()).unwrap();
+    assert!(setup_with(|t| t.to_string()).is_ok());
+    let on_disk = Setup::load(Path::new("configs/train.toml")).unwrap();
     assert_eq!(on_disk, Setup::builtin());
     assert_eq!(on_disk.settings().total_iterations(), 200);
 }
@@ -340,7 +342,7 @@ fn cutting_the_curriculum_keeps_a_valid_resolved_config() {
     assert_eq!(Setup::load_resolved(&dir.path().join("config.toml")).unwrap(), setup);
     let mut longer = Setup::builtin().settings();
     longer.set_total_iterations(250);
-    assert_eq!(longer.stage.iter().map(|s| s.iterations).collect::<Vec<_>>(), [40, 210]);
+    assert_eq!(longer.stage.iter().map(|s| s.iterations).collect::<Vec<_>>(), [40, 49, 161]);
 }
 
 #[test]
@@ -384,11 +386,18 @@ fn a_cross_slope_run_trains_the_paper_block_as_a_paper_run_until_a_stage_adds_th
     cross.stage[0].train_observations = paper_names;
     cross.stage[1].headings_deg = vec![90.0, 270.0];
     cross.stage[1].train_observations =
-        vec!["cross_slope_t".into(), "cross_slope_x_yaw_t".into(), "cross_slope_x_roll_t".into()];
+        ["cross_slope_roll_t", "cross_slope_t", "cross_slope_x_yaw_t", "cross_slope_x_roll_t"]
+            .map(String::from)
+            .to_vec();
     let (dp, dc) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     train_in(&paper, dp.path(), 2, None);
-    train_in(&cross, dc.path(), 2, None);
+    let summary = train_in(&cross, dc.path(), 2, None);
     let first = cross.stage[0].iterations;
+    // The evaluation walks the fall line, where the cross-slope components stay zero:
+    // stage 2 leaves it as it was, to the bit, and on a tie the later iteration is the best.
+    assert!(summary.log[first + 1..].iter().all(|r| r.eval_mean == summary.log[first].eval_mean));
+    let top = summary.log.iter().map(|r| r.eval_mean).fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(Some(summary.best_iteration), summary.log.iter().rposition(|r| r.eval_mean == top));
     let name = format!("history/iteration_{first:04}.toml");
     let (p, _) = policy::load(&dp.path().join(&name)).unwrap();
     let (c, _) = policy::load(&dc.path().join(&name)).unwrap();

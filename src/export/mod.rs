@@ -14,7 +14,9 @@ use std::path::{Path, PathBuf};
 use crate::config::{SERVOS, Setup};
 use crate::env::SETTLE_S;
 use crate::gait::LEGS;
-use crate::obs::{CROSS_ROLL_SCALE_RAD, CROSS_SLOPE_SCALE_RAD, CROSS_YAW_SCALE_RAD, PAPER_DIM};
+use crate::obs::{
+    CROSS_ROLL_SCALE_RAD, CROSS_SLOPE_DEADBAND_RAD, CROSS_SLOPE_SCALE_RAD, CROSS_YAW_SCALE_RAD, PAPER_DIM,
+};
 use crate::onboard::{Onboard, OnboardError};
 use crate::policy::{self, LinearPolicy, Provenance};
 use crate::sim::robot::hip_a_in_body;
@@ -198,7 +200,16 @@ pub fn params_header(
     p.text.push_str("\n/* the policy a = W (s - mean) / std */\n");
     let dim = policy.layout.dim();
     p.int("SPOTDOG_OBS_DIM", dim, &format!("observation components ({} layout)", policy.layout.key()));
-    p.scalar("SPOTDOG_CROSS_SLOPE_SCALE_RAD", CROSS_SLOPE_SCALE_RAD, "cross_slope_t = |slope roll| / this")?;
+    p.scalar(
+        "SPOTDOG_CROSS_SLOPE_DEADBAND_RAD",
+        CROSS_SLOPE_DEADBAND_RAD,
+        "a slope roll within this reads as none in the cross-slope components",
+    )?;
+    p.scalar(
+        "SPOTDOG_CROSS_SLOPE_SCALE_RAD",
+        CROSS_SLOPE_SCALE_RAD,
+        "cross_slope_t = max(|slope roll| - dead band, 0) / this",
+    )?;
     p.scalar("SPOTDOG_CROSS_YAW_SCALE_RAD", CROSS_YAW_SCALE_RAD, "cross_slope_x_yaw_t = cross_slope_t * yaw_t / this")?;
     p.scalar(
         "SPOTDOG_CROSS_ROLL_SCALE_RAD",

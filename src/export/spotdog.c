@@ -506,11 +506,13 @@ void spotdog_observation(const spotdog_state *s, spotdog_real obs[SPOTDOG_OBS_DI
     obs[10] = s->slope_pitch_rad;
 #if SPOTDOG_OBS_DIM > 11
     {
-        /* cross-slope components: zero on the fall line, even in the slope roll */
-        real across = M(fabs)(s->slope_roll_rad) / K(SPOTDOG_CROSS_SLOPE_SCALE_RAD);
-        obs[11] = across;
-        obs[12] = across * (s->history[2][2] / K(SPOTDOG_CROSS_YAW_SCALE_RAD));
-        obs[13] = across * (s->history[2][0] / K(SPOTDOG_CROSS_ROLL_SCALE_RAD));
+        /* cross-slope components: zero within the dead band around the fall line */
+        real past = M(fmax)(M(fabs)(s->slope_roll_rad) - K(SPOTDOG_CROSS_SLOPE_DEADBAND_RAD), K(0.0));
+        real across = past / K(SPOTDOG_CROSS_SLOPE_SCALE_RAD);
+        obs[11] = s->slope_roll_rad < K(0.0) ? -across : across;
+        obs[12] = across;
+        obs[13] = across * (s->history[2][2] / K(SPOTDOG_CROSS_YAW_SCALE_RAD));
+        obs[14] = across * (s->history[2][0] / K(SPOTDOG_CROSS_ROLL_SCALE_RAD));
     }
 #endif
 }
