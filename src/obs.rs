@@ -33,9 +33,9 @@ pub const OBS_NAMES: [&str; OBS_DIM] = [
 ];
 
 /// Dead band of the cross-slope components (rad, 1.43°): a slope roll estimate within it
-/// reads as none. On the fall line the estimate stays under 0.5° (sensor seeds 1–20, 5°
-/// and 11°), so there every cross-slope component is exactly zero and a policy walks the
-/// fall line with its paper columns alone.
+/// reads as none. Walking straight up 5° or 11° the estimate stays under 0.5°, so there
+/// every cross-slope component is exactly zero and a policy walks with its paper columns
+/// alone.
 pub const CROSS_SLOPE_DEADBAND_RAD: f64 = 0.025;
 /// Scale of `cross_slope_t`: (|slope roll| − dead band) / this (rad), so 11° across reads
 /// 5.6, about what the normalised paper components read on such a traverse (a smaller
