@@ -121,31 +121,30 @@ impl LinearPolicy {
         ACTION_DIM * self.layout.dim()
     }
 
-    /// The observation component that parameter `k` of [`Self::flat`] multiplies.
-    pub fn param_column(&self, k: usize) -> usize {
-        if k < ACTION_DIM * PAPER_DIM {
-            k % PAPER_DIM
+    /// The cell `(row, column)` of W that parameter `k` of [`Self::flat`] is: the 12×11
+    /// block of the paper's components row-major, then (`cross-slope`) the 12×4 block of
+    /// the others row-major. So the paper's block is perturbed by the same draws whatever
+    /// the layout.
+    pub fn param_cell(&self, k: usize) -> (usize, usize) {
+        let paper = ACTION_DIM * PAPER_DIM;
+        if k < paper {
+            (k / PAPER_DIM, k % PAPER_DIM)
         } else {
-            PAPER_DIM + (k - ACTION_DIM * PAPER_DIM) % (OBS_DIM - PAPER_DIM)
+            let extra = self.layout.dim() - PAPER_DIM;
+            ((k - paper) / extra, PAPER_DIM + (k - paper) % extra)
         }
     }
 
-    /// The parameters as one flat vector: the 12×11 block of the paper's components
-    /// row-major, then (`cross-slope`) the 12×4 block of the others row-major. So the
-    /// paper's block is perturbed by the same draws whatever the layout.
+    /// The parameters as one flat vector, in the order of [`Self::param_cell`].
     pub fn flat(&self) -> Vec<f64> {
-        let dim = self.layout.dim();
-        let mut v: Vec<f64> = self.w.iter().flat_map(|r| r[..PAPER_DIM].iter().copied()).collect();
-        v.extend(self.w.iter().flat_map(|r| r[PAPER_DIM..dim].iter().copied()));
-        v
+        (0..self.num_params()).map(|k| self.param_cell(k)).map(|(r, c)| self.w[r][c]).collect()
     }
 
     /// W from a flat vector in the order of [`Self::flat`].
     pub fn set_flat(&mut self, theta: &[f64]) {
-        let extra = self.layout.dim() - PAPER_DIM;
         for (k, v) in theta.iter().enumerate().take(self.num_params()) {
-            let row = if k < ACTION_DIM * PAPER_DIM { k / PAPER_DIM } else { (k - ACTION_DIM * PAPER_DIM) / extra };
-            self.w[row][self.param_column(k)] = *v;
+            let (r, c) = self.param_cell(k);
+            self.w[r][c] = *v;
         }
     }
 

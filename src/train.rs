@@ -457,7 +457,7 @@ fn explore(
     cluster: &Cluster,
 ) -> Result<(ars::IterationStats, Vec<(Seen, Seen)>), TrainError> {
     let mut theta = policy.flat();
-    let mask: Option<Vec<bool>> = trained.map(|c| (0..theta.len()).map(|j| c[policy.param_column(j)]).collect());
+    let mask: Option<Vec<bool>> = trained.map(|c| (0..theta.len()).map(|j| c[policy.param_cell(j).1]).collect());
     let step = ars::Step {
         seed: setup.seed,
         iteration: it as u64,

@@ -50,7 +50,7 @@ pub struct ArsConfig {
     pub init_std: f64,
     /// The observation the policy reads: `paper` (the paper's 11 components, the
     /// default, left out of written configs so their hash stays) or `cross-slope` (those
-    /// and three that vanish on the fall line; see [`ObsLayout`]).
+    /// and four that vanish near the fall line; see [`ObsLayout`]).
     #[serde(default, skip_serializing_if = "ObsLayout::is_paper")]
     pub observation: ObsLayout,
 }

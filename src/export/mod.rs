@@ -208,7 +208,7 @@ pub fn params_header(
     p.scalar(
         "SPOTDOG_CROSS_SLOPE_SCALE_RAD",
         CROSS_SLOPE_SCALE_RAD,
-        "cross_slope_t = max(|slope roll| - dead band, 0) / this",
+        "cross_slope_t = max(|slope roll| - dead band, 0) / this; cross_slope_roll_t the same with the sign of the slope roll",
     )?;
     p.scalar("SPOTDOG_CROSS_YAW_SCALE_RAD", CROSS_YAW_SCALE_RAD, "cross_slope_x_yaw_t = cross_slope_t * yaw_t / this")?;
     p.scalar(

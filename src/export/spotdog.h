@@ -35,7 +35,7 @@ typedef double spotdog_real;
 
 #define SPOTDOG_LEGS 4
 #define SPOTDOG_SERVOS 8
-/* SPOTDOG_OBS_DIM (11: the paper's observation; 14: with the cross-slope components)
+/* SPOTDOG_OBS_DIM (11: the paper's observation; 15: with the cross-slope components)
    comes from spotdog_params.h, with the policy. */
 #define SPOTDOG_ACTION_DIM 12
 
@@ -82,7 +82,8 @@ void spotdog_init(spotdog_state *s, const spotdog_sample *first, spotdog_command
  * policy at the start of a control period, advances the trot and writes the next command. */
 void spotdog_step(spotdog_state *s, const spotdog_sample *in, spotdog_command *out);
 
-/* The observation the policy saw last (roll, pitch, yaw at t-2, t-1, t; slope roll, pitch). */
+/* The observation the policy saw last (roll, pitch, yaw at t-2, t-1, t; slope roll, pitch;
+   with 15 components, the cross-slope ones after them). */
 void spotdog_observation(const spotdog_state *s, spotdog_real obs[SPOTDOG_OBS_DIM]);
 
 /* The estimated attitude (roll, pitch, yaw; rad) and support-plane slope (roll, pitch). */
