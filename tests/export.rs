@@ -220,19 +220,50 @@ fn exported_float_stays_within_a_milliradian() {
     let (setup, policy, prov) = shipped();
     let dir = tempfile::tempdir().unwrap();
     let exe = build(&setup, &policy, &prov, dir.path(), &["-DSPOTDOG_FLOAT"], "float");
-    let mut worst: f64 = 0.0;
+    let (mut worst, mut worst_us): (f64, f64) = (0.0, 0.0);
     for sc in scenarios() {
         let rec = record(&setup, &policy, sc);
         let rust = rust_commands(&setup, &policy, &rec, ContactSource::Switches);
         let c = c_commands(&exe, &rec);
         for (r, c) in rust.iter().zip(&c) {
+            // As angles: π − ε and −π + ε are the same crank direction (θ1 stands at
+            // −3.05 rad and crosses ±π within a stride).
             for (a, b) in angles(&r.0).iter().zip(&angles(&c.0)) {
-                worst = worst.max((a - b).abs());
+                worst = worst.max(spotdog::sim::wrap_angle(a - b).abs());
+            }
+            for (a, b) in r.1.iter().zip(&c.1) {
+                worst_us = worst_us.max((a - b).abs());
             }
         }
     }
-    eprintln!("float: largest servo-angle difference {worst:.3e} rad");
+    eprintln!("float: largest servo-angle difference {worst:.3e} rad, pulse {worst_us:.3e} us");
     assert!(worst < 1e-3, "float differs by {worst} rad");
+    // 1 mrad at the default 636.62 us/rad.
+    assert!(worst_us < 0.64, "float pulses differ by {worst_us} us");
+}
+
+/// The pulse widths a robot gets follow its servos' angles: no jump of a full turn where a
+/// crank's angle crosses ±π, and never the calibration's end stops on these walks.
+#[test]
+fn pulse_widths_are_continuous_within_the_servo_range() {
+    let (setup, policy, _) = shipped();
+    let (lo, hi) = (setup.robot.calibration.min_us, setup.robot.calibration.max_us);
+    let mut crossings = 0;
+    for sc in scenarios() {
+        let rec = record(&setup, &policy, sc);
+        let commands = rust_commands(&setup, &policy, &rec, ContactSource::Switches);
+        for pair in commands.windows(2) {
+            let (a, b) = (angles(&pair[0].0), angles(&pair[1].0));
+            crossings += a.iter().zip(&b).filter(|(x, y)| (*x - *y).abs() > std::f64::consts::PI).count();
+            for (i, (p, q)) in pair[0].1.iter().zip(&pair[1].1).enumerate() {
+                // 100 us in 4 ms is 0.16 rad: more than the trot asks of a servo in a tick.
+                assert!((p - q).abs() < 100.0, "{sc:?}: servo {i} pulse jumps {p} -> {q} us");
+                assert!(*q > lo && *q < hi, "{sc:?}: servo {i} at its end stop, {q} us");
+            }
+        }
+    }
+    // The walks do cross ±π (else this test would not test the wrap).
+    assert!(crossings > 100, "{crossings} crossings of ±π");
 }
 
 fn same_walk(a: &Metrics, b: &Metrics) {

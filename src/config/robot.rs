@@ -36,8 +36,8 @@ pub const SERVOS: usize = 8;
 
 /// How the exported controller turns servo angles into pulse widths, per servo in the
 /// order FL θ1, FL θ2, FR θ1, FR θ2, RL θ1, RL θ2, RR θ1, RR θ2:
-/// pulse_us = neutral_us + direction · us_per_rad · (angle_rad − zero_rad), clamped to
-/// [min_us, max_us].
+/// pulse_us = neutral_us + direction · us_per_rad · wrap(angle_rad − zero_rad), clamped to
+/// [min_us, max_us], with wrap into (−π, π].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CalibrationConfig {

@@ -266,7 +266,10 @@ fn zero_angles(setup: &Setup, stand: crate::kinematics::JointAngles) -> [f64; SE
 }
 
 /// Pulse widths (µs) for servo targets, by the robot's calibration, in the exported C's
-/// order of operations.
+/// order of operations. The angle from the servo's zero is wrapped into (−π, π]: the IK's
+/// angles are in (−π, π], and a crank that points backwards (θ1 ≈ −3.05 rad standing)
+/// crosses ±π within every stride, which without the wrap would read as a 2π turn and
+/// drive the pulse to its limit.
 pub fn pulse_widths(
     setup: &Setup,
     stand: crate::kinematics::JointAngles,
@@ -275,7 +278,7 @@ pub fn pulse_widths(
     let c = &setup.robot.calibration;
     let (angle, zero) = (servo_angles(targets), zero_angles(setup, stand));
     std::array::from_fn(|i| {
-        let pulse = c.neutral_us[i] + c.direction[i] * c.us_per_rad[i] * (angle[i] - zero[i]);
+        let pulse = c.neutral_us[i] + c.direction[i] * c.us_per_rad[i] * crate::sim::wrap_angle(angle[i] - zero[i]);
         pulse.clamp(c.min_us, c.max_us)
     })
 }

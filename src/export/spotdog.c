@@ -405,11 +405,23 @@ static void policy_update(spotdog_state *s) {
 
 /* ---- the command ---- */
 
+/* An angle wrapped into (-pi, pi] (spotdog's wrap_angle: fmod is exact, as Rust's %). */
+static real wrap_angle(real a) {
+    real w = M(fmod)(a + PI, K(2.0) * PI);
+    if (w < K(0.0)) {
+        w += K(2.0) * PI;
+    }
+    w -= PI;
+    return w <= -PI ? w + K(2.0) * PI : w;
+}
+
 static void command(const spotdog_state *s, spotdog_command *out) {
     int i;
     for (i = 0; i < SPOTDOG_SERVOS; i++) {
         real angle = s->servo_rad[i];
-        real pulse = CAL_NEUTRAL_US[i] + CAL_DIRECTION[i] * CAL_US_PER_RAD[i] * (angle - CAL_ZERO_RAD[i]);
+        /* the angle from the servo's zero, wrapped: a crank pointing backwards crosses
+           +-pi within a stride, which must not read as a full turn */
+        real pulse = CAL_NEUTRAL_US[i] + CAL_DIRECTION[i] * CAL_US_PER_RAD[i] * wrap_angle(angle - CAL_ZERO_RAD[i]);
         out->servo_rad[i] = angle;
         out->pulse_us[i] = clamp(pulse, K(SPOTDOG_CAL_MIN_US), K(SPOTDOG_CAL_MAX_US));
     }
