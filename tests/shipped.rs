@@ -36,18 +36,23 @@ fn the_shipped_policy_walks_ten_seconds_up_eleven_degrees() {
 }
 
 #[test]
-fn the_shipped_policy_walks_across_eleven_degrees_holding_its_heading() {
-    // The walk the paper-only policy fails (it slides back down): straight across 11°.
+fn the_shipped_policy_walks_across_and_obliquely_up_eleven_degrees_holding_its_heading() {
+    // Straight across 11°, the walk the paper-only policy fails (it slides back down), and
+    // 30° and 45° off straight up to its weaker side, where iterations of the same recipe
+    // trained longer slide back.
     let (robot, sim) = (RobotConfig::default_robot(), SimConfig::default_sim());
     let (p, _) = policy::shipped();
-    let scenario = Scenario {
-        terrain: TerrainKind::Plane,
-        slope_rad: 11f64.to_radians(),
-        heading_rad: 90f64.to_radians(),
-        seed: 1,
-    };
-    let m = eval::evaluate(&robot, &sim, scenario, 10.0, &mut PolicyController { policy: p }, false).unwrap().metrics;
-    assert!(spotdog::grid::passes(&m), "{m:?}");
+    for heading_deg in [90.0f64, 315.0, 330.0] {
+        let scenario = Scenario {
+            terrain: TerrainKind::Plane,
+            slope_rad: 11f64.to_radians(),
+            heading_rad: heading_deg.to_radians(),
+            seed: 1,
+        };
+        let controller = &mut PolicyController { policy: p.clone() };
+        let m = eval::evaluate(&robot, &sim, scenario, 10.0, controller, false).unwrap().metrics;
+        assert!(spotdog::grid::passes(&m), "heading {heading_deg}°: {m:?}");
+    }
 }
 
 #[test]

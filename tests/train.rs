@@ -289,7 +289,7 @@ fn bad_training_configs_are_refused_by_name() {
     assert!(setup_with(|t| t.to_string()).is_ok());
     let on_disk = Setup::load(Path::new("configs/train.toml")).unwrap();
     assert_eq!(on_disk, Setup::builtin());
-    assert_eq!(on_disk.settings().total_iterations(), 200);
+    assert_eq!(on_disk.settings().total_iterations(), 130);
 }
 
 #[test]
