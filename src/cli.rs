@@ -122,9 +122,9 @@ pub struct SelectArgs {
     #[arg(long)]
     pub to: Option<usize>,
     /// Also require, of a candidate within the limits, every walk of the report's two
-    /// slope × heading grids (−11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180° and −11…11° by
-    /// 2° × every 30°, the first of --seeds) and a walk on hills per seed of --seeds to
-    /// pass (complete, ≥ 1 m forward, heading within 20°).
+    /// slope × heading grids (3, 7, 11° × every 45° and 1…11° by 2° × every 30°, the first
+    /// of --seeds) and a walk on hills per seed of --seeds to pass (complete, ≥ 1 m
+    /// forward, heading within 20°).
     #[arg(long)]
     pub any_heading: bool,
     /// Where to write the chosen policy (default: RUN/policy_selected.toml).
@@ -158,7 +158,7 @@ pub struct ReportArgs {
     #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::report::DEFAULT_CLAIM_SEEDS)]
     pub seeds: Seeds,
     /// Only the paper's figures and claims: skip the slope × heading grids and the hills
-    /// walks (about 600 more 10 s walks).
+    /// walks (about 350 more 10 s walks).
     #[arg(long)]
     pub paper_only: bool,
 }

@@ -148,6 +148,27 @@ pub fn default_headings_deg() -> Vec<f64> {
     vec![0.0, 45.0, 90.0, 180.0]
 }
 
+/// How many cells of slopes × headings repeat an earlier one on a plane, where slope −s°
+/// at heading h is the same incline as s° at h + 180° (the same walk): the grid walks
+/// `slopes × headings − mirrored_cells` different situations.
+pub fn mirrored_cells(slopes_deg: &[f64], headings_deg: &[f64]) -> usize {
+    let key = |s: f64, h: f64| {
+        let (s, h) = if s < 0.0 { (-s, h + 180.0) } else { (s, h) };
+        // Headings that differ by whole turns are one heading; the key is exact to 1e-9°.
+        ((s * 1e9).round() as i64, (h.rem_euclid(360.0) * 1e9).round() as i64 % 360_000_000_000)
+    };
+    let mut seen = std::collections::HashSet::new();
+    let mut repeats = 0;
+    for &s in slopes_deg {
+        for &h in headings_deg {
+            if !seen.insert(key(s, h)) {
+                repeats += 1;
+            }
+        }
+    }
+    repeats
+}
+
 /// What to walk: every controller under every condition on every slope × heading.
 pub struct Grid<'a> {
     /// The controllers, by name.
@@ -347,4 +368,24 @@ pub fn csv(cells: &[Cell]) -> Result<Vec<u8>, csv::Error> {
         ])?;
     }
     w.into_inner().map_err(|e| csv::Error::from(e.into_error()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::mirrored_cells;
+
+    #[test]
+    fn mirrored_cells_counts_each_incline_once() {
+        // −11° at 0° is 11° at 180°, −11° at 180° is 11° at 0° (and 360° is 0°).
+        assert_eq!(mirrored_cells(&[-11.0, 11.0], &[0.0, 90.0, 180.0]), 2);
+        assert_eq!(mirrored_cells(&[11.0], &[0.0, 360.0]), 1);
+        // The report's old fine grid walked every situation twice; its mirror-free one once.
+        let signed: Vec<f64> = (0..12).map(|i| -11.0 + 2.0 * f64::from(i)).collect();
+        let positive: Vec<f64> = (0..6).map(|i| 1.0 + 2.0 * f64::from(i)).collect();
+        let every30: Vec<f64> = (0..12).map(|i| 30.0 * f64::from(i)).collect();
+        assert_eq!(mirrored_cells(&signed, &every30), 72);
+        assert_eq!(mirrored_cells(&positive, &every30), 0);
+        // Headings 0–180° only: −s at 45° has no mirror among them.
+        assert_eq!(mirrored_cells(&[-3.0, 3.0], &[0.0, 45.0, 90.0, 135.0, 180.0]), 2);
+    }
 }

@@ -157,6 +157,14 @@ fn run_grid(args: &EvalArgs, setup: &Setup) -> anyhow::Result<()> {
         started.elapsed().as_secs_f64(),
         args.out.display()
     );
+    let repeats = grid::mirrored_cells(&slopes, &headings);
+    if terrain == TerrainKind::Plane && repeats > 0 {
+        outln!(
+            "note: on a plane −s° at heading h is the same walk as s° at h + 180°: {repeats} of the {} slope × heading cells repeat another, so {} situations",
+            slopes.len() * headings.len(),
+            slopes.len() * headings.len() - repeats
+        );
+    }
     Ok(())
 }
 

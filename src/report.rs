@@ -202,6 +202,9 @@ pub struct Report {
 
 /// The walks of the report beyond the paper: a coarse and a fine slope × heading grid
 /// (plane, sensor seed 1) and walks on hills (slope 0, one field per seed).
+///
+/// On a plane, slope −s° at heading h is the same walk as s° at h + 180°, so the default
+/// grids take slopes ≥ 0 and headings all round: every walk a different situation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BeyondWalks {
     /// Coarse grid: slopes and headings (deg).
@@ -213,15 +216,12 @@ pub struct BeyondWalks {
 }
 
 impl Default for BeyondWalks {
-    /// Coarse: −11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180°; fine: −11…11° by 2° × every
-    /// 30°; hills: seeds 1–20.
+    /// Coarse: 3, 7, 11° × every 45° (24 walks); fine: 1…11° by 2° × every 30° (72 walks);
+    /// hills: seeds 1–20.
     fn default() -> Self {
         Self {
-            coarse: (vec![-11.0, -7.0, -3.0, 3.0, 7.0, 11.0], vec![0.0, 45.0, 90.0, 135.0, 180.0]),
-            fine: (
-                (0..12).map(|i| -11.0 + 2.0 * f64::from(i)).collect(),
-                (0..12).map(|i| 30.0 * f64::from(i)).collect(),
-            ),
+            coarse: (vec![3.0, 7.0, 11.0], (0..8).map(|i| 45.0 * f64::from(i)).collect()),
+            fine: ((0..6).map(|i| 1.0 + 2.0 * f64::from(i)).collect(), (0..12).map(|i| 30.0 * f64::from(i)).collect()),
             hills_seeds: (1..=20).collect(),
         }
     }
@@ -314,7 +314,7 @@ fn beyond_the_paper(
             .collect();
         s += &format!("- {name}: {}\n", if failed.is_empty() { "none".to_string() } else { failed.join("; ") });
     }
-    // The heat map of the fine grid: rows are slopes (bottom −), columns headings.
+    // The heat map of the fine grid: rows are slopes, columns headings.
     let (slopes, headings) = (&walks.fine.0, &walks.fine.1);
     let panels: Vec<HeatPanel> = names
         .iter()
@@ -678,7 +678,7 @@ fn claims_table(
         Some((first, best, it)) => {
             let pct = 100.0 * (best - first) / first.abs().max(1e-9);
             s += &format!(
-                "| evaluation reward during training | up by more than 70% | {first:.1} → {best:.1} (iteration {it}): {pct:+.0}% | – | {} |\n",
+                "| evaluation reward during training | up by more than 70% | {first:.1} → {best:.1} (first reached at iteration {it}): {pct:+.0}% | – | {} |\n",
                 yes(pct > 70.0)
             );
         }

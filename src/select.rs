@@ -242,8 +242,8 @@ pub const DEFAULT_MAX_DRIFT_PCT: f64 = 5.0;
 
 impl AnyHeading {
     /// The heading walks `spotdog report` judges beside the fall line: the coarse grid
-    /// (−11, −7, −3, 3, 7, 11° × 0, 45, 90, 135, 180°), the fine grid (−11…11° by 2° ×
-    /// every 30°) and a hills walk per seed.
+    /// (3, 7, 11° × every 45°), the fine grid (1…11° by 2° × every 30°) and a hills walk
+    /// per seed.
     pub fn report(hills_seeds: &[u64]) -> Self {
         let walks = crate::report::BeyondWalks::default();
         Self { grids: vec![walks.coarse, walks.fine], hills_seeds: hills_seeds.to_vec() }

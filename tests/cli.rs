@@ -115,9 +115,9 @@ fn messages_name_the_thing_and_the_fix() {
         "eval",
         "--grid",
         "--grid-slopes",
-        "-11,0",
+        "-11,0,11",
         "--grid-headings",
-        "0",
+        "0,180",
         "--controller",
         "open-loop",
         "--seconds",
@@ -127,6 +127,8 @@ fn messages_name_the_thing_and_the_fix() {
     ]);
     assert!(ok, "{err}");
     assert!(out.contains("-11°"), "{out}");
+    // −11° at 0° is 11° at 180° (and −11° at 180° is 11° at 0°): the grid says so.
+    assert!(out.contains("2 of the 6 slope × heading cells repeat another, so 4 situations"), "{out}");
 }
 
 #[test]

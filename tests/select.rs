@@ -103,9 +103,9 @@ fn select_any_heading_also_requires_the_heading_grid_and_hills() {
     let (ok, out, err) = spotdog(&[&["select", "--run", r, "--from", "2"][..], &walk].concat());
     assert!(!ok, "{out}");
     assert!(err.contains("every heading and hills") && err.contains("select.csv"), "{err}");
-    assert!(out.contains("passes 0 of 176 heading and hills walks"), "30 + 144 grid walks and 2 on hills: {out}");
+    assert!(out.contains("passes 0 of 98 heading and hills walks"), "24 + 72 grid walks and 2 on hills: {out}");
     let csv = std::fs::read_to_string(run.join("select.csv")).unwrap();
     assert!(csv.lines().next().unwrap().starts_with("iteration,score_deg,passes,any_heading_passed,"), "{csv}");
-    assert!(csv.lines().skip(1).all(|l| l.contains(",false,0/176,")), "{csv}");
+    assert!(csv.lines().skip(1).all(|l| l.contains(",false,0/98,")), "{csv}");
     assert!(!run.join("policy_selected.toml").exists());
 }
