@@ -385,6 +385,12 @@ mod tests {
         let every30: Vec<f64> = (0..12).map(|i| 30.0 * f64::from(i)).collect();
         assert_eq!(mirrored_cells(&signed, &every30), 72);
         assert_eq!(mirrored_cells(&positive, &every30), 0);
+        // The report's grids (and select --any-heading's) walk every situation once.
+        let report = crate::report::BeyondWalks::default();
+        for (slopes, headings) in [&report.coarse, &report.fine] {
+            assert_eq!(mirrored_cells(slopes, headings), 0, "{slopes:?} × {headings:?}");
+        }
+        assert_eq!(report.fine, (positive, every30));
         // Headings 0–180° only: −s at 45° has no mirror among them.
         assert_eq!(mirrored_cells(&[-3.0, 3.0], &[0.0, 45.0, 90.0, 135.0, 180.0]), 2);
     }
