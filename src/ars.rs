@@ -136,6 +136,17 @@ pub struct Step<'a> {
     /// they are. The perturbations are drawn in full either way, then masked, so a mask
     /// changes nothing else.
     pub mask: Option<&'a [bool]>,
+    /// Mirror-symmetric search: parameter k's partner and sign (see
+    /// [`crate::policy::LinearPolicy::mirror_pairs`]). Each drawn δ is replaced by
+    /// (δ + sign·δ[partner]) / √2 — still N(0, 1) in every entry, with the partners tied —
+    /// so from a symmetric θ every perturbed and updated θ is symmetric too. Applied
+    /// before the mask.
+    pub mirror: Option<&'a [(usize, f64)]>,
+}
+
+/// δ projected on the mirror-symmetric parameters: (δ[k] + sign·δ[partner]) / √2.
+pub fn mirrored(d: &[f64], pairs: &[(usize, f64)]) -> Vec<f64> {
+    d.iter().zip(pairs).map(|(x, &(p, sign))| (x + sign * d[p]) * std::f64::consts::FRAC_1_SQRT_2).collect()
 }
 
 /// One whole ARS iteration on a parameter vector: perturb, roll out in parallel on
@@ -156,6 +167,9 @@ where
     let deltas: Vec<Vec<f64>> = (0..step.directions)
         .map(|k| {
             let mut d = perturbation(step.seed, step.iteration, k as u64, theta.len());
+            if let Some(pairs) = step.mirror {
+                d = mirrored(&d, pairs);
+            }
             if let Some(mask) = step.mask {
                 for (d, &keep) in d.iter_mut().zip(mask) {
                     if !keep {

@@ -62,8 +62,16 @@ pub struct SweepArgs {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Sensor seeds the claims are judged over (one 10 s walk per seed on 5° and 11°).
-    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::report::DEFAULT_CLAIM_SEEDS)]
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::claims::DEFAULT_SEEDS)]
     pub claim_seeds: Seeds,
+    /// PID gains of the baseline each run's policy is compared with (default: the built-in
+    /// configs/pid.toml).
+    #[arg(long, value_name = "FILE")]
+    pub pid: Option<PathBuf>,
+    /// Judge only the paper's claims: skip the slope × heading grids and the hills walks
+    /// (116 more 10 s walks per run).
+    #[arg(long)]
+    pub paper_only: bool,
     /// Worker threads (per rank under MPI; default: all cores). Does not change the result.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
     pub threads: Option<u64>,
@@ -155,12 +163,16 @@ pub struct ReportArgs {
     pub config: Option<PathBuf>,
     /// Sensor-noise seeds the claims are judged over, one 10 s walk per seed, slope and
     /// controller: seeds and ranges, comma-separated (e.g. 1-40 or 101-120).
-    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::report::DEFAULT_CLAIM_SEEDS)]
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::claims::DEFAULT_SEEDS)]
     pub seeds: Seeds,
     /// Only the paper's figures and claims: skip the slope × heading grids and the hills
     /// walks (about 350 more 10 s walks).
     #[arg(long)]
     pub paper_only: bool,
+    /// Summarise a sweep folder instead (what `spotdog sweep --out DIR` wrote): the claims
+    /// and walks passed per run, their spread per recipe and a figure of them.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["policy", "run", "pid", "config", "paper_only"])]
+    pub sweep: Option<PathBuf>,
 }
 
 /// A list of sensor seeds from the command line (`1-20`, `101,103,110-115`).
@@ -168,7 +180,7 @@ pub struct ReportArgs {
 pub struct Seeds(pub Vec<u64>);
 
 pub fn parse_seeds(s: &str) -> Result<Seeds, String> {
-    spotdog::report::parse_seeds(s).map(Seeds)
+    spotdog::seeds::parse_seeds(s).map(Seeds)
 }
 
 #[derive(Debug, clap::Args)]

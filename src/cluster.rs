@@ -185,6 +185,14 @@ impl Cluster {
         self
     }
 
+    /// Runs `f` on this rank's pool (the current rayon pool without one).
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.pool {
+            Some(p) => p.install(f),
+            None => f(),
+        }
+    }
+
     /// Threads per rank for the jobs.
     pub fn threads(&self) -> usize {
         self.pool.as_ref().map_or_else(rayon::current_num_threads, |p| p.current_num_threads())

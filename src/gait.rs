@@ -75,6 +75,13 @@ pub const LEGS: usize = 4;
 pub const ACTION_DIM: usize = 12;
 /// Leg names, in the order used everywhere (action, servo targets, contacts).
 pub const LEG_NAMES: [&str; LEGS] = ["FL", "FR", "RL", "RR"];
+
+/// The action component that `a` becomes when the robot is mirrored left for right: the
+/// same kind on the leg across (FL ↔ FR, RL ↔ RR). Step lengths and shifts lie in the
+/// legs' planes, so none changes sign.
+pub const fn mirror_action(a: usize) -> usize {
+    a ^ 1
+}
 /// Phase offset of each leg (cycles): diagonal pairs FL+RR and FR+RL half a cycle apart.
 pub const PHASE_OFFSET: [f64; LEGS] = [0.0, 0.5, 0.5, 0.0];
 

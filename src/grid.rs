@@ -386,7 +386,7 @@ mod tests {
         assert_eq!(mirrored_cells(&signed, &every30), 72);
         assert_eq!(mirrored_cells(&positive, &every30), 0);
         // The report's grids (and select --any-heading's) walk every situation once.
-        let report = crate::report::BeyondWalks::default();
+        let report = crate::claims::BeyondWalks::default();
         for (slopes, headings) in [&report.coarse, &report.fine] {
             assert_eq!(mirrored_cells(slopes, headings), 0, "{slopes:?} × {headings:?}");
         }

@@ -17,6 +17,7 @@
 //! runs) and [`export`] (the controller as portable C).
 
 pub mod ars;
+pub mod claims;
 pub mod cluster;
 pub mod config;
 pub mod env;
@@ -35,6 +36,7 @@ pub mod policy;
 pub mod replay;
 pub mod report;
 pub mod rundir;
+pub mod seeds;
 pub mod select;
 pub mod sim;
 pub mod sweep;

@@ -31,6 +31,12 @@ macro_rules! out {
 }
 
 fn run_report(args: &ReportArgs) -> anyhow::Result<()> {
+    if let Some(dir) = &args.sweep {
+        for f in spotdog::report::sweep_report(dir, &args.out)? {
+            outln!("wrote {}", f.display());
+        }
+        return Ok(());
+    }
     let setup = match &args.config {
         Some(path) => Setup::load(path)?,
         None => Setup::builtin(),
@@ -46,7 +52,7 @@ fn run_report(args: &ReportArgs) -> anyhow::Result<()> {
         Some(path) => spotdog::pid::PidConfig::load(path)?,
         None => spotdog::pid::PidConfig::builtin(),
     };
-    let beyond = spotdog::report::BeyondWalks::default();
+    let beyond = spotdog::claims::BeyondWalks::default();
     let beyond = (!args.paper_only).then_some(&beyond);
     let r = spotdog::report::report(
         &setup,
@@ -372,24 +378,34 @@ fn run_sweep(args: &SweepArgs, cluster: &Cluster) -> anyhow::Result<()> {
         );
     }
     let on_done = |r: &Result<spotdog::sweep::RunResult, String>| match r {
-        Ok(r) => outln!(
-            "  {} seed {}: best eval {:.1} at iteration {}; 5° within 2° {}/{}, 11° within 3.5° {}/{}",
-            r.recipe,
-            r.seed,
-            r.best_eval,
-            r.best_iteration,
-            r.claims.within_5deg,
-            r.claims.walks,
-            r.claims.within_11deg,
-            r.claims.walks
-        ),
+        Ok(r) => {
+            let p = &r.judgement.policy.slopes;
+            outln!(
+                "  {} seed {}: ships {} (iteration {}); 5° within 2° {}/{}, 11° within 3.5° {}/{}{}; every claim: {}",
+                r.recipe,
+                r.seed,
+                r.shipped,
+                r.shipped_iteration,
+                p[0].within,
+                p[0].walks,
+                p[1].within,
+                p[1].walks,
+                r.judgement
+                    .beyond
+                    .as_ref()
+                    .map_or_else(String::new, |b| format!(", coarse {} fine {} hills {}", b.coarse, b.fine, b.hills)),
+                if r.judgement.meets_claims() { "yes" } else { "no" }
+            )
+        }
         Err(e) => eprintln!("spotdog sweep: {e}"),
     };
-    let results = spotdog::sweep::sweep(&recipes, seeds, &out, &args.claim_seeds.0, cluster, &on_done)?;
+    let pid = load_pid(args.pid.as_deref())?;
+    let spec = spotdog::sweep::JudgeSpec { claim_seeds: args.claim_seeds.0.clone(), pid, beyond: !args.paper_only };
+    let results = spotdog::sweep::sweep(&recipes, seeds, &out, &spec, cluster, &on_done)?;
     if root {
-        let [csv, md] = spotdog::sweep::write_summary(&out, &results, &args.claim_seeds.0)?;
+        let [csv, json, md] = spotdog::sweep::write_summary(&out, &results, &args.claim_seeds.0)?;
         outln!("{}", spotdog::sweep::recipe_table(&results));
-        outln!("summary: {} and {}", md.display(), csv.display());
+        outln!("summary: {}, {} and {}", md.display(), csv.display(), json.display());
     }
     Ok(())
 }
@@ -505,6 +521,21 @@ fn run_train(args: &TrainArgs, cluster: &Cluster) -> anyhow::Result<ExitCode> {
         if summary.interrupted { b.abandon() } else { b.finish() }
     }
     print_train_summary(&summary, &dir);
+    if let Some((iteration, j)) = &summary.chosen {
+        let p = &j.policy.slopes;
+        outln!(
+            "chosen to ship on held-out walks: iteration {iteration} (5° within 2° {}/{}, 11° within 3.5° {}/{}{}) -> {}; every judgement in {}",
+            p[0].within,
+            p[0].walks,
+            p[1].within,
+            p[1].walks,
+            j.beyond
+                .as_ref()
+                .map_or_else(String::new, |b| format!(", coarse {} fine {} hills {}", b.coarse, b.fine, b.hills)),
+            spotdog::rundir::RunDir::new(&dir).selected().display(),
+            spotdog::rundir::RunDir::new(&dir).choose_csv().display()
+        );
+    }
     if cluster.size() > 1 {
         let done = summary.log.last().map_or(0, |r| r.iteration) - summary.log.first().map_or(0, |r| r.iteration);
         outln!(

@@ -32,6 +32,12 @@ pub const OBS_NAMES: [&str; OBS_DIM] = [
     "cross_slope_x_roll_t",
 ];
 
+/// How each observation component changes when the world is mirrored left for right (y
+/// to −y): roll, yaw and everything signed across the robot change sign, pitch and the
+/// even cross-slope magnitude do not.
+pub const OBS_MIRROR_SIGN: [f64; OBS_DIM] =
+    [-1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 1.0, -1.0, -1.0];
+
 /// Dead band of the cross-slope components (rad, 1.43°): a slope roll estimate within it
 /// reads as none. Walking straight up 5° or 11° the estimate stays under 0.5°, so there
 /// every cross-slope component is exactly zero and a policy walks with its paper columns

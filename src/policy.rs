@@ -135,6 +135,30 @@ impl LinearPolicy {
         }
     }
 
+    /// The parameter of [`Self::flat`] that is cell `(row, column)` of W (the inverse of
+    /// [`Self::param_cell`]).
+    pub fn param_index(&self, row: usize, column: usize) -> usize {
+        if column < PAPER_DIM {
+            row * PAPER_DIM + column
+        } else {
+            let extra = self.layout.dim() - PAPER_DIM;
+            ACTION_DIM * PAPER_DIM + row * extra + (column - PAPER_DIM)
+        }
+    }
+
+    /// For every parameter of [`Self::flat`], the parameter it must equal (times the sign)
+    /// in a policy that treats the robot's left and right alike: the same observation
+    /// column on the mirrored leg's row, signed by how the column mirrors. A policy with
+    /// `θ[k] = sign · θ[partner]` for all k acts on a mirrored state as the mirrored action.
+    pub fn mirror_pairs(&self) -> Vec<(usize, f64)> {
+        (0..self.num_params())
+            .map(|k| {
+                let (r, c) = self.param_cell(k);
+                (self.param_index(crate::gait::mirror_action(r), c), crate::obs::OBS_MIRROR_SIGN[c])
+            })
+            .collect()
+    }
+
     /// The parameters as one flat vector, in the order of [`Self::param_cell`].
     pub fn flat(&self) -> Vec<f64> {
         (0..self.num_params()).map(|k| self.param_cell(k)).map(|(r, c)| self.w[r][c]).collect()

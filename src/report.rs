@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
+use crate::claims::{BeyondWalks, WALK_S};
 use crate::config::Setup;
 use crate::env::{Scenario, StepInfo};
 use crate::eval::PolicyController;
@@ -17,58 +18,8 @@ use crate::pid::{Pid, PidConfig};
 use crate::plot::{self, HeatPanel, Panel, PlotError, Series};
 use crate::policy::LinearPolicy;
 use crate::rundir::RunDir;
+use crate::seeds::seeds_label;
 use crate::sim::terrain::TerrainKind;
-
-/// The sensor-noise seeds each claim is judged over by default (one 10 s walk per seed,
-/// slope and controller; `spotdog report --seeds` chooses others), in the syntax of
-/// [`parse_seeds`]. `spotdog select` and the PID tuning use other seeds (101 and up).
-pub const DEFAULT_CLAIM_SEEDS: &str = "1-20";
-
-/// Parses a list of sensor seeds: comma-separated seeds and inclusive ranges, e.g.
-/// `1-20`, `101,103,110-115`. Every seed at most once, at most 10 000 of them.
-pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
-    const MAX: usize = 10_000;
-    let allowed = "seeds are whole numbers and ranges FIRST-LAST, comma-separated, e.g. 1-20 or 101,103,110-115";
-    let num = |t: &str| t.trim().parse::<u64>().map_err(|_| format!("`{}` is not a seed: {allowed}", t.trim()));
-    let (mut out, mut seen) = (Vec::new(), std::collections::HashSet::new());
-    for item in text.split(',') {
-        let (first, last) = match item.split_once('-') {
-            Some((a, b)) => (num(a)?, num(b)?),
-            None => {
-                let k = num(item)?;
-                (k, k)
-            }
-        };
-        if first > last {
-            return Err(format!("`{}` is an empty range (FIRST > LAST): {allowed}", item.trim()));
-        }
-        if out.len() as u64 + (last - first) >= MAX as u64 {
-            return Err(format!("`{text}` is more than {MAX} seeds"));
-        }
-        for k in first..=last {
-            if !seen.insert(k) {
-                return Err(format!("seed {k} is given twice in `{text}`: each seed is one walk"));
-            }
-            out.push(k);
-        }
-    }
-    Ok(out)
-}
-
-/// A list of seeds as text, runs of consecutive seeds as ranges: `1–20, 101`.
-pub fn seeds_label(seeds: &[u64]) -> String {
-    let mut parts: Vec<String> = Vec::new();
-    let mut i = 0;
-    while i < seeds.len() {
-        let mut j = i;
-        while j + 1 < seeds.len() && seeds[j + 1] == seeds[j] + 1 {
-            j += 1;
-        }
-        parts.push(if j > i { format!("{}–{}", seeds[i], seeds[j]) } else { seeds[i].to_string() });
-        i = j + 1;
-    }
-    parts.join(", ")
-}
 
 /// Something that went wrong while making figures or the report.
 #[derive(Debug, thiserror::Error)]
@@ -88,6 +39,9 @@ pub enum ReportError {
     /// No seeds to judge the claims over.
     #[error("the claims need at least one sensor seed")]
     NoSeeds,
+    /// A sweep folder's summary is missing or unreadable.
+    #[error("{0}")]
+    Sweep(String),
 }
 
 /// The evaluation columns of a run's `log.csv`.
@@ -183,7 +137,7 @@ fn walk_seeded(
     seed: u64,
 ) -> Result<(Metrics, Vec<StepInfo>), ReportError> {
     let scenario = Scenario { terrain, slope_rad: slope_deg.to_radians(), heading_rad: 0.0, seed };
-    let out = eval::evaluate(&setup.robot, &setup.sim, scenario, 10.0, controller, true)?;
+    let out = eval::evaluate(&setup.robot, &setup.sim, scenario, WALK_S, controller, true)?;
     Ok((out.metrics, out.trace))
 }
 
@@ -198,33 +152,6 @@ pub struct Report {
     pub files: Vec<PathBuf>,
     /// The metrics table rows: (slope, controller, metrics).
     pub rows: Vec<(String, Metrics)>,
-}
-
-/// The walks of the report beyond the paper: a coarse and a fine slope × heading grid
-/// (plane, sensor seed 1) and walks on hills (slope 0, one field per seed).
-///
-/// On a plane, slope −s° at heading h is the same walk as s° at h + 180°, so the default
-/// grids take slopes ≥ 0 and headings all round: every walk a different situation.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BeyondWalks {
-    /// Coarse grid: slopes and headings (deg).
-    pub coarse: (Vec<f64>, Vec<f64>),
-    /// Fine grid: slopes and headings (deg); drawn as the heat map.
-    pub fine: (Vec<f64>, Vec<f64>),
-    /// Seeds of the hills walks.
-    pub hills_seeds: Vec<u64>,
-}
-
-impl Default for BeyondWalks {
-    /// Coarse: 3, 7, 11° × every 45° (24 walks); fine: 1…11° by 2° × every 30° (72 walks);
-    /// hills: seeds 1–20.
-    fn default() -> Self {
-        Self {
-            coarse: (vec![3.0, 7.0, 11.0], (0..8).map(|i| 45.0 * f64::from(i)).collect()),
-            fine: ((0..6).map(|i| 1.0 + 2.0 * f64::from(i)).collect(), (0..12).map(|i| 30.0 * f64::from(i)).collect()),
-            hills_seeds: (1..=20).collect(),
-        }
-    }
 }
 
 /// Walks the grids and hills of `walks` with the policy, PID and open loop; draws the
@@ -255,14 +182,14 @@ fn beyond_the_paper(
                 conditions: &[Condition::Nominal],
                 slopes_deg: slopes,
                 headings_deg: headings,
-                seconds: 10.0,
+                seconds: WALK_S,
                 seeds,
                 terrain,
             },
         )
     };
-    let coarse = run(&walks.coarse.0, &walks.coarse.1, &[1], TerrainKind::Plane)?;
-    let fine = run(&walks.fine.0, &walks.fine.1, &[1], TerrainKind::Plane)?;
+    let coarse = run(&walks.coarse.0, &walks.coarse.1, &[walks.grid_seed], TerrainKind::Plane)?;
+    let fine = run(&walks.fine.0, &walks.fine.1, &[walks.grid_seed], TerrainKind::Plane)?;
     let hills = run(&[0.0], &[0.0], &walks.hills_seeds, TerrainKind::Hills)?;
     let dev = |m: &Metrics| m.max_roll_dev_deg.max(m.max_pitch_dev_deg);
     let count = |cells: &[grid::Cell], name: &str| {
@@ -349,7 +276,7 @@ fn beyond_the_paper(
         for (k, name) in names.iter().enumerate() {
             let mut c: Box<dyn Controller> = (controllers[k].1)();
             let scenario = Scenario { terrain: TerrainKind::Hills, slope_rad: 0.0, heading_rad: 0.0, seed };
-            let o = eval::evaluate(&setup.robot, &setup.sim, scenario, 10.0, c.as_mut(), true)?;
+            let o = eval::evaluate(&setup.robot, &setup.sim, scenario, WALK_S, c.as_mut(), true)?;
             traces.push((name.to_string(), o.trace));
         }
         let deg = f64::to_degrees;
@@ -749,28 +676,113 @@ fn markdown(
     s
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn seeds_parse_as_lists_and_ranges_and_print_back_as_ranges() {
-        assert_eq!(parse_seeds("1-20").unwrap(), (1..=20).collect::<Vec<u64>>());
-        assert_eq!(parse_seeds(" 101, 103,110-112 ").unwrap(), [101, 103, 110, 111, 112]);
-        assert_eq!(parse_seeds("4").unwrap(), [4]);
-        assert_eq!(seeds_label(&parse_seeds("1-20,25,30-31").unwrap()), "1–20, 25, 30–31");
-        assert_eq!(seeds_label(&parse_seeds(DEFAULT_CLAIM_SEEDS).unwrap()), "1–20");
-        for (bad, why) in [
-            ("", "`` is not a seed"),
-            ("1,,2", "`` is not a seed"),
-            ("-3", "`` is not a seed"),
-            ("3-1", "empty range"),
-            ("1-3,2", "seed 2 is given twice"),
-            ("0-20000", "more than 10000 seeds"),
-            ("1.5", "`1.5` is not a seed"),
-        ] {
-            let err = parse_seeds(bad).unwrap_err();
-            assert!(err.contains(why), "{bad:?}: {err}");
+/// Summarises the sweep in `sweep_dir` (its `summary.json`, written by `spotdog sweep`)
+/// into `out`: `report.md` with the per-recipe spread and the per-run claims, and a figure
+/// of each run's largest deviations and walks passed (`fig_sweep.png`, `.svg`).
+pub fn sweep_report(sweep_dir: &Path, out: &Path) -> Result<Vec<PathBuf>, ReportError> {
+    use crate::sweep::{self, RunResult};
+    let path = sweep_dir.join(sweep::SUMMARY_JSON);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        ReportError::Sweep(format!(
+            "cannot read {}: {e} (a sweep folder holds it once `spotdog sweep --out {}` has finished)",
+            path.display(),
+            sweep_dir.display()
+        ))
+    })?;
+    let results: Vec<RunResult> = serde_json::from_str(&text)
+        .map_err(|e| ReportError::Sweep(format!("{} is not a sweep summary: {e}", path.display())))?;
+    if results.is_empty() {
+        return Err(ReportError::Sweep(format!("{} lists no runs", path.display())));
+    }
+    std::fs::create_dir_all(out).map_err(|e| ReportError::Log(format!("cannot create {}: {e}", out.display())))?;
+    let mut files = Vec::new();
+    let seed_x = |r: &RunResult| r.seed as f64;
+    let mut recipes: Vec<&str> = Vec::new();
+    for r in &results {
+        if !recipes.contains(&r.recipe.as_str()) {
+            recipes.push(&r.recipe);
         }
     }
+    let named = |what: &str, recipe: &str| {
+        if recipes.len() == 1 { what.to_string() } else { format!("{what} ({recipe})") }
+    };
+    let mut dev = Vec::new();
+    let mut passed = Vec::new();
+    for (k, recipe) in recipes.iter().enumerate() {
+        let rs: Vec<&RunResult> = results.iter().filter(|r| r.recipe == *recipe).collect();
+        let series = |name: String, color: usize, f: &dyn Fn(&RunResult) -> Option<f64>| Series {
+            name,
+            points: rs.iter().filter_map(|r| f(r).map(|y| (seed_x(r), y))).collect(),
+            color,
+            dashed: k > 0,
+            faint: false,
+        };
+        let slope = |r: &RunResult, i: usize| r.judgement.policy.slopes.get(i).copied();
+        dev.push(series(named("5° up", recipe), 0, &|r| slope(r, 0).map(|s| s.worst_dev_deg())));
+        dev.push(series(named("11° up", recipe), 1, &|r| slope(r, 1).map(|s| s.worst_dev_deg())));
+        dev.push(series(named("fine grid ≤ 7°", recipe), 2, &|r| sweep::fine_worst(&r.judgement).map(|f| f.0)));
+        dev.push(series(named("fine grid 9–11°", recipe), 3, &|r| sweep::fine_worst(&r.judgement).map(|f| f.1)));
+        let pct = |p: usize, n: usize| 100.0 * p as f64 / n.max(1) as f64;
+        passed.push(series(named("5° within 2°", recipe), 0, &|r| slope(r, 0).map(|s| pct(s.within, s.walks))));
+        passed.push(series(named("11° within 3.5°", recipe), 1, &|r| slope(r, 1).map(|s| pct(s.within, s.walks))));
+        for (i, (what, g)) in [
+            (
+                "coarse grid",
+                (|b: &crate::claims::Beyond| b.coarse) as fn(&crate::claims::Beyond) -> crate::claims::Passed,
+            ),
+            ("fine grid", |b| b.fine),
+            ("hills", |b| b.hills),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            passed.push(series(named(what, recipe), 2 + i, &|r| {
+                r.judgement.beyond.as_ref().map(|b| pct(g(b).passed, g(b).walks))
+            }));
+        }
+    }
+    let seeds: Vec<f64> = results.iter().map(seed_x).collect();
+    let (x0, x1) = (seeds.iter().copied().fold(f64::MAX, f64::min), seeds.iter().copied().fold(f64::MIN, f64::max));
+    for (limit, color, name) in
+        [(2.0, 0, "limit 2° (5° up)"), (3.5, 1, "limit 3.5° (11° up; grid ≤ 7°)"), (5.0, 3, "limit 5° (grid 9–11°)")]
+    {
+        dev.push(Series {
+            name: name.into(),
+            points: vec![(x0, limit), (x1, limit)],
+            color,
+            dashed: true,
+            faint: false,
+        });
+    }
+    let panels = [
+        Panel {
+            title: "Each run's shipped policy: the largest roll/pitch deviation (worst walk)".into(),
+            x_label: "training seed".into(),
+            y_label: "largest deviation (°)".into(),
+            series: dev,
+            integer_x: true,
+            ..Default::default()
+        },
+        Panel {
+            title: "Each run's shipped policy: walks within the limit, or passed".into(),
+            x_label: "training seed".into(),
+            y_label: "walks (%)".into(),
+            series: passed,
+            integer_x: true,
+            ..Default::default()
+        },
+    ];
+    files.extend(plot::figure(&out.join("fig_sweep"), &panels)?);
+    let runs = results.len();
+    let every = results.iter().filter(|r| r.judgement.meets_claims()).count();
+    let md = format!(
+        "# spotdog sweep report\n\nThe sweep in `{}`: {runs} runs, {every} of which ship a policy that meets every claim. Each run's shipped policy is judged on 10 s walks straight up 5° and 11° (sensor seeds of the sweep's `--claim-seeds`), beside the PID on the same walks, and on the walks beyond the paper (the coarse and fine slope × heading grids on sensor seed 1, hills 1–20).\n\n## Per recipe (mean ± standard deviation over the training seeds; the worst run in brackets)\n\n{}\n## Per run\n\n{}\n![sweep](fig_sweep.png)\n",
+        sweep_dir.display(),
+        sweep::recipe_table(&results),
+        sweep::runs_table(&results)
+    );
+    let md_path = out.join("report.md");
+    crate::io::write_atomic(&md_path, md.as_bytes())?;
+    files.push(md_path);
+    Ok(files)
 }

@@ -29,6 +29,8 @@ pub const HISTORY: &str = "history";
 pub const SELECT_CSV: &str = "select.csv";
 /// Where `spotdog select` puts its choice by default.
 pub const SELECTED: &str = "policy_selected.toml";
+/// The judgements of the run's own choice (`[choose]`).
+pub const CHOOSE_CSV: &str = "choose.csv";
 
 /// A run directory (which need not exist yet).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -64,6 +66,16 @@ impl RunDir {
     /// `policy_best.toml`.
     pub fn best(&self) -> PathBuf {
         self.path.join(BEST)
+    }
+
+    /// `policy_selected.toml`: the policy the run (or `spotdog select`) chose to ship.
+    pub fn selected(&self) -> PathBuf {
+        self.path.join(SELECTED)
+    }
+
+    /// `choose.csv`: every judgement of the run's own choice.
+    pub fn choose_csv(&self) -> PathBuf {
+        self.path.join(CHOOSE_CSV)
     }
     /// `history/`.
     pub fn history_dir(&self) -> PathBuf {

@@ -245,7 +245,7 @@ impl AnyHeading {
     /// (3, 7, 11° × every 45°), the fine grid (1…11° by 2° × every 30°) and a hills walk
     /// per seed.
     pub fn report(hills_seeds: &[u64]) -> Self {
-        let walks = crate::report::BeyondWalks::default();
+        let walks = crate::claims::BeyondWalks::default();
         Self { grids: vec![walks.coarse, walks.fine], hills_seeds: hills_seeds.to_vec() }
     }
 }

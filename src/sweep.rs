@@ -11,16 +11,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use rayon::prelude::*;
-
+use crate::claims::{self, Judgement};
 use crate::cluster::{Cluster, Wire};
 use crate::config::{self, Setup};
-use crate::env::Scenario;
-use crate::eval;
-use crate::eval::PolicyController;
 use crate::io::write_atomic;
 use crate::policy;
-use crate::sim::terrain::TerrainKind;
 use crate::train;
 
 /// One `--set KEY=V1,V2,…`: a key of the resolved config (dotted, array items by index,
@@ -162,27 +157,8 @@ pub fn recipes(base: &Setup, sets: &[Override]) -> Result<Vec<Recipe>, SweepErro
         .collect()
 }
 
-/// How a run's best policy does on the results table's claims over the claim seeds.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Claims {
-    /// Walks per slope.
-    pub walks: usize,
-    /// 5° walks completed with max(roll, pitch) deviation within 2°.
-    pub within_5deg: usize,
-    /// 11° walks completed within 3.5°.
-    pub within_11deg: usize,
-    /// Largest deviation on 5° (deg).
-    pub worst_5deg: f64,
-    /// Largest deviation on 11° (deg).
-    pub worst_11deg: f64,
-    /// Walks (both slopes) with lateral drift under 5% of the distance.
-    pub drift_ok: usize,
-    /// Mean speed on 11° (m/s).
-    pub speed_11deg_mps: f64,
-}
-
 /// What one run of a sweep gave.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunResult {
     /// Its recipe.
     pub recipe: String,
@@ -190,70 +166,58 @@ pub struct RunResult {
     pub seed: u64,
     /// Its run directory.
     pub dir: String,
+    /// The file the run wrote to ship: `policy_selected.toml` when it chose one itself
+    /// (`[choose]`), else `policy_best.toml`.
+    pub shipped: String,
+    /// The iteration of the shipped policy.
+    pub shipped_iteration: usize,
     /// The evaluation reward after the last iteration.
     pub final_eval: f64,
     /// The best evaluation reward.
     pub best_eval: f64,
     /// The iteration of the best.
     pub best_iteration: usize,
-    /// Its best policy on the claims.
-    pub claims: Claims,
+    /// Training time of the run (s, the log's last row).
+    pub train_s: f64,
+    /// The shipped policy judged: the claims over the claim seeds, beside the PID, and
+    /// (unless the sweep is paper-only) the walks beyond the paper.
+    pub judgement: Judgement,
 }
 
 impl Wire for RunResult {
     fn put(&self, out: &mut Vec<u8>) {
-        let c = &self.claims;
-        (
-            self.recipe.clone(),
-            (self.seed, (self.dir.clone(), (self.final_eval, (self.best_eval, self.best_iteration)))),
-        )
-            .put(out);
-        (c.walks, (c.within_5deg, (c.within_11deg, (c.worst_5deg, (c.worst_11deg, (c.drift_ok, c.speed_11deg_mps))))))
-            .put(out);
+        serde_json::to_string(self).unwrap_or_default().put(out);
     }
     fn take(input: &mut &[u8]) -> Option<Self> {
-        let (recipe, (seed, (dir, (final_eval, (best_eval, best_iteration))))) = Wire::take(input)?;
-        let (walks, (within_5deg, (within_11deg, (worst_5deg, (worst_11deg, (drift_ok, speed_11deg_mps)))))) =
-            Wire::take(input)?;
-        let claims = Claims { walks, within_5deg, within_11deg, worst_5deg, worst_11deg, drift_ok, speed_11deg_mps };
-        Some(Self { recipe, seed, dir, final_eval, best_eval, best_iteration, claims })
+        serde_json::from_str(&String::take(input)?).ok()
     }
 }
 
-/// The claims of the policy in `file` on this robot: 10 s walks straight up 5° and 11° for
-/// every claim seed.
-pub fn claims(setup: &Setup, file: &Path, claim_seeds: &[u64]) -> Result<Claims, String> {
-    let (policy, _) = policy::load(file).map_err(|e| e.to_string())?;
-    let walks: Vec<(f64, eval::Metrics)> = [5.0, 11.0]
-        .iter()
-        .flat_map(|&s| claim_seeds.iter().map(move |&k| (s, k)))
-        .collect::<Vec<_>>()
-        .into_par_iter()
-        .map(|(slope, seed)| {
-            let sc =
-                Scenario { terrain: TerrainKind::Plane, slope_rad: f64::to_radians(slope), heading_rad: 0.0, seed };
-            let mut c = PolicyController { policy: policy.clone() };
-            eval::evaluate(&setup.robot, &setup.sim, sc, 10.0, &mut c, false).map(|o| (slope, o.metrics))
-        })
-        .collect::<Result<_, _>>()
-        .map_err(|e| format!("cannot build the robot: {e}"))?;
-    let on = |s: f64| walks.iter().filter(move |(x, _)| *x == s).map(|(_, m)| m);
-    let within = |s: f64, limit: f64| on(s).filter(|m| m.completed() && m.largest_dev_deg() <= limit).count();
-    let worst = |s: f64| on(s).map(eval::Metrics::largest_dev_deg).fold(0.0, f64::max);
-    let n11 = on(11.0).count().max(1) as f64;
-    Ok(Claims {
-        walks: claim_seeds.len(),
-        within_5deg: within(5.0, 2.0),
-        within_11deg: within(11.0, 3.5),
-        worst_5deg: worst(5.0),
-        worst_11deg: worst(11.0),
-        drift_ok: walks.iter().filter(|(_, m)| m.drift_pct() < 5.0).count(),
-        speed_11deg_mps: on(11.0).map(|m| m.speed_mps).sum::<f64>() / n11,
-    })
+/// How a sweep judges each run's shipped policy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JudgeSpec {
+    /// Sensor seeds of the claim walks.
+    pub claim_seeds: Vec<u64>,
+    /// The PID the claims compare with.
+    pub pid: crate::pid::PidConfig,
+    /// Also the walks beyond the paper (the report's grids and hills).
+    pub beyond: bool,
 }
 
-/// Trains (or resumes, or just reads if finished) one run and judges its best policy.
-fn run_one(recipe: &Recipe, seed: u64, dir: &Path, claim_seeds: &[u64]) -> Result<RunResult, String> {
+/// Judges the policy in `file` on `setup`'s robot: the claim walks (and the PID's), and
+/// the walks beyond the paper if asked.
+pub fn judge_file(setup: &Setup, file: &Path, spec: &JudgeSpec) -> Result<Judgement, String> {
+    let (policy, _) = policy::load(file).map_err(|e| e.to_string())?;
+    let plan = claims::Plan {
+        seeds: spec.claim_seeds.clone(),
+        pid: Some(spec.pid.clone()),
+        beyond: spec.beyond.then(claims::BeyondWalks::default),
+    };
+    claims::judge(setup, &policy, &plan).map_err(|e| format!("cannot build the robot: {e}"))
+}
+
+/// Trains (or resumes, or just reads if finished) one run and judges the policy it ships.
+fn run_one(recipe: &Recipe, seed: u64, dir: &Path, spec: &JudgeSpec) -> Result<RunResult, String> {
     let mut setup = recipe.setup.clone();
     let mut t = setup.settings();
     t.seed = seed;
@@ -278,15 +242,21 @@ fn run_one(recipe: &Recipe, seed: u64, dir: &Path, claim_seeds: &[u64]) -> Resul
         train::run_on(&setup, dir, &never, &mut |_, _| {}, &Cluster::local()).map_err(|e| format!("{name}: {e}"))?;
     let best = summary.log.iter().find(|r| r.iteration == summary.best_iteration);
     let last = summary.log.last();
-    let claims = claims(&setup, &run.best(), claim_seeds).map_err(|e| format!("{name}: {e}"))?;
+    let shipped = if run.selected().exists() { run.selected() } else { run.best() };
+    let (_, prov) = policy::load(&shipped).map_err(|e| format!("{name}: {e}"))?;
+    let judgement = judge_file(&setup, &shipped, spec).map_err(|e| format!("{name}: {e}"))?;
     Ok(RunResult {
         recipe: recipe.name.clone(),
         seed,
         dir: dir.display().to_string(),
+        shipped: shipped.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+        shipped_iteration: prov.iteration,
         final_eval: last.map_or(f64::NAN, |r| r.eval_mean),
         best_eval: best.map_or(f64::NAN, |r| r.eval_mean),
         best_iteration: summary.best_iteration,
-        claims,
+        // To the millisecond, as the log keeps it (a finished run read back says the same).
+        train_s: last.map_or(f64::NAN, |r| (r.elapsed_s * 1000.0).round() / 1000.0),
+        judgement,
     })
 }
 
@@ -302,14 +272,14 @@ pub fn sweep(
     recipes: &[Recipe],
     seeds: &[u64],
     out: &Path,
-    claim_seeds: &[u64],
+    spec: &JudgeSpec,
     cluster: &Cluster,
     on_done: &(dyn Fn(&Result<RunResult, String>) + Sync),
 ) -> Result<Vec<RunResult>, SweepError> {
     let jobs: Vec<(usize, u64)> = (0..recipes.len()).flat_map(|r| seeds.iter().map(move |&s| (r, s))).collect();
     let results = cluster.map(jobs.len(), |j| {
         let (r, seed) = jobs[j];
-        let result = run_one(&recipes[r], seed, &run_dir(out, &recipes[r].name, seed), claim_seeds);
+        let result = run_one(&recipes[r], seed, &run_dir(out, &recipes[r].name, seed), spec);
         on_done(&result);
         result
     });
@@ -327,7 +297,77 @@ fn mean_sd(xs: &[f64]) -> (f64, f64) {
     (mean, var.sqrt())
 }
 
-/// The per-recipe table (mean ± standard deviation over the seeds) as Markdown.
+/// (mean, sd, worst) of `xs`, where `worst` picks the worse of two values.
+fn spread(xs: &[f64], worst: fn(f64, f64) -> f64) -> String {
+    let (m, sd) = mean_sd(xs);
+    let w = xs.iter().copied().reduce(worst).unwrap_or(f64::NAN);
+    format!("{m:.2} ± {sd:.2} ({w:.2})")
+}
+
+/// The largest deviation of the fine grid over slopes up to 7° and over steeper ones (deg;
+/// infinite when a walk there did not complete), or `None` without the walks.
+pub fn fine_worst(j: &Judgement) -> Option<(f64, f64)> {
+    let b = j.beyond.as_ref()?;
+    let part = |steep: bool| {
+        b.fine_worst_deg
+            .iter()
+            .filter(|(s, _)| (claims::steady_limit_deg(*s) > 3.5) == steep)
+            .map(|(_, d)| d.unwrap_or(f64::INFINITY))
+            .fold(0.0, f64::max)
+    };
+    Some((part(false), part(true)))
+}
+
+fn deg(x: f64) -> String {
+    if x.is_finite() { format!("{x:.2}°") } else { "fell".into() }
+}
+
+/// One row per run as Markdown: what the policy it ships does on every claim.
+pub fn runs_table(results: &[RunResult]) -> String {
+    let mut s = String::from(
+        "| recipe | seed | shipped (iteration) | 5° within 2° | 11° within 3.5° | worst 5° / 11° | worst drift | 11° speed | better than PID (5° / 11°) | coarse / fine / hills | fine grid worst ≤ 7° / 9–11° | every claim |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in results {
+        let j = &r.judgement;
+        let [p5, p11] = [&j.policy.slopes[0], &j.policy.slopes[1]];
+        let vs = |k: usize| match &j.pid {
+            Some(q) => {
+                if j.policy.slopes[k].better_than(&q.slopes[k]) {
+                    "yes"
+                } else {
+                    "no"
+                }
+            }
+            None => "–",
+        };
+        let beyond = j.beyond.as_ref().map_or_else(|| "–".into(), |b| format!("{}, {}, {}", b.coarse, b.fine, b.hills));
+        let fine = fine_worst(j).map_or_else(|| "–".into(), |(a, b)| format!("{} / {}", deg(a), deg(b)));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} ({}) | {}/{} | {}/{} | {:.2}° / {:.2}° | {:.1}% | {:.3} m/s | {} / {} | {beyond} | {fine} | {} |",
+            r.recipe,
+            r.seed,
+            r.shipped,
+            r.shipped_iteration,
+            p5.within,
+            p5.walks,
+            p11.within,
+            p11.walks,
+            p5.worst_dev_deg(),
+            p11.worst_dev_deg(),
+            p5.worst_drift_pct.max(p11.worst_drift_pct),
+            p11.mean_speed_mps,
+            vs(0),
+            vs(1),
+            if j.meets_claims() { "**yes**" } else { "no" },
+        );
+    }
+    s
+}
+
+/// The per-recipe table as Markdown: how many runs meet every claim, and the spread of
+/// each figure over the seeds (mean ± standard deviation, and the worst run).
 pub fn recipe_table(results: &[RunResult]) -> String {
     let mut names: Vec<&str> = Vec::new();
     for r in results {
@@ -336,92 +376,110 @@ pub fn recipe_table(results: &[RunResult]) -> String {
         }
     }
     let mut s = String::from(
-        "| recipe | runs | best eval | final eval | 5° within 2° | 11° within 3.5° | worst 5° | worst 11° | drift < 5% | 11° speed |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+        "| recipe | runs | every claim | 5° within 2° | 11° within 3.5° | worst 5° (°) | worst 11° (°) | worst drift (%) | better than PID | coarse passed | fine passed | hills passed | fine worst ≤ 7° (°) | fine worst 9–11° (°) | training (s) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for name in names {
         let rs: Vec<&RunResult> = results.iter().filter(|r| r.recipe == name).collect();
-        let f = |g: &dyn Fn(&RunResult) -> f64| {
-            let (m, sd) = mean_sd(&rs.iter().map(|r| g(r)).collect::<Vec<_>>());
-            format!("{m:.2} ± {sd:.2}")
+        let col = |g: &dyn Fn(&RunResult) -> f64, worst: fn(f64, f64) -> f64| {
+            spread(&rs.iter().map(|r| g(r)).collect::<Vec<_>>(), worst)
         };
-        let walks = rs.first().map_or(0, |r| r.claims.walks);
+        let beyond = |g: fn(&claims::Beyond) -> claims::Passed| {
+            if rs.iter().all(|r| r.judgement.beyond.is_some()) {
+                col(&|r| r.judgement.beyond.as_ref().map_or(f64::NAN, |b| g(b).passed as f64), f64::min)
+            } else {
+                "–".into()
+            }
+        };
+        let fine = |steep: bool| {
+            if rs.iter().all(|r| r.judgement.beyond.is_some()) {
+                col(&|r| fine_worst(&r.judgement).map_or(f64::NAN, |(a, b)| if steep { b } else { a }), f64::max)
+            } else {
+                "–".into()
+            }
+        };
         let _ = writeln!(
             s,
-            "| {name} | {} | {} | {} | {} of {walks} | {} of {walks} | {}° | {}° | {} of {} | {} m/s |",
+            "| {name} | {} | {} of {} | {} | {} | {} | {} | {} | {} of {} | {} | {} | {} | {} | {} | {} |",
             rs.len(),
-            f(&|r| r.best_eval),
-            f(&|r| r.final_eval),
-            f(&|r| r.claims.within_5deg as f64),
-            f(&|r| r.claims.within_11deg as f64),
-            f(&|r| r.claims.worst_5deg),
-            f(&|r| r.claims.worst_11deg),
-            f(&|r| r.claims.drift_ok as f64),
-            2 * walks,
-            f(&|r| r.claims.speed_11deg_mps),
+            rs.iter().filter(|r| r.judgement.meets_claims()).count(),
+            rs.len(),
+            col(&|r| r.judgement.policy.slopes[0].within as f64, f64::min),
+            col(&|r| r.judgement.policy.slopes[1].within as f64, f64::min),
+            col(&|r| r.judgement.policy.slopes[0].worst_dev_deg(), f64::max),
+            col(&|r| r.judgement.policy.slopes[1].worst_dev_deg(), f64::max),
+            col(&|r| r.judgement.policy.slopes.iter().map(|x| x.worst_drift_pct).fold(0.0, f64::max), f64::max),
+            rs.iter().filter(|r| r.judgement.beats_pid()).count(),
+            rs.len(),
+            beyond(|b| b.coarse),
+            beyond(|b| b.fine),
+            beyond(|b| b.hills),
+            fine(false),
+            fine(true),
+            col(&|r| r.train_s, f64::max),
         );
     }
     s
 }
 
-/// Writes `out/summary.csv` (one row per run) and `out/summary.md` (the runs and the
-/// per-recipe table); returns their paths.
-pub fn write_summary(out: &Path, results: &[RunResult], claim_seeds: &[u64]) -> Result<[PathBuf; 2], SweepError> {
+/// The sweep's summary file names under its folder.
+pub const SUMMARY_JSON: &str = "summary.json";
+
+/// Writes `out/summary.csv` (one row per run), `out/summary.json` (every judgement, what
+/// `spotdog report --sweep` reads) and `out/summary.md` (the per-recipe and per-run
+/// tables); returns their paths.
+pub fn write_summary(out: &Path, results: &[RunResult], claim_seeds: &[u64]) -> Result<[PathBuf; 3], SweepError> {
     let mut csv = String::from(
-        "recipe,seed,run_dir,best_eval,best_iteration,final_eval,walks,within_2deg_on_5deg,within_3.5deg_on_11deg,worst_5deg,worst_11deg,drift_under_5pct,speed_11deg_mps\n",
-    );
-    let mut runs = String::from(
-        "| recipe | seed | best eval (iteration) | final eval | 5° within 2° | 11° within 3.5° | worst 5° | worst 11° | drift < 5% | 11° speed |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+        "recipe,seed,run_dir,shipped,shipped_iteration,best_eval,best_iteration,final_eval,train_s,walks,within_2deg_on_5deg,within_3.5deg_on_11deg,worst_5deg,worst_11deg,worst_drift_pct,speed_11deg_mps,better_than_pid,coarse_passed,fine_passed,hills_passed,fine_worst_to_7deg,fine_worst_9_to_11deg,every_claim\n",
     );
     for r in results {
-        let c = &r.claims;
+        let j = &r.judgement;
+        let [p5, p11] = [&j.policy.slopes[0], &j.policy.slopes[1]];
+        let b = j.beyond.as_ref();
+        let passed = |g: fn(&claims::Beyond) -> claims::Passed| b.map(|b| g(b).passed.to_string()).unwrap_or_default();
+        let fine = fine_worst(j);
         let _ = writeln!(
             csv,
-            "\"{}\",{},\"{}\",{},{},{},{},{},{},{},{},{},{}",
+            "\"{}\",{},\"{}\",{},{},{},{},{},{:.1},{},{},{},{:.4},{:.4},{:.3},{:.4},{},{},{},{},{},{},{}",
             r.recipe,
             r.seed,
             r.dir,
+            r.shipped,
+            r.shipped_iteration,
             r.best_eval,
             r.best_iteration,
             r.final_eval,
-            c.walks,
-            c.within_5deg,
-            c.within_11deg,
-            c.worst_5deg,
-            c.worst_11deg,
-            c.drift_ok,
-            c.speed_11deg_mps
-        );
-        let _ = writeln!(
-            runs,
-            "| {} | {} | {:.1} ({}) | {:.1} | {}/{} | {}/{} | {:.2}° | {:.2}° | {}/{} | {:.3} m/s |",
-            r.recipe,
-            r.seed,
-            r.best_eval,
-            r.best_iteration,
-            r.final_eval,
-            c.within_5deg,
-            c.walks,
-            c.within_11deg,
-            c.walks,
-            c.worst_5deg,
-            c.worst_11deg,
-            c.drift_ok,
-            2 * c.walks,
-            c.speed_11deg_mps
+            r.train_s,
+            p5.walks,
+            p5.within,
+            p11.within,
+            p5.worst_dev_deg(),
+            p11.worst_dev_deg(),
+            p5.worst_drift_pct.max(p11.worst_drift_pct),
+            p11.mean_speed_mps,
+            j.beats_pid(),
+            passed(|b| b.coarse),
+            passed(|b| b.fine),
+            passed(|b| b.hills),
+            fine.map(|f| format!("{:.4}", f.0)).unwrap_or_default(),
+            fine.map(|f| format!("{:.4}", f.1)).unwrap_or_default(),
+            j.meets_claims(),
         );
     }
     let md = format!(
-        "# Sweep\n\nClaims: the best policy of each run, 10 s straight up 5° and 11° for sensor seeds {}.\n\n\
-         ## Per recipe (mean ± standard deviation over the training seeds)\n\n{}\n## Per run\n\n{runs}",
-        crate::report::seeds_label(claim_seeds),
-        recipe_table(results)
+        "# Sweep\n\nEach run's shipped policy (the one it wrote to ship: `policy_selected.toml` when the run chose one on held-out walks, else `policy_best.toml`), 10 s walks straight up 5° and 11° for sensor seeds {}, beside the PID on the same walks; and the walks beyond the paper (coarse and fine slope × heading grids on sensor seed 1, hills 1–20). \"Every claim\": both attitude limits (5°: {} of 20 walks), drift under 5%, 11° speed ≥ 0.2 m/s, better than the PID on both slopes, every walk beyond passed.\n\n\
+         ## Per recipe (mean ± standard deviation over the training seeds; the worst run in brackets)\n\n{}\n## Per run\n\n{}",
+        crate::seeds::seeds_label(claim_seeds),
+        claims::ATTITUDE[0].required(20),
+        recipe_table(results),
+        runs_table(results)
     );
-    let (csv_path, md_path) = (out.join("summary.csv"), out.join("summary.md"));
-    write_atomic(&csv_path, csv.as_bytes())?;
-    write_atomic(&md_path, md.as_bytes())?;
-    Ok([csv_path, md_path])
+    let json = serde_json::to_string_pretty(results).unwrap_or_default();
+    let paths = [out.join("summary.csv"), out.join(SUMMARY_JSON), out.join("summary.md")];
+    write_atomic(&paths[0], csv.as_bytes())?;
+    write_atomic(&paths[1], json.as_bytes())?;
+    write_atomic(&paths[2], md.as_bytes())?;
+    Ok(paths)
 }
 
 #[cfg(test)]

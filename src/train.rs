@@ -7,8 +7,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use crate::ars;
+use crate::claims::{self, Judgement};
 use crate::cluster::{Cluster, Wire};
-use crate::config::{Algorithm, ConfigError, RobotConfig, Setup, SimConfig, StageConfig, stage_of};
+use crate::config::{Algorithm, ConfigError, Judge, RobotConfig, Setup, SimConfig, StageConfig, Start, stage_of};
 use crate::env::{Env, OBS_DIM, OBS_NAMES, Scenario};
 use crate::eval;
 use crate::eval::PolicyController;
@@ -77,6 +78,9 @@ pub struct TrainSummary {
     pub best_iteration: usize,
     /// True when stopped early (Ctrl-C) after a consistent checkpoint.
     pub interrupted: bool,
+    /// The run's own choice (`[choose]`), when it made one at the end: the iteration
+    /// written as `policy_selected.toml` and its judgement.
+    pub chosen: Option<(usize, Judgement)>,
 }
 
 /// What the log keeps of one evaluation walk.
@@ -148,6 +152,10 @@ fn rollout(
         }
         let step = env.step(&policy.act(&obs));
         total += step.reward;
+        // The claims' deviations are taken after the first second, and so is this cost.
+        if let Some(s) = setup.shaping.as_ref().filter(|_| step.info.time_s > eval::WARMUP_S) {
+            total -= s.cost(scenario.slope_rad, step.info.roll_dev_rad, step.info.pitch_dev_rad);
+        }
         obs = step.obs;
         if step.done {
             break;
@@ -396,18 +404,26 @@ pub fn run_on(
         }
     };
     let mut interrupted = false;
+    let mut trained = false;
     while st.iteration < total {
         if cluster.share(root.then(|| stop.load(Ordering::SeqCst))) {
             interrupted = true;
             break;
         }
         let it = st.iteration; // 0-based index of the update being made
-        let stage = &setup.stage[stage_of(&setup.stage, it)];
+        let si = stage_of(&setup.stage, it);
+        let stage = &setup.stage[si];
+        if stage.start == Start::Chosen && it == stage_start(setup, si) {
+            // The earlier stages' held-out walks choose where they stop.
+            let chosen = choose_on(setup, dir, &judged_before(setup, si), cluster)?;
+            st.policy = chosen.1;
+        }
+        trained = true;
         let trained = trained_components(stage);
         // Perturb, roll out θ ± νδ, update θ (Algorithm 1).
         let (stats, rollouts) = explore(setup, &mut st.policy, it, trained.as_ref(), cluster)?;
         // Normalise: the states the rollouts saw join the running statistics (V2-t).
-        normalise(&mut st.policy, &rollouts, trained.as_ref());
+        normalise(&mut st.policy, &rollouts, trained.as_ref(), setup.ars.mirror);
         st.iteration += 1;
         // Evaluate without noise, log, checkpoint.
         let eval = evaluate_policy(setup, &st.policy, cluster)?;
@@ -417,7 +433,134 @@ pub fn run_on(
             publish(dir, setup, &st, total, on_row)?;
         }
     }
-    Ok(TrainSummary { run_dir: dir.to_path_buf(), log: st.log, best_iteration: st.best_iteration, interrupted })
+    // The run's own choice of the policy to ship, once it is complete (again after more
+    // training, or when the file is missing).
+    let mut chosen = None;
+    let last_judged = (0..setup.stage.len()).rev().find(|&i| setup.stage[i].choose != Judge::None);
+    if let Some(si) = last_judged.filter(|_| !interrupted && st.iteration >= total) {
+        let selected = RunDir::new(dir).selected();
+        if trained || !cluster.share(root.then(|| selected.exists())) {
+            let (iteration, policy, judgement) = choose_on(setup, dir, &judged_in(setup, si), cluster)?;
+            if root {
+                let text = policy::to_toml(&policy, &provenance(setup, iteration, None));
+                write_atomic(&selected, text.as_bytes())?;
+            }
+            chosen = Some((iteration, judgement));
+        }
+    }
+    Ok(TrainSummary { run_dir: dir.to_path_buf(), log: st.log, best_iteration: st.best_iteration, interrupted, chosen })
+}
+
+/// The first iteration (0-based update index) of stage `si`.
+fn stage_start(setup: &Setup, si: usize) -> usize {
+    setup.stage[..si].iter().map(|s| s.iterations).sum()
+}
+
+/// The policies (by iteration: the policy after that many updates) stage `si` has judged:
+/// every `[choose] every` iterations into the stage, and its last.
+fn judged_in(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
+    let (Some(c), judge) = (&setup.choose, setup.stage[si].choose) else { return Vec::new() };
+    if judge == Judge::None {
+        return Vec::new();
+    }
+    let (start, end) = (stage_start(setup, si), stage_start(setup, si) + setup.stage[si].iterations);
+    let mut its: Vec<usize> = (start + c.every..=end).step_by(c.every).collect();
+    if its.last() != Some(&end) {
+        its.push(end);
+    }
+    its.into_iter().map(|i| (i, judge)).collect()
+}
+
+/// The policies every stage before `si` has judged.
+fn judged_before(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
+    (0..si).flat_map(|s| judged_in(setup, s)).collect()
+}
+
+/// The best of the candidates (iterations of the run's `history/`, each with how it is
+/// judged; see [`Judgement::rank_key`], a tie goes to the earlier), on every rank: rank 0
+/// walks them on the held-out walks of `[choose]` and writes every judgement to
+/// `choose.csv`.
+fn choose_on(
+    setup: &Setup,
+    dir: &Path,
+    candidates: &[(usize, Judge)],
+    cluster: &Cluster,
+) -> Result<(usize, LinearPolicy, Judgement), TrainError> {
+    let root = cluster.is_root();
+    let mine = if root { Some(choose(setup, dir, candidates, cluster)) } else { None };
+    let shared: Option<(usize, LinearPolicy)> =
+        cluster.share(root.then(|| mine.as_ref().and_then(|r| r.as_ref().ok()).map(|(i, p, _)| (*i, p.clone()))));
+    match (mine, shared) {
+        (Some(result), _) => result,
+        (None, Some((iteration, policy))) => Ok((iteration, policy, Judgement::default())),
+        (None, None) => Err(TrainError::Walk("rank 0 could not choose a policy".into())),
+    }
+}
+
+fn choose(
+    setup: &Setup,
+    dir: &Path,
+    candidates: &[(usize, Judge)],
+    cluster: &Cluster,
+) -> Result<(usize, LinearPolicy, Judgement), TrainError> {
+    let Some(c) = &setup.choose else {
+        return Err(TrainError::RunDir("no [choose] section: nothing to choose with".into()));
+    };
+    let run = RunDir::new(dir);
+    let mut judged: Vec<(usize, Judge, LinearPolicy, Judgement)> = Vec::new();
+    for &(iteration, judge) in candidates {
+        let (policy, _) = policy::load(&run.history(iteration))?;
+        let plan = claims::Plan {
+            seeds: c.seed_list(),
+            pid: None,
+            beyond: (judge == Judge::AnyHeading).then(|| claims::BeyondWalks::on_seeds(c.grid_seed, &c.hills_list())),
+        };
+        let judgement = cluster.install(|| claims::judge(setup, &policy, &plan))?;
+        judged.push((iteration, judge, policy, judgement));
+    }
+    write_atomic(&run.choose_csv(), choose_csv(&judged).as_bytes())?;
+    let best = judged.into_iter().reduce(|a, b| {
+        if b.3.rank_key().partial_cmp(&a.3.rank_key()) == Some(std::cmp::Ordering::Less) { b } else { a }
+    });
+    best.map(|(i, _, p, j)| (i, p, j)).ok_or_else(|| TrainError::RunDir("no policy to choose from".into()))
+}
+
+/// The judgements as CSV, one row per candidate.
+fn choose_csv(judged: &[(usize, Judge, LinearPolicy, Judgement)]) -> String {
+    let mut out = String::from(
+        "iteration,judged,fall_line_misses,beyond_misses,unsteady_slopes,score,within_2deg_on_5deg,within_3.5deg_on_11deg,walks,worst_5deg,worst_11deg,worst_drift_pct,speed_11deg_mps,coarse_passed,fine_passed,hills_passed,fine_worst_deg\n",
+    );
+    for (iteration, judge, _, j) in judged {
+        let (m, b, s, score) = j.rank_key();
+        let f = &j.policy.slopes;
+        let beyond = j.beyond.as_ref();
+        let passed = |p: Option<claims::Passed>| p.map(|p| p.to_string()).unwrap_or_default();
+        out += &format!(
+            "{iteration},{},{m},{b},{s},{score:.4},{},{},{},{:.3},{:.3},{:.2},{:.4},{},{},{},{}\n",
+            match judge {
+                Judge::None => "none",
+                Judge::FallLine => "fall-line",
+                Judge::AnyHeading => "any-heading",
+            },
+            f[0].within,
+            f[1].within,
+            f[0].walks,
+            f[0].worst_dev_deg(),
+            f[1].worst_dev_deg(),
+            f[0].worst_drift_pct.max(f[1].worst_drift_pct),
+            f[1].mean_speed_mps,
+            passed(beyond.map(|b| b.coarse)),
+            passed(beyond.map(|b| b.fine)),
+            passed(beyond.map(|b| b.hills)),
+            beyond
+                .map(|b| {
+                    let dev = |d: &Option<f64>| d.map_or_else(|| "fell".to_string(), |d| format!("{d:.2}"));
+                    b.fine_worst_deg.iter().map(|(s, d)| format!("{s}:{}", dev(d))).collect::<Vec<_>>().join(" ")
+                })
+                .unwrap_or_default(),
+        );
+    }
+    out
 }
 
 /// What one rollout brings back besides its return: its control steps and (V2-t) the
@@ -458,14 +601,16 @@ fn explore(
 ) -> Result<(ars::IterationStats, Vec<(Seen, Seen)>), TrainError> {
     let mut theta = policy.flat();
     let mask: Option<Vec<bool>> = trained.map(|c| (0..theta.len()).map(|j| c[policy.param_cell(j).1]).collect());
+    let pairs = setup.ars.mirror.then(|| policy.mirror_pairs());
     let step = ars::Step {
         seed: setup.seed,
         iteration: it as u64,
         directions: setup.ars.directions,
         top: setup.ars.top_directions,
-        step_size: setup.ars.step_size,
+        step_size: setup.stage[stage_of(&setup.stage, it)].step_size.unwrap_or(setup.ars.step_size),
         noise: setup.ars.noise,
         mask: mask.as_deref(),
+        mirror: pairs.as_deref(),
     };
     let base: &LinearPolicy = policy;
     let result = ars::iterate(&mut theta, &step, cluster, |perturbed, k| {
@@ -483,15 +628,20 @@ fn explore(
 }
 
 /// Every state the rollouts saw, in direction order (plus before minus), into the
-/// normaliser (only the components of `trained`, if given); nothing for V1-t.
-fn normalise(policy: &mut LinearPolicy, rollouts: &[(Seen, Seen)], trained: Option<&[bool; OBS_DIM]>) {
+/// normaliser (only the components of `trained`, if given; with `mirror`, each followed
+/// by its mirror image, so the statistics treat left and right alike); nothing for V1-t.
+fn normalise(policy: &mut LinearPolicy, rollouts: &[(Seen, Seen)], trained: Option<&[bool; OBS_DIM]>, mirror: bool) {
     let Some(n) = policy.normalizer.as_mut() else { return };
     let paper: Option<[bool; PAPER_DIM]> = trained.map(|c| std::array::from_fn(|i| c[i]));
+    let mut push = |s: &[f64; PAPER_DIM]| match &paper {
+        Some(c) => n.push_only(s, c),
+        None => n.push(s),
+    };
     for ((_, xp), (_, xm)) in rollouts {
         for s in xp.iter().chain(xm) {
-            match &paper {
-                Some(c) => n.push_only(s, c),
-                None => n.push(s),
+            push(s);
+            if mirror {
+                push(&std::array::from_fn(|i| s[i] * crate::obs::OBS_MIRROR_SIGN[i]));
             }
         }
     }

@@ -215,8 +215,18 @@ fn a_sweep_over_ranks_equals_the_sweep_alone() {
     let cfg = cfg.to_str().unwrap();
     let table = |k: usize, name: &str| {
         let out = tmp.path().join(name);
-        let args =
-            ["sweep", "--config", cfg, "--seeds", "1-2", "--set", "ars.step_size=0.02,0.05", "--claim-seeds", "1-2"];
+        let args = [
+            "sweep",
+            "--config",
+            cfg,
+            "--seeds",
+            "1-2",
+            "--set",
+            "ars.step_size=0.02,0.05",
+            "--claim-seeds",
+            "1-2",
+            "--paper-only",
+        ];
         let mut args: Vec<&str> = args.to_vec();
         let out_s = out.display().to_string();
         args.extend(["--out", &out_s, "--threads", "1"]);

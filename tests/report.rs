@@ -30,11 +30,12 @@ fn report_writes_every_figure_and_the_markdown() {
         &PidConfig::builtin(),
         dir.path(),
         None,
-        &report::parse_seeds(report::DEFAULT_CLAIM_SEEDS).unwrap(),
+        &spotdog::seeds::parse_seeds(spotdog::claims::DEFAULT_SEEDS).unwrap(),
         // A small grid and two hills: the section and its figures, not their numbers.
-        Some(&report::BeyondWalks {
+        Some(&spotdog::claims::BeyondWalks {
             coarse: (vec![-7.0, 7.0], vec![0.0, 90.0]),
             fine: (vec![-5.0, 5.0, 9.0], vec![0.0, 120.0, 240.0]),
+            grid_seed: 1,
             hills_seeds: vec![1, 2],
         }),
     )
@@ -91,7 +92,7 @@ fn report_writes_every_figure_and_the_markdown() {
 fn the_claims_are_judged_over_the_seeds_asked_for() {
     let dir = tempfile::tempdir().unwrap();
     let (setup, pid, zero) = (Setup::builtin(), PidConfig::builtin(), LinearPolicy::zeros(false));
-    let seeds = report::parse_seeds("3,7-8").unwrap();
+    let seeds = spotdog::seeds::parse_seeds("3,7-8").unwrap();
     assert_eq!(seeds, [3, 7, 8]);
     report::report(&setup, report::NamedPolicy { policy: &zero, name: "W = 0" }, &pid, dir.path(), None, &seeds, None)
         .unwrap();

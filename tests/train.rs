@@ -46,8 +46,16 @@ fn ars_converges_on_a_quadratic_with_a_known_optimum() {
     let mut theta = vec![0.0; 20];
     let start = -reward(&theta);
     for it in 0..300 {
-        let step =
-            ars::Step { seed: 5, iteration: it, directions: 8, top: 4, step_size: 0.05, noise: 0.05, mask: None };
+        let step = ars::Step {
+            seed: 5,
+            iteration: it,
+            directions: 8,
+            top: 4,
+            step_size: 0.05,
+            noise: 0.05,
+            mask: None,
+            mirror: None,
+        };
         ars::iterate(&mut theta, &step, &Cluster::local(), |p, _| Ok((reward(p), ()))).unwrap();
     }
     let end = -reward(&theta);
@@ -70,6 +78,7 @@ fn ars_with_a_mask_trains_only_the_unmasked_parameters() {
             step_size: 0.05,
             noise: 0.05,
             mask: Some(&mask),
+            mirror: None,
         };
         ars::iterate(&mut theta, &step, &Cluster::local(), |p, _| {
             // Every rollout sees the frozen parameters exactly as they were.
@@ -478,4 +487,120 @@ fn a_finished_run_extended_by_more_iterations_equals_a_longer_run() {
     let err = train::extend(&extended, short.path(), 4).unwrap_err().to_string();
     assert!(err.contains("5 iterations") && err.contains("would not extend"), "{err}");
     assert_eq!(before, read(short.path(), "config.toml"));
+}
+
+#[test]
+fn a_mirrored_run_treats_left_and_right_alike() {
+    let mut setup = smoke();
+    setup.ars.algorithm = Algorithm::V2t;
+    setup.ars.mirror = true;
+    let dir = tempfile::tempdir().unwrap();
+    train_in(&setup, dir.path(), 2, None);
+    let (p, _) = policy::load(&dir.path().join("policy_latest.toml")).unwrap();
+    let theta = p.flat();
+    assert!(theta.iter().any(|v| *v != 0.0), "the run trained");
+    // Every parameter is its mirror partner's, signed, to the bit.
+    for (k, (partner, sign)) in p.mirror_pairs().into_iter().enumerate() {
+        assert_eq!(theta[k].to_bits(), (sign * theta[partner]).to_bits(), "parameter {k}");
+    }
+    // The normaliser saw every state and its mirror image: the components that change
+    // sign have no mean.
+    let n = p.normalizer.as_ref().unwrap();
+    for i in 0..spotdog::obs::PAPER_DIM {
+        if spotdog::obs::OBS_MIRROR_SIGN[i] < 0.0 {
+            assert!(n.mean[i].abs() < 1e-9 * n.std(i), "component {i}: mean {}", n.mean[i]);
+        }
+    }
+    // So the policy answers a mirrored state with the mirrored action.
+    let s: [f64; spotdog::obs::OBS_DIM] = std::array::from_fn(|i| 0.01 * (i as f64 + 1.0) * (-1f64).powi(i as i32));
+    let mirrored: [f64; spotdog::obs::OBS_DIM] = std::array::from_fn(|i| s[i] * spotdog::obs::OBS_MIRROR_SIGN[i]);
+    let (a, b) = (p.act(&s), p.act(&mirrored));
+    for (i, ai) in a.iter().enumerate() {
+        let bj = b[spotdog::gait::mirror_action(i)];
+        assert!((ai - bj).abs() < 1e-9 * (1.0 + ai.abs()), "action {i}: {ai} against {bj}");
+    }
+    // Without mirror, the same run is not symmetric.
+    setup.ars.mirror = false;
+    let plain = tempfile::tempdir().unwrap();
+    train_in(&setup, plain.path(), 2, None);
+    let (q, _) = policy::load(&plain.path().join("policy_latest.toml")).unwrap();
+    let t = q.flat();
+    assert!(q.mirror_pairs().into_iter().enumerate().any(|(k, (j, s))| t[k] != s * t[j]));
+}
+
+/// The smoke run with a third stage that starts from the policy the second stage's
+/// held-out walks chose, and whose own policies are judged for shipping.
+fn choosing() -> Setup {
+    let mut setup = smoke();
+    setup.ars.algorithm = Algorithm::V2t;
+    setup.ars.mirror = true;
+    setup.ars.observation = spotdog::obs::ObsLayout::CrossSlope;
+    setup.stage[1].choose = spotdog::config::Judge::FallLine;
+    let mut across = setup.stage[1].clone();
+    across.name = "across".into();
+    across.headings_deg = vec![90.0, 270.0];
+    across.train_observations = ["cross_slope_roll_t", "cross_slope_t", "cross_slope_x_yaw_t", "cross_slope_x_roll_t"]
+        .map(String::from)
+        .to_vec();
+    across.start = spotdog::config::Start::Chosen;
+    across.choose = spotdog::config::Judge::AnyHeading;
+    setup.stage.push(across);
+    setup.choose =
+        Some(spotdog::config::ChooseConfig { seeds: "5".into(), grid_seed: 5, hills_seeds: "5".into(), every: 1 });
+    setup
+}
+
+#[test]
+fn a_run_that_chooses_writes_the_policy_it_ships_and_every_judgement() {
+    let setup = choosing();
+    let dir = tempfile::tempdir().unwrap();
+    let summary = train_in(&setup, dir.path(), 2, None);
+    // Stage 2 (iterations 2 and 3) and stage 3 (4 and 5) were judged; the shipped policy
+    // is one of stage 3's, byte for byte its history file but for the provenance.
+    let (iteration, judgement) = summary.chosen.clone().expect("the run chose");
+    assert!([4, 5].contains(&iteration), "{iteration}");
+    assert!(judgement.beyond.is_some(), "stage 3 walks beyond the fall line");
+    let csv = read(dir.path(), "choose.csv");
+    let judged: Vec<&str> = csv.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(judged, ["4", "5"], "{csv}");
+    let (shipped, prov) = policy::load(&RunDir::new(dir.path()).selected()).unwrap();
+    let (from_history, _) = policy::load(&dir.path().join(format!("history/iteration_{iteration:04}.toml"))).unwrap();
+    assert_eq!((shipped, prov.iteration), (from_history, iteration));
+    // Stage 3 starts from stage 2's choice, and the fall line stays it: the paper block of
+    // the shipped policy is that of iteration 2 or 3.
+    let paper = |i: usize| {
+        let (p, _) = policy::load(&dir.path().join(format!("history/iteration_{i:04}.toml"))).unwrap();
+        p.flat()[..132].to_vec()
+    };
+    let end = paper(iteration);
+    assert!(end == paper(2) || end == paper(3));
+    // A resumed run that stopped at the stage boundary chooses the same, to the bit.
+    let again = tempfile::tempdir().unwrap();
+    let stopped = train_in(&setup, again.path(), 1, Some(3));
+    assert!(stopped.interrupted && stopped.chosen.is_none());
+    train_in(&setup, again.path(), 2, None);
+    for f in ["policy_selected.toml", "policy_latest.toml", "choose.csv"] {
+        assert_eq!(read(again.path(), f), read(dir.path(), f), "{f}");
+    }
+    assert_eq!(log_without_time(again.path()), log_without_time(dir.path()));
+}
+
+#[test]
+fn choosing_without_its_settings_is_refused_by_name() {
+    let section = "\n[choose]\nseeds = \"101-110\"\ngrid_seed = 101\nhills_seeds = \"101-110\"\nevery = 5\n";
+    let judged =
+        |t: &str| t.replace("slopes_deg = [9.0, 10.0, 11.0]", "slopes_deg = [9.0, 10.0, 11.0]\nchoose = \"fall-line\"");
+    refused(judged, &["stage[1].choose", "[choose]"]);
+    refused(
+        |t| t.replace("slopes_deg = [9.0, 10.0, 11.0]", "slopes_deg = [9.0, 10.0, 11.0]\nstart = \"chosen\""),
+        &["stage[1].start", "chosen", "an earlier stage that judges"],
+    );
+    refused(
+        |t| format!("{}{}", judged(t), section.replace("\"101-110\"\ngrid", "\"101-x\"\ngrid")),
+        &["choose.seeds", "101-x"],
+    );
+    refused(|t| format!("{}{}", judged(t), section.replace("every = 5", "every = 0")), &["choose.every", "at least 1"]);
+    refused(|t| t.replace("init_std = 0.0", "init_std = 0.0\nmirror = 1"), &["mirror"]);
+    let ok = setup_with(|t| format!("{}{}", judged(t), section)).unwrap();
+    assert_eq!(ok.choose.unwrap().seed_list(), (101..=110).collect::<Vec<u64>>());
 }

@@ -53,6 +53,16 @@ pub struct ArsConfig {
     /// and four that vanish near the fall line; see [`ObsLayout`]).
     #[serde(default, skip_serializing_if = "ObsLayout::is_paper")]
     pub observation: ObsLayout,
+    /// Search only policies that treat left and right alike (a mirrored state gets the
+    /// mirrored action): half of W's parameters, tied to the other half. The normaliser
+    /// sees every state and its mirror image. Off (the default) is left out of written
+    /// configs so their hash stays.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub mirror: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// Evaluation of the current policy after every iteration (no exploration noise).
@@ -91,6 +101,102 @@ pub struct StageConfig {
     /// rest of the policy is frozen exactly. Empty (the default): all of them.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub train_observations: Vec<String>,
+    /// How the run judges this stage's policies on held-out walks ([`ChooseConfig`]):
+    /// `none` (the default, left out of written configs), `fall-line` (the claim walks
+    /// straight up) or `any-heading` (those and the walks beyond the paper).
+    #[serde(default, skip_serializing_if = "Judge::is_none")]
+    pub choose: Judge,
+    /// Where this stage starts: `previous` (the default, left out of written configs: the
+    /// policy the stage before ended with) or `chosen` (the best policy the earlier stages
+    /// judged: their held-out walks choose where they stop).
+    #[serde(default, skip_serializing_if = "Start::is_previous")]
+    pub start: Start,
+    /// The ARS step size α of this stage (absent: `ars.step_size`). A smaller step late
+    /// in a run lets the policy settle instead of hopping between iterations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_size: Option<f64>,
+}
+
+/// How a stage's policies are judged for the run's own choice of the policy to ship.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Judge {
+    /// Not judged.
+    #[default]
+    #[serde(rename = "none")]
+    None,
+    /// The walks straight up the claim slopes (`[choose] seeds`).
+    #[serde(rename = "fall-line")]
+    FallLine,
+    /// Those and the walks beyond the paper: the slope × heading grids (`[choose]
+    /// grid_seed`) and hills (`[choose] hills_seeds`).
+    #[serde(rename = "any-heading")]
+    AnyHeading,
+}
+
+impl Judge {
+    fn is_none(&self) -> bool {
+        *self == Judge::None
+    }
+}
+
+/// Where a stage starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Start {
+    /// The policy the previous stage ended with.
+    #[default]
+    #[serde(rename = "previous")]
+    Previous,
+    /// The best of the policies the earlier stages judged.
+    #[serde(rename = "chosen")]
+    Chosen,
+}
+
+impl Start {
+    fn is_previous(&self) -> bool {
+        *self == Start::Previous
+    }
+}
+
+/// The run's own choice of the policy to ship (`[choose]`): the stages that set `choose`
+/// have their policies judged on held-out walks every `every` iterations (and at their
+/// last), a stage with `start = "chosen"` continues from the best of the earlier stages'
+/// judged policies, and the best of the last judged stage's is written as
+/// `policy_selected.toml` when the run ends (with every judgement in `choose.csv`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChooseConfig {
+    /// Sensor seeds of the walks straight up the claim slopes, e.g. `"101-110"` (apart
+    /// from the seeds the claims are reported on).
+    pub seeds: String,
+    /// Sensor seed of the slope × heading grids (`any-heading`).
+    pub grid_seed: u64,
+    /// Fields of the hills walks (`any-heading`), e.g. `"101-110"`.
+    pub hills_seeds: String,
+    /// Judge every this many iterations of a stage (and its last).
+    pub every: usize,
+}
+
+impl ChooseConfig {
+    /// The sensor seeds of the claim walks.
+    pub fn seed_list(&self) -> Vec<u64> {
+        crate::seeds::parse_seeds(&self.seeds).unwrap_or_default()
+    }
+
+    /// The hills fields.
+    pub fn hills_list(&self) -> Vec<u64> {
+        crate::seeds::parse_seeds(&self.hills_seeds).unwrap_or_default()
+    }
+
+    fn validate(&self, check: &mut Checker) {
+        for (key, text) in [("choose.seeds", &self.seeds), ("choose.hills_seeds", &self.hills_seeds)] {
+            if let Err(e) = crate::seeds::parse_seeds(text) {
+                check.fail(key, format!("{text:?}"), e);
+            }
+        }
+        if self.every == 0 {
+            check.fail("choose.every", self.every, "must be at least 1");
+        }
+    }
 }
 
 fn plane_only() -> Vec<TerrainKind> {
@@ -141,6 +247,38 @@ impl RandomizeConfig {
     }
 }
 
+/// A term the training rollouts' return adds to the sim's reward (`[shaping]`), never
+/// seen by the evaluation or any reported reward. The paper's claims bound the *largest*
+/// roll and pitch deviation of a walk, which the reward's Gaussian kernels barely see
+/// (they are flat past 2–3°). So each control step after the first second (when the
+/// claims' metrics start) pays `w_excess_per_deg2` × the squared excess (deg) of the roll
+/// and of the pitch deviation over `excess_from_share` × the claim limit at the slope
+/// walked: 2° at 5° and below, 3.5° at 11° and above, linear in between
+/// ([`crate::claims::limit_at_deg`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShapingConfig {
+    /// Deviations up to this share of the slope's claim limit cost nothing.
+    pub excess_from_share: f64,
+    /// Cost per control step per squared degree of excess.
+    pub w_excess_per_deg2: f64,
+}
+
+impl ShapingConfig {
+    /// The cost of one control step with these roll and pitch deviations (rad) on a
+    /// slope of `slope_rad`.
+    pub fn cost(&self, slope_rad: f64, roll_dev_rad: f64, pitch_dev_rad: f64) -> f64 {
+        let from = self.excess_from_share * crate::claims::limit_at_deg(slope_rad.to_degrees());
+        let excess = |e: f64| (e.to_degrees().abs() - from).max(0.0);
+        self.w_excess_per_deg2 * (excess(roll_dev_rad).powi(2) + excess(pitch_dev_rad).powi(2))
+    }
+
+    fn validate(&self, check: &mut Checker) {
+        check.within("shaping.excess_from_share", self.excess_from_share, 0.0, 10.0);
+        check.within("shaping.w_excess_per_deg2", self.w_excess_per_deg2, 0.0, 1000.0);
+    }
+}
+
 /// The training settings of a run (everything but the robot and the sim).
 ///
 /// [`TrainFile`] and [`Setup`] repeat these fields instead of holding a `TrainSettings`:
@@ -161,6 +299,12 @@ pub struct TrainSettings {
     /// Domain randomisation of the training rollouts (none when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub randomize: Option<RandomizeConfig>,
+    /// The run's own choice of the policy to ship (none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub choose: Option<ChooseConfig>,
+    /// The rollouts' extra cost of attitude excursions (none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shaping: Option<ShapingConfig>,
 }
 
 impl TrainSettings {
@@ -172,8 +316,18 @@ impl TrainSettings {
         eval: &TrainEvalConfig,
         stage: &[StageConfig],
         randomize: &Option<RandomizeConfig>,
+        choose: &Option<ChooseConfig>,
+        shaping: &Option<ShapingConfig>,
     ) -> Self {
-        Self { seed, ars: ars.clone(), eval: eval.clone(), stage: stage.to_vec(), randomize: randomize.clone() }
+        Self {
+            seed,
+            ars: ars.clone(),
+            eval: eval.clone(),
+            stage: stage.to_vec(),
+            randomize: randomize.clone(),
+            choose: choose.clone(),
+            shaping: shaping.clone(),
+        }
     }
 
     /// Total iterations of the curriculum.
@@ -279,6 +433,9 @@ impl Validate for TrainSettings {
                     );
                 }
             }
+            if let Some(a) = s.step_size {
+                check.positive(&format!("stage[{i}].step_size"), a);
+            }
             if s.terrains.is_empty() {
                 check.fail(&format!("stage[{i}].terrains"), "[]", "needs at least one terrain (e.g. [\"plane\"])");
             }
@@ -288,6 +445,28 @@ impl Validate for TrainSettings {
         }
         if let Some(r) = &self.randomize {
             r.validate(check);
+        }
+        if let Some(c) = &self.choose {
+            c.validate(check);
+        }
+        if let Some(s) = &self.shaping {
+            s.validate(check);
+        }
+        for (i, s) in self.stage.iter().enumerate() {
+            if s.choose != Judge::None && self.choose.is_none() {
+                check.fail(
+                    &format!("stage[{i}].choose"),
+                    format!("{:?}", s.choose),
+                    "needs a [choose] section (its seeds and how often to judge)",
+                );
+            }
+            if s.start == Start::Chosen && !self.stage[..i].iter().any(|e| e.choose != Judge::None) {
+                check.fail(
+                    &format!("stage[{i}].start"),
+                    "\"chosen\"",
+                    "needs an earlier stage that judges its policies (choose = \"fall-line\" or \"any-heading\")",
+                );
+            }
         }
     }
 }
@@ -312,6 +491,12 @@ pub struct TrainFile {
     /// Domain randomisation of the training rollouts (`[randomize]`; none when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub randomize: Option<RandomizeConfig>,
+    /// The run's own choice of the policy to ship (`[choose]`; none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub choose: Option<ChooseConfig>,
+    /// The rollouts' extra cost of attitude excursions (`[shaping]`; none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shaping: Option<ShapingConfig>,
 }
 
 impl Validate for TrainFile {
@@ -322,7 +507,15 @@ impl Validate for TrainFile {
 
 impl TrainFile {
     fn settings(&self) -> TrainSettings {
-        TrainSettings::from_fields(self.seed, &self.ars, &self.eval, &self.stage, &self.randomize)
+        TrainSettings::from_fields(
+            self.seed,
+            &self.ars,
+            &self.eval,
+            &self.stage,
+            &self.randomize,
+            &self.choose,
+            &self.shaping,
+        )
     }
 }
 
@@ -341,6 +534,12 @@ pub struct Setup {
     /// Domain randomisation of the training rollouts (none when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub randomize: Option<RandomizeConfig>,
+    /// The run's own choice of the policy to ship (none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub choose: Option<ChooseConfig>,
+    /// The rollouts' extra cost of attitude excursions (none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shaping: Option<ShapingConfig>,
     /// The robot.
     pub robot: RobotConfig,
     /// The simulation settings.
@@ -380,6 +579,8 @@ impl Setup {
             eval: t.eval,
             stage: t.stage,
             randomize: t.randomize,
+            choose: t.choose,
+            shaping: t.shaping,
             robot,
             sim,
             extended_from: Vec::new(),
@@ -388,7 +589,15 @@ impl Setup {
 
     /// The training settings alone.
     pub fn settings(&self) -> TrainSettings {
-        TrainSettings::from_fields(self.seed, &self.ars, &self.eval, &self.stage, &self.randomize)
+        TrainSettings::from_fields(
+            self.seed,
+            &self.ars,
+            &self.eval,
+            &self.stage,
+            &self.randomize,
+            &self.choose,
+            &self.shaping,
+        )
     }
 
     /// Replaces the training settings.
@@ -398,6 +607,8 @@ impl Setup {
         self.eval = t.eval;
         self.stage = t.stage;
         self.randomize = t.randomize;
+        self.choose = t.choose;
+        self.shaping = t.shaping;
     }
 
     /// Loads a run file and the robot and sim files it names (relative to it).

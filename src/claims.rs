@@ -1,0 +1,455 @@
+//! The paper's claims, in one place: the targets (the slopes walked straight up and their
+//! attitude limits, the drift bound, the speed, the length of a walk), the walks beyond
+//! the paper (every heading, hills) with the steadiness asked of them, and the judgement
+//! of a policy's walks against all of it. The report, the sweep, `select` and the
+//! training's own choice of the policy to ship read their targets and verdicts here.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::Setup;
+use crate::eval::{Metrics, PolicyController};
+use crate::grid::{self, Cell, Condition, ControllerFactory};
+use crate::kinematics::KinematicsError;
+use crate::pid::{Pid, PidConfig};
+use crate::policy::LinearPolicy;
+use crate::sim::terrain::TerrainKind;
+
+/// Length of every judged walk (s): the paper's 10 s window (Figs. 7–8).
+pub const WALK_S: f64 = 10.0;
+
+/// The sensor seeds the claims are judged over by default (one walk per seed, slope and
+/// controller), in the syntax of [`crate::seeds::parse_seeds`]. Choosing a policy uses
+/// other seeds ([`HELD_OUT_SEEDS`]), so that the claims are never judged on the walks
+/// that chose it.
+pub const DEFAULT_SEEDS: &str = "1-20";
+
+/// The held-out sensor seeds a policy is chosen on (`spotdog select`, the training's own
+/// choice), apart from [`DEFAULT_SEEDS`].
+pub const HELD_OUT_SEEDS: &str = "101-110";
+
+/// One attitude claim of the paper: walking straight up `slope_deg`, the largest roll and
+/// pitch deviation from the slope stays within `limit_deg`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AttitudeClaim {
+    /// The slope walked straight up (deg).
+    pub slope_deg: f64,
+    /// The largest allowed max(roll, pitch) deviation of a walk (deg).
+    pub limit_deg: f64,
+    /// The share of walks that must be within the limit (1 = every walk). On 5° one walk
+    /// in 20 over the limit stands as parity with the paper, which reports one walk.
+    pub min_share_within: f64,
+}
+
+impl AttitudeClaim {
+    /// How many of `walks` walks must be within the limit.
+    pub fn required(&self, walks: usize) -> usize {
+        (self.min_share_within * walks as f64 - 1e-9).ceil().max(0.0) as usize
+    }
+}
+
+/// The paper's attitude claims: within 2° on 5°, within 3.5° on 11°.
+pub const ATTITUDE: [AttitudeClaim; 2] = [
+    AttitudeClaim { slope_deg: 5.0, limit_deg: 2.0, min_share_within: 0.95 },
+    AttitudeClaim { slope_deg: 11.0, limit_deg: 3.5, min_share_within: 1.0 },
+];
+
+/// The attitude limit at any slope (deg): the paper's limits at its claim slopes, the
+/// first below them, the last above, linear in between. What "steady for this slope"
+/// means to the training's shaping term.
+pub fn limit_at_deg(slope_deg: f64) -> f64 {
+    let s = slope_deg.abs();
+    let (first, last) = (ATTITUDE[0], ATTITUDE[ATTITUDE.len() - 1]);
+    if s <= first.slope_deg {
+        return first.limit_deg;
+    }
+    if s >= last.slope_deg {
+        return last.limit_deg;
+    }
+    let t = (s - first.slope_deg) / (last.slope_deg - first.slope_deg);
+    first.limit_deg + t * (last.limit_deg - first.limit_deg)
+}
+
+/// A straight path: sideways drift under this share of the distance walked (%).
+pub const MAX_DRIFT_PCT: f64 = 5.0;
+
+/// The mean forward speed asked for on the steepest claim slope (m/s).
+pub const MIN_SPEED_MPS: f64 = 0.2;
+
+/// The paper's rise of the average evaluation reward during training (%).
+pub const REWARD_RISE_PCT: f64 = 70.0;
+
+/// The largest roll/pitch deviation a walk beyond the fall line may have to count as
+/// steady (deg): 3.5° on slopes up to 7°, 5° on steeper ones (the paper's 3.5° on 11° is
+/// the aim everywhere; planar legs slide across steep slopes).
+pub fn steady_limit_deg(slope_deg: f64) -> f64 {
+    if slope_deg.abs() <= 7.0 + 1e-9 { 3.5 } else { 5.0 }
+}
+
+/// How the walks of one controller on one claim slope went.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SlopeWalks {
+    /// The claim.
+    pub claim: AttitudeClaim,
+    /// Walks (one per seed).
+    pub walks: usize,
+    /// Walks completed within the limit.
+    pub within: usize,
+    /// Every walk completed.
+    pub all_completed: bool,
+    /// Largest roll deviation of any walk (deg).
+    pub worst_roll_deg: f64,
+    /// Largest pitch deviation of any walk (deg).
+    pub worst_pitch_deg: f64,
+    /// Mean over walks of max(roll, pitch) deviation (deg).
+    pub mean_dev_deg: f64,
+    /// Largest sideways drift (% of the distance).
+    pub worst_drift_pct: f64,
+    /// Mean distance walked after the first second (m).
+    pub mean_distance_m: f64,
+    /// Mean forward speed (m/s).
+    pub mean_speed_mps: f64,
+    /// Mean walk reward.
+    pub mean_reward: f64,
+}
+
+impl SlopeWalks {
+    /// Judges `walks` against `claim`.
+    pub fn of(claim: AttitudeClaim, walks: &[Metrics]) -> Self {
+        let n = walks.len().max(1) as f64;
+        let mean = |f: &dyn Fn(&Metrics) -> f64| walks.iter().map(f).sum::<f64>() / n;
+        let worst = |f: &dyn Fn(&Metrics) -> f64| walks.iter().map(f).fold(0.0, f64::max);
+        Self {
+            claim,
+            walks: walks.len(),
+            within: walks.iter().filter(|m| m.completed() && m.largest_dev_deg() <= claim.limit_deg).count(),
+            all_completed: walks.iter().all(Metrics::completed),
+            worst_roll_deg: worst(&|m| m.max_roll_dev_deg),
+            worst_pitch_deg: worst(&|m| m.max_pitch_dev_deg),
+            mean_dev_deg: mean(&Metrics::largest_dev_deg),
+            worst_drift_pct: worst(&Metrics::drift_pct),
+            mean_distance_m: mean(&|m| m.distance_m),
+            mean_speed_mps: mean(&|m| m.speed_mps),
+            mean_reward: mean(&|m| m.total_reward),
+        }
+    }
+
+    /// The largest deviation of any walk (deg).
+    pub fn worst_dev_deg(&self) -> f64 {
+        self.worst_roll_deg.max(self.worst_pitch_deg)
+    }
+
+    /// Enough walks within the limit ([`AttitudeClaim::required`]), and every walk completed.
+    pub fn limit_met(&self) -> bool {
+        self.all_completed && self.within >= self.claim.required(self.walks)
+    }
+
+    /// Every walk completed and straight ([`MAX_DRIFT_PCT`]).
+    pub fn straight(&self) -> bool {
+        self.all_completed && self.worst_drift_pct < MAX_DRIFT_PCT
+    }
+
+    /// Lower mean largest deviation and higher mean reward than `other` (the PID's walks
+    /// on the same seeds), every walk completed: what "ARS beats the PID" means.
+    pub fn better_than(&self, other: &SlopeWalks) -> bool {
+        self.all_completed && self.mean_dev_deg < other.mean_dev_deg && self.mean_reward > other.mean_reward
+    }
+}
+
+/// The walks straight up the claim slopes of one controller: one [`SlopeWalks`] per claim
+/// of [`ATTITUDE`], in its order.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct FallLine {
+    /// Per claim slope.
+    pub slopes: Vec<SlopeWalks>,
+}
+
+impl FallLine {
+    /// Every attitude limit met.
+    pub fn limits_met(&self) -> bool {
+        self.slopes.iter().all(SlopeWalks::limit_met)
+    }
+
+    /// Every walk straight.
+    pub fn straight(&self) -> bool {
+        self.slopes.iter().all(SlopeWalks::straight)
+    }
+
+    /// The mean speed on the steepest claim slope reaches [`MIN_SPEED_MPS`].
+    pub fn fast_enough(&self) -> bool {
+        self.slopes.last().is_some_and(|s| s.all_completed && s.mean_speed_mps >= MIN_SPEED_MPS)
+    }
+
+    /// Better than `pid` on every claim slope.
+    pub fn better_than(&self, pid: &FallLine) -> bool {
+        self.slopes.iter().zip(&pid.slopes).all(|(a, b)| a.better_than(b))
+    }
+
+    /// Walks over a limit, plus walks that drifted (what a choice of policy minimises).
+    pub fn misses(&self) -> usize {
+        self.slopes.iter().map(|s| s.walks - s.within + usize::from(!s.straight())).sum()
+    }
+
+    /// Mean over the claim slopes of the mean largest deviation as a share of the slope's
+    /// limit (1 = at the limit): lower is steadier, and 5° (limit 2°) weighs as much as
+    /// 11° (limit 3.5°).
+    pub fn score(&self) -> f64 {
+        self.slopes.iter().map(|s| s.mean_dev_deg / s.claim.limit_deg).sum::<f64>() / self.slopes.len().max(1) as f64
+    }
+
+    /// The walks' judgement from cells of one controller (any order).
+    pub fn of_cells(cells: &[&Cell]) -> Self {
+        let slopes = ATTITUDE
+            .iter()
+            .map(|c| {
+                let walks: Vec<Metrics> =
+                    cells.iter().filter(|x| x.slope_deg == c.slope_deg).map(|x| x.metrics.clone()).collect();
+                SlopeWalks::of(*c, &walks)
+            })
+            .collect();
+        Self { slopes }
+    }
+}
+
+/// The walks beyond the paper: a coarse and a fine slope × heading grid on a plane and
+/// walks on hills (slope 0, one field per seed).
+///
+/// On a plane, slope −s° at heading h is the same walk as s° at h + 180°, so the grids
+/// take slopes ≥ 0 and headings all round: every walk a different situation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeyondWalks {
+    /// Coarse grid: slopes and headings (deg).
+    pub coarse: (Vec<f64>, Vec<f64>),
+    /// Fine grid: slopes and headings (deg); its largest deviations are the steadiness.
+    pub fine: (Vec<f64>, Vec<f64>),
+    /// Sensor seed of the plane grids.
+    pub grid_seed: u64,
+    /// Seeds of the hills walks.
+    pub hills_seeds: Vec<u64>,
+}
+
+impl Default for BeyondWalks {
+    /// Coarse: 3, 7, 11° × every 45° (24 walks); fine: 1…11° by 2° × every 30° (72 walks);
+    /// sensor seed 1; hills: seeds 1–20.
+    fn default() -> Self {
+        Self {
+            coarse: (vec![3.0, 7.0, 11.0], (0..8).map(|i| 45.0 * f64::from(i)).collect()),
+            fine: ((0..6).map(|i| 1.0 + 2.0 * f64::from(i)).collect(), (0..12).map(|i| 30.0 * f64::from(i)).collect()),
+            grid_seed: 1,
+            hills_seeds: (1..=20).collect(),
+        }
+    }
+}
+
+impl BeyondWalks {
+    /// The default grids on sensor seed `grid_seed` and hills fields `hills_seeds`
+    /// (held-out walks for choosing a policy).
+    pub fn on_seeds(grid_seed: u64, hills_seeds: &[u64]) -> Self {
+        Self { grid_seed, hills_seeds: hills_seeds.to_vec(), ..Self::default() }
+    }
+
+    /// Number of walks.
+    pub fn len(&self) -> usize {
+        self.coarse.0.len() * self.coarse.1.len() + self.fine.0.len() * self.fine.1.len() + self.hills_seeds.len()
+    }
+
+    /// No walks at all.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Passed walks of a set, and how many.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Passed {
+    /// Walks passed ([`grid::passes`]).
+    pub passed: usize,
+    /// Walks.
+    pub walks: usize,
+}
+
+impl Passed {
+    fn of(cells: &[&Cell]) -> Self {
+        Self { passed: cells.iter().filter(|c| c.passed).count(), walks: cells.len() }
+    }
+
+    /// Every walk passed.
+    pub fn all(&self) -> bool {
+        self.passed == self.walks
+    }
+}
+
+impl std::fmt::Display for Passed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.passed, self.walks)
+    }
+}
+
+/// How one controller did beyond the paper.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Beyond {
+    /// The coarse grid.
+    pub coarse: Passed,
+    /// The fine grid.
+    pub fine: Passed,
+    /// The hills.
+    pub hills: Passed,
+    /// Per slope of the fine grid: the slope and the largest deviation over its headings
+    /// (deg; `None` when a walk on it did not complete).
+    pub fine_worst_deg: Vec<(f64, Option<f64>)>,
+}
+
+impl Beyond {
+    /// Every walk passed.
+    pub fn all_passed(&self) -> bool {
+        self.coarse.all() && self.fine.all() && self.hills.all()
+    }
+
+    /// Walks that did not pass.
+    pub fn misses(&self) -> usize {
+        [self.coarse, self.fine, self.hills].iter().map(|p| p.walks - p.passed).sum()
+    }
+
+    /// Every slope of the fine grid within [`steady_limit_deg`] on every heading.
+    pub fn steady(&self) -> bool {
+        self.unsteady_slopes() == 0
+    }
+
+    /// Slopes of the fine grid where some walk exceeds [`steady_limit_deg`] (or did not
+    /// complete).
+    pub fn unsteady_slopes(&self) -> usize {
+        self.fine_worst_deg.iter().filter(|&&(s, d)| d.is_none_or(|d| d > steady_limit_deg(s))).count()
+    }
+
+    /// The judgement from the cells of one controller on the walks of `walks`.
+    fn of_cells(walks: &BeyondWalks, coarse: &[&Cell], fine: &[&Cell], hills: &[&Cell]) -> Self {
+        let fine_worst_deg = walks
+            .fine
+            .0
+            .iter()
+            .map(|&s| {
+                let on: Vec<&&Cell> = fine.iter().filter(|c| c.slope_deg == s).collect();
+                let worst = on
+                    .iter()
+                    .all(|c| c.completed)
+                    .then(|| on.iter().map(|c| c.metrics.largest_dev_deg()).fold(0.0, f64::max));
+                (s, worst)
+            })
+            .collect();
+        Self { coarse: Passed::of(coarse), fine: Passed::of(fine), hills: Passed::of(hills), fine_worst_deg }
+    }
+}
+
+/// What to walk to judge a policy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Sensor seeds of the walks straight up the claim slopes.
+    pub seeds: Vec<u64>,
+    /// Walk the PID on the same seeds, to compare.
+    pub pid: Option<PidConfig>,
+    /// The walks beyond the paper, if any.
+    pub beyond: Option<BeyondWalks>,
+}
+
+/// A policy judged (and the PID beside it, when the plan has one).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Judgement {
+    /// The policy straight up the claim slopes.
+    pub policy: FallLine,
+    /// The PID on the same walks.
+    pub pid: Option<FallLine>,
+    /// The policy beyond the paper.
+    pub beyond: Option<Beyond>,
+}
+
+impl Judgement {
+    /// Better than the PID on every claim slope (false without the PID's walks).
+    pub fn beats_pid(&self) -> bool {
+        self.pid.as_ref().is_some_and(|q| self.policy.better_than(q))
+    }
+
+    /// Every claim of the paper this judgement has walks for: the limits, straight, fast
+    /// enough, better than the PID (if walked), and every walk beyond passed (if walked).
+    pub fn meets_claims(&self) -> bool {
+        self.policy.limits_met()
+            && self.policy.straight()
+            && self.policy.fast_enough()
+            && self.pid.as_ref().is_none_or(|q| self.policy.better_than(q))
+            && self.beyond.as_ref().is_none_or(Beyond::all_passed)
+    }
+
+    /// What a choice among candidates minimises, in order: the claims missed straight up,
+    /// the walks beyond not passed, the steadiness limits exceeded, then the score.
+    pub fn rank_key(&self) -> (usize, usize, usize, f64) {
+        let beyond = self.beyond.as_ref();
+        (
+            self.policy.misses(),
+            beyond.map_or(0, Beyond::misses),
+            beyond.map_or(0, Beyond::unsteady_slopes),
+            self.policy.score(),
+        )
+    }
+}
+
+/// Walks `policy` (and the PID, if the plan has it) as `plan` says, in parallel (the
+/// result does not depend on the thread count), and judges the walks.
+pub fn judge(setup: &Setup, policy: &LinearPolicy, plan: &Plan) -> Result<Judgement, KinematicsError> {
+    let p = policy.clone();
+    let mut controllers: Vec<(String, ControllerFactory)> =
+        vec![("policy".into(), Box::new(move || Box::new(PolicyController { policy: p.clone() })))];
+    if let Some(q) = plan.pid.clone() {
+        controllers.push(("pid".into(), Box::new(move || Box::new(Pid::new(q.clone())))));
+    }
+    let slopes: Vec<f64> = ATTITUDE.iter().map(|c| c.slope_deg).collect();
+    let walk =
+        |controllers: &[(String, ControllerFactory)], slopes: &[f64], headings: &[f64], seeds: &[u64], terrain| {
+            grid::run(
+                &setup.robot,
+                &setup.sim,
+                &grid::Grid {
+                    controllers,
+                    conditions: &[Condition::Nominal],
+                    slopes_deg: slopes,
+                    headings_deg: headings,
+                    seconds: WALK_S,
+                    seeds,
+                    terrain,
+                },
+            )
+        };
+    let cells = walk(&controllers, &slopes, &[0.0], &plan.seeds, TerrainKind::Plane)?;
+    let of = |name: &str| -> Vec<&Cell> { cells.iter().filter(|c| c.controller == name).collect() };
+    let fall_line = FallLine::of_cells(&of("policy"));
+    let pid = plan.pid.as_ref().map(|_| FallLine::of_cells(&of("pid")));
+    let beyond = match &plan.beyond {
+        None => None,
+        Some(w) => {
+            let mine = &controllers[..1];
+            let coarse = walk(mine, &w.coarse.0, &w.coarse.1, &[w.grid_seed], TerrainKind::Plane)?;
+            let fine = walk(mine, &w.fine.0, &w.fine.1, &[w.grid_seed], TerrainKind::Plane)?;
+            let hills = walk(mine, &[0.0], &[0.0], &w.hills_seeds, TerrainKind::Hills)?;
+            fn all(v: &[Cell]) -> Vec<&Cell> {
+                v.iter().collect()
+            }
+            Some(Beyond::of_cells(w, &all(&coarse), &all(&fine), &all(&hills)))
+        }
+    };
+    Ok(Judgement { policy: fall_line, pid, beyond })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_required_walks_follow_the_share() {
+        assert_eq!(ATTITUDE[0].required(20), 19);
+        assert_eq!(ATTITUDE[0].required(10), 10);
+        assert_eq!(ATTITUDE[0].required(40), 38);
+        assert_eq!(ATTITUDE[1].required(20), 20);
+        assert_eq!(steady_limit_deg(7.0), 3.5);
+        assert_eq!(steady_limit_deg(9.0), 5.0);
+        assert_eq!(limit_at_deg(0.0), 2.0);
+        assert_eq!(limit_at_deg(-11.0), 3.5);
+        assert!((limit_at_deg(8.0) - 2.75).abs() < 1e-12);
+    }
+}
