@@ -7,10 +7,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::config::Setup;
-use crate::eval::{Metrics, PolicyController};
-use crate::grid::{self, Cell, Condition, ControllerFactory};
+use crate::eval::Metrics;
+use crate::grid::{self, Cell, Grid};
 use crate::kinematics::KinematicsError;
-use crate::pid::{Pid, PidConfig};
+use crate::pid::PidConfig;
 use crate::policy::LinearPolicy;
 use crate::sim::terrain::TerrainKind;
 
@@ -41,6 +41,16 @@ pub struct AttitudeClaim {
 }
 
 impl AttitudeClaim {
+    /// The claim in words: `5° within 2°`.
+    pub fn label(&self) -> String {
+        format!("{}° within {}°", self.slope_deg, self.limit_deg)
+    }
+
+    /// The claim as a CSV column name: `within_2deg_on_5deg`.
+    pub fn column(&self) -> String {
+        format!("within_{}deg_on_{}deg", self.limit_deg, self.slope_deg)
+    }
+
     /// How many of `walks` walks must be within the limit.
     pub fn required(&self, walks: usize) -> usize {
         (self.min_share_within * walks as f64 - 1e-9).ceil().max(0.0) as usize
@@ -78,11 +88,52 @@ pub const MIN_SPEED_MPS: f64 = 0.2;
 /// The paper's rise of the average evaluation reward during training (%).
 pub const REWARD_RISE_PCT: f64 = 70.0;
 
+/// Steadiness beyond the fall line: on slopes up to `up_to_deg`, every walk's largest
+/// roll/pitch deviation within `limit_deg`. The paper's 11° limit on gentle slopes, more
+/// on steep ones, where planar legs slide across the slope (the aim: the paper's limits
+/// on every heading).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SteadyBand {
+    /// The band covers slopes up to this (deg), above the band before it.
+    pub up_to_deg: f64,
+    /// The largest allowed deviation (deg).
+    pub limit_deg: f64,
+}
+
+impl SteadyBand {
+    /// The band's slopes in words: `≤ 7°`, `over 7°`.
+    pub fn label(&self, below: Option<&SteadyBand>) -> String {
+        match below {
+            None => format!("≤ {}°", self.up_to_deg),
+            Some(b) => format!("over {}°", b.up_to_deg),
+        }
+    }
+}
+
+/// The steadiness asked beyond the fall line, gentle slopes first.
+pub const STEADY: [SteadyBand; 2] =
+    [SteadyBand { up_to_deg: 7.0, limit_deg: 3.5 }, SteadyBand { up_to_deg: 90.0, limit_deg: 5.0 }];
+
+/// The band of [`STEADY`] a slope falls in (its index).
+pub fn steady_band(slope_deg: f64) -> usize {
+    STEADY.iter().position(|b| slope_deg.abs() <= b.up_to_deg + 1e-9).unwrap_or(STEADY.len() - 1)
+}
+
 /// The largest roll/pitch deviation a walk beyond the fall line may have to count as
-/// steady (deg): 3.5° on slopes up to 7°, 5° on steeper ones (the paper's 3.5° on 11° is
-/// the aim everywhere; planar legs slide across steep slopes).
+/// steady (deg): its band's limit ([`STEADY`]).
 pub fn steady_limit_deg(slope_deg: f64) -> f64 {
-    if slope_deg.abs() <= 7.0 + 1e-9 { 3.5 } else { 5.0 }
+    STEADY[steady_band(slope_deg)].limit_deg
+}
+
+/// What [`Judgement::meets_claims`] asks, in words, for walks of `walks` seeds.
+pub fn every_claim_in_words(walks: usize) -> String {
+    let limits: Vec<String> =
+        ATTITUDE.iter().map(|c| format!("{} in {} of {walks} walks", c.label(), c.required(walks))).collect();
+    let steepest = ATTITUDE[ATTITUDE.len() - 1].slope_deg;
+    format!(
+        "{}, drift under {MAX_DRIFT_PCT}%, {steepest}° speed ≥ {MIN_SPEED_MPS} m/s, better than the PID on every claim slope, every walk beyond the paper passed",
+        limits.join(", ")
+    )
 }
 
 /// How the walks of one controller on one claim slope went.
@@ -104,6 +155,8 @@ pub struct SlopeWalks {
     pub mean_dev_deg: f64,
     /// Largest sideways drift (% of the distance).
     pub worst_drift_pct: f64,
+    /// Walks that drifted [`MAX_DRIFT_PCT`] or more (or did not complete).
+    pub drifting: usize,
     /// Mean distance walked after the first second (m).
     pub mean_distance_m: f64,
     /// Mean forward speed (m/s).
@@ -127,6 +180,7 @@ impl SlopeWalks {
             worst_pitch_deg: worst(&|m| m.max_pitch_dev_deg),
             mean_dev_deg: mean(&Metrics::largest_dev_deg),
             worst_drift_pct: worst(&Metrics::drift_pct),
+            drifting: walks.iter().filter(|m| !m.completed() || m.drift_pct() >= MAX_DRIFT_PCT).count(),
             mean_distance_m: mean(&|m| m.distance_m),
             mean_speed_mps: mean(&|m| m.speed_mps),
             mean_reward: mean(&|m| m.total_reward),
@@ -184,9 +238,11 @@ impl FallLine {
         self.slopes.iter().zip(&pid.slopes).all(|(a, b)| a.better_than(b))
     }
 
-    /// Walks over a limit, plus walks that drifted (what a choice of policy minimises).
+    /// Walks over a limit, plus walks that drifted, plus every walk of the steepest slope
+    /// when it is too slow: what a choice of policy minimises first.
     pub fn misses(&self) -> usize {
-        self.slopes.iter().map(|s| s.walks - s.within + usize::from(!s.straight())).sum()
+        let slow = if self.fast_enough() { 0 } else { self.slopes.last().map_or(0, |s| s.walks) };
+        self.slopes.iter().map(|s| s.walks - s.within + s.drifting).sum::<usize>() + slow
     }
 
     /// Mean over the claim slopes of the mean largest deviation as a share of the slope's
@@ -225,6 +281,8 @@ pub struct BeyondWalks {
     pub grid_seed: u64,
     /// Seeds of the hills walks.
     pub hills_seeds: Vec<u64>,
+    /// Length of every walk (s; [`WALK_S`] unless asked otherwise).
+    pub seconds: f64,
 }
 
 impl Default for BeyondWalks {
@@ -236,6 +294,7 @@ impl Default for BeyondWalks {
             fine: ((0..6).map(|i| 1.0 + 2.0 * f64::from(i)).collect(), (0..12).map(|i| 30.0 * f64::from(i)).collect()),
             grid_seed: 1,
             hills_seeds: (1..=20).collect(),
+            seconds: WALK_S,
         }
     }
 }
@@ -269,7 +328,7 @@ pub struct Passed {
 
 impl Passed {
     fn of(cells: &[&Cell]) -> Self {
-        Self { passed: cells.iter().filter(|c| c.passed).count(), walks: cells.len() }
+        Self { passed: cells.iter().filter(|c| c.passed()).count(), walks: cells.len() }
     }
 
     /// Every walk passed.
@@ -330,7 +389,7 @@ impl Beyond {
                 let on: Vec<&&Cell> = fine.iter().filter(|c| c.slope_deg == s).collect();
                 let worst = on
                     .iter()
-                    .all(|c| c.completed)
+                    .all(|c| c.completed())
                     .then(|| on.iter().map(|c| c.metrics.largest_dev_deg()).fold(0.0, f64::max));
                 (s, worst)
             })
@@ -393,47 +452,31 @@ impl Judgement {
 /// Walks `policy` (and the PID, if the plan has it) as `plan` says, in parallel (the
 /// result does not depend on the thread count), and judges the walks.
 pub fn judge(setup: &Setup, policy: &LinearPolicy, plan: &Plan) -> Result<Judgement, KinematicsError> {
-    let p = policy.clone();
-    let mut controllers: Vec<(String, ControllerFactory)> =
-        vec![("policy".into(), Box::new(move || Box::new(PolicyController { policy: p.clone() })))];
-    if let Some(q) = plan.pid.clone() {
-        controllers.push(("pid".into(), Box::new(move || Box::new(Pid::new(q.clone())))));
-    }
+    let controllers = grid::controllers(Some(policy.clone()), plan.pid.clone(), false);
     let slopes: Vec<f64> = ATTITUDE.iter().map(|c| c.slope_deg).collect();
-    let walk =
-        |controllers: &[(String, ControllerFactory)], slopes: &[f64], headings: &[f64], seeds: &[u64], terrain| {
-            grid::run(
-                &setup.robot,
-                &setup.sim,
-                &grid::Grid {
-                    controllers,
-                    conditions: &[Condition::Nominal],
-                    slopes_deg: slopes,
-                    headings_deg: headings,
-                    seconds: WALK_S,
-                    seeds,
-                    terrain,
-                },
-            )
-        };
-    let cells = walk(&controllers, &slopes, &[0.0], &plan.seeds, TerrainKind::Plane)?;
+    let grid = Grid::nominal(&controllers, &slopes, &[0.0], WALK_S, &plan.seeds, TerrainKind::Plane);
+    let cells = grid::run(&setup.robot, &setup.sim, &grid)?;
     let of = |name: &str| -> Vec<&Cell> { cells.iter().filter(|c| c.controller == name).collect() };
-    let fall_line = FallLine::of_cells(&of("policy"));
-    let pid = plan.pid.as_ref().map(|_| FallLine::of_cells(&of("pid")));
-    let beyond = match &plan.beyond {
-        None => None,
-        Some(w) => {
-            let mine = &controllers[..1];
-            let coarse = walk(mine, &w.coarse.0, &w.coarse.1, &[w.grid_seed], TerrainKind::Plane)?;
-            let fine = walk(mine, &w.fine.0, &w.fine.1, &[w.grid_seed], TerrainKind::Plane)?;
-            let hills = walk(mine, &[0.0], &[0.0], &w.hills_seeds, TerrainKind::Hills)?;
-            fn all(v: &[Cell]) -> Vec<&Cell> {
-                v.iter().collect()
-            }
-            Some(Beyond::of_cells(w, &all(&coarse), &all(&fine), &all(&hills)))
-        }
-    };
+    let fall_line = FallLine::of_cells(&of(&controllers[0].0));
+    let pid = plan.pid.as_ref().map(|_| FallLine::of_cells(&of(&controllers[1].0)));
+    let beyond = plan.beyond.as_ref().map(|w| beyond(setup, policy, w)).transpose()?;
     Ok(Judgement { policy: fall_line, pid, beyond })
+}
+
+/// Walks `policy` on the walks beyond the paper of `walks` and judges them.
+pub fn beyond(setup: &Setup, policy: &LinearPolicy, walks: &BeyondWalks) -> Result<Beyond, KinematicsError> {
+    let controllers = grid::controllers(Some(policy.clone()), None, false);
+    let walk = |slopes: &[f64], headings: &[f64], seeds: &[u64], terrain| {
+        let grid = Grid::nominal(&controllers, slopes, headings, walks.seconds, seeds, terrain);
+        grid::run(&setup.robot, &setup.sim, &grid)
+    };
+    let coarse = walk(&walks.coarse.0, &walks.coarse.1, &[walks.grid_seed], TerrainKind::Plane)?;
+    let fine = walk(&walks.fine.0, &walks.fine.1, &[walks.grid_seed], TerrainKind::Plane)?;
+    let hills = walk(&[0.0], &[0.0], &walks.hills_seeds, TerrainKind::Hills)?;
+    fn all(v: &[Cell]) -> Vec<&Cell> {
+        v.iter().collect()
+    }
+    Ok(Beyond::of_cells(walks, &all(&coarse), &all(&fine), &all(&hills)))
 }
 
 #[cfg(test)]

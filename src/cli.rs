@@ -1,10 +1,15 @@
-//! The command line's types: every subcommand, flag and value parser (clap), and nothing
-//! else; `main.rs` turns them into library calls.
+//! The command line's types: every subcommand, flag and value parser (clap), and what
+//! each resolves to (the library's requests, configs, policies, controllers); `main.rs`
+//! makes one library call of them.
 
 use std::path::PathBuf;
 
+use anyhow::anyhow;
 use clap::{Parser, Subcommand, ValueEnum};
-use spotdog::sim::terrain::MAX_SLOPE_DEG;
+use spotdog::env::Scenario;
+use spotdog::eval::{Controller, OpenLoop, PolicyController};
+use spotdog::grid::ControllerFactory;
+use spotdog::sim::terrain::{MAX_SLOPE_DEG, TerrainKind};
 
 /// Train and evaluate a slope-adaptive trot gait for the Spot Dog quadruped.
 #[derive(Debug, Parser)]
@@ -109,16 +114,16 @@ pub struct SelectArgs {
     #[arg(long, value_name = "DIR")]
     pub run: PathBuf,
     /// Slopes to walk straight up (degrees, comma-separated).
-    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_slope, value_delimiter = ',', allow_negative_numbers = true, default_values_t = [5.0, 11.0])]
+    #[arg(long, value_name = "DEG,DEG,...", value_parser = parse_slope, value_delimiter = ',', allow_negative_numbers = true, default_values_t = spotdog::claims::ATTITUDE.map(|c| c.slope_deg))]
     pub slopes: Vec<f64>,
     /// Largest max(roll, pitch) deviation allowed on each slope, worst over the seeds
-    /// (degrees, one per slope; the paper's 2° on 5° and 3.5° on 11°).
-    #[arg(long, value_name = "DEG,DEG,...", value_delimiter = ',', default_values_t = [2.0, 3.5])]
+    /// (degrees, one per slope; default the paper's limits on its two slopes).
+    #[arg(long, value_name = "DEG,DEG,...", value_delimiter = ',', default_values_t = spotdog::claims::ATTITUDE.map(|c| c.limit_deg))]
     pub limits: Vec<f64>,
     /// Sensor-noise seeds, one walk each per slope: seeds and ranges, comma-separated
     /// (keep them apart from the seeds you report on: `spotdog report` and the results
     /// tables use 1-20 and 1-40).
-    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = "101-110")]
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, default_value = spotdog::claims::HELD_OUT_SEEDS)]
     pub seeds: Seeds,
     /// How long each walk is (seconds; metrics from second 1).
     #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
@@ -331,4 +336,121 @@ pub fn parse_seconds(s: &str) -> Result<f64, String> {
         return Err(format!("{v} s: {what}"));
     }
     Ok(v)
+}
+
+impl From<TerrainArg> for TerrainKind {
+    fn from(t: TerrainArg) -> Self {
+        match t {
+            TerrainArg::Plane => TerrainKind::Plane,
+            TerrainArg::Ramp => TerrainKind::Ramp,
+            TerrainArg::Hills => TerrainKind::Hills,
+        }
+    }
+}
+
+impl EvalArgs {
+    /// The walk asked for.
+    pub fn scenario(&self) -> Scenario {
+        Scenario {
+            terrain: self.terrain.into(),
+            slope_rad: self.slope.to_radians(),
+            heading_rad: self.heading.to_radians(),
+            seed: self.seed,
+        }
+    }
+
+    /// The controller of one walk (`--controller`, default the policy: `--policy` or the
+    /// shipped one).
+    pub fn controller(&self) -> anyhow::Result<Box<dyn Controller>> {
+        Ok(match self.controller.unwrap_or(ControllerArg::Policy) {
+            ControllerArg::OpenLoop => Box::new(OpenLoop),
+            ControllerArg::Policy => Box::new(PolicyController { policy: self.policy()? }),
+            ControllerArg::Pid => Box::new(spotdog::pid::Pid::new(self.pid()?)),
+        })
+    }
+
+    fn policy(&self) -> anyhow::Result<spotdog::policy::LinearPolicy> {
+        Ok(spotdog::policy::load_or_shipped(self.policy.as_deref())?.0)
+    }
+
+    fn pid(&self) -> anyhow::Result<spotdog::pid::PidConfig> {
+        Ok(spotdog::pid::PidConfig::load_or_builtin(self.pid.as_deref())?)
+    }
+
+    /// The grid's controllers: the one `--controller` names, or the policy, the PID and
+    /// the open loop.
+    pub fn grid_controllers(&self) -> anyhow::Result<Vec<(String, ControllerFactory)>> {
+        let wanted = |c: ControllerArg| self.controller.is_none_or(|k| k == c);
+        let policy = if wanted(ControllerArg::Policy) { Some(self.policy()?) } else { None };
+        let pid = if wanted(ControllerArg::Pid) { Some(self.pid()?) } else { None };
+        Ok(spotdog::grid::controllers(policy, pid, wanted(ControllerArg::OpenLoop)))
+    }
+
+    /// The grid's slopes, headings and terrain (a plane or hills).
+    pub fn grid_walks(&self) -> anyhow::Result<(Vec<f64>, Vec<f64>, TerrainKind)> {
+        use spotdog::grid;
+        if self.terrain == TerrainArg::Ramp {
+            return Err(anyhow!(
+                "--grid walks a plane or hills (--terrain plane or hills); walk the ramp without --grid"
+            ));
+        }
+        let or = |v: &Vec<f64>, d: fn() -> Vec<f64>| if v.is_empty() { d() } else { v.clone() };
+        Ok((
+            or(&self.grid_slopes, grid::default_slopes_deg),
+            or(&self.grid_headings, grid::default_headings_deg),
+            self.terrain.into(),
+        ))
+    }
+}
+
+impl TrainArgs {
+    /// The run asked for.
+    pub fn request(&self) -> spotdog::train::Request {
+        spotdog::train::Request {
+            config: self.config.clone(),
+            resume: self.resume.clone(),
+            out: self.out.clone(),
+            seed: self.seed,
+            iterations: self.iterations.map(|n| n as usize),
+        }
+    }
+
+    /// Where the run's config comes from, in words.
+    pub fn source(&self) -> String {
+        match (&self.resume, &self.config) {
+            (Some(dir), _) => dir.display().to_string(),
+            (None, Some(file)) => file.display().to_string(),
+            (None, None) => "built-in configs/train.toml".to_string(),
+        }
+    }
+}
+
+impl SweepArgs {
+    /// The sweep folder (default `runs/sweep-<timestamp>`).
+    pub fn out_dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| {
+            let t = spotdog::rundir::timestamped("runs");
+            let name = t.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            PathBuf::from(format!("runs/sweep-{name}"))
+        })
+    }
+}
+
+impl SelectArgs {
+    /// The selection asked for.
+    pub fn request(&self) -> spotdog::select::Request {
+        spotdog::select::Request {
+            run: self.run.clone(),
+            spec: spotdog::select::SelectSpec {
+                slopes_deg: self.slopes.clone(),
+                limits_deg: self.limits.clone(),
+                seeds: self.seeds.0.clone(),
+                seconds: self.seconds,
+                any_heading: self.any_heading,
+            },
+            from: self.from,
+            to: self.to,
+            out: self.out.clone(),
+        }
+    }
 }

@@ -90,12 +90,10 @@ pub struct Metrics {
     pub fell: bool,
     /// When it fell (s), if it did.
     pub fall_time_s: Option<f64>,
-    /// How the walk ended: `completed`, `fell`, `body-contact`, `non-finite-state` or
-    /// `non-finite-action`.
-    pub ending: String,
-    /// What happened, in words: `completed`, `fell at 2.4 s`, `turned round`, `slid back`,
-    /// `stopped` or `turned` (see [`outcome`]).
-    pub outcome: String,
+    /// How the walk ended.
+    pub ending: Ending,
+    /// What happened (see [`outcome`]).
+    pub outcome: WalkOutcome,
     /// The metrics above are taken from this time on (s): [`WARMUP_S`], or 0 for a walk
     /// shorter than twice that (a short walk, or one that ended early: then they cover the
     /// whole walk).
@@ -123,7 +121,7 @@ pub struct Metrics {
 impl Metrics {
     /// Walked the whole time: no fall and no early ending.
     pub fn completed(&self) -> bool {
-        !self.fell && self.ending == "completed"
+        !self.fell && self.ending == Ending::Completed
     }
 
     /// The larger of the largest roll and pitch deviations (deg): what the paper's
@@ -136,6 +134,94 @@ impl Metrics {
     /// forward progress.
     pub fn drift_pct(&self) -> f64 {
         if self.distance_m > 0.0 { 100.0 * self.lateral_drift_m.abs() / self.distance_m } else { f64::INFINITY }
+    }
+}
+
+/// How a walk ended (in JSON and CSV by its kebab-case name: `completed`, `fell`,
+/// `body-contact`, `non-finite-state`, `non-finite-action`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Ending {
+    /// It walked the whole time.
+    Completed,
+    /// Roll or pitch deviation past the episode's limit.
+    Fell,
+    /// The trunk touched the ground.
+    BodyContact,
+    /// The physics produced NaN or infinity.
+    NonFiniteState,
+    /// The controller gave a NaN or no answer.
+    NonFiniteAction,
+}
+
+impl Ending {
+    /// The ending of a walk stopped by `t` (`None`: it ran to its end).
+    pub fn of(t: Option<Termination>) -> Self {
+        match t {
+            None => Ending::Completed,
+            Some(Termination::Fell { .. }) => Ending::Fell,
+            Some(Termination::BodyContact) => Ending::BodyContact,
+            Some(Termination::NonFiniteState) => Ending::NonFiniteState,
+            Some(Termination::NonFiniteAction) => Ending::NonFiniteAction,
+        }
+    }
+
+    /// The name in JSON, CSV and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Ending::Completed => "completed",
+            Ending::Fell => "fell",
+            Ending::BodyContact => "body-contact",
+            Ending::NonFiniteState => "non-finite-state",
+            Ending::NonFiniteAction => "non-finite-action",
+        }
+    }
+}
+
+impl std::fmt::Display for Ending {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// What happened on a walk, worst first (in JSON and CSV as its words: `fell at 2.4 s`,
+/// `ended at 2.0 s (body-contact)`, `turned round`, `slid back`, `stopped`, `turned`,
+/// `completed`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WalkOutcome {
+    /// It fell at this time (s).
+    FellAt(f64),
+    /// It ended early at this time (s) without falling, for this reason.
+    EndedAt(f64, Ending),
+    /// Its heading changed by more than 90°.
+    TurnedRound,
+    /// Net distance backwards.
+    SlidBack,
+    /// Slower than [`STOPPED_SPEED_MPS`].
+    Stopped,
+    /// Its heading changed by more than [`PASS_YAW_DRIFT_DEG`].
+    Turned,
+    /// None of those.
+    Completed,
+}
+
+impl std::fmt::Display for WalkOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            WalkOutcome::FellAt(t) => write!(f, "fell at {t:.1} s"),
+            WalkOutcome::EndedAt(t, why) => write!(f, "ended at {t:.1} s ({why})"),
+            WalkOutcome::TurnedRound => f.write_str("turned round"),
+            WalkOutcome::SlidBack => f.write_str("slid back"),
+            WalkOutcome::Stopped => f.write_str("stopped"),
+            WalkOutcome::Turned => f.write_str("turned"),
+            WalkOutcome::Completed => f.write_str("completed"),
+        }
+    }
+}
+
+impl Serialize for WalkOutcome {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
     }
 }
 
@@ -233,7 +319,7 @@ fn walk(
     let mut acc = Accumulator { warmup_s: WARMUP_S, ..Default::default() };
     // The same from the start: what is reported of a walk that ends within WARMUP_S.
     let mut from_start = Accumulator::default();
-    let mut ending = "completed";
+    let mut ending = Ending::Completed;
     let mut fall_time_s = None;
     let mut total_reward = 0.0;
     for _ in 0..steps {
@@ -246,12 +332,7 @@ fn walk(
             trace.push(step.info);
         }
         if let Some(t) = step.termination {
-            ending = match t {
-                Termination::Fell { .. } => "fell",
-                Termination::BodyContact => "body-contact",
-                Termination::NonFiniteState => "non-finite-state",
-                Termination::NonFiniteAction => "non-finite-action",
-            };
+            ending = Ending::of(Some(t));
             if t.is_fall() {
                 fall_time_s = Some(step.info.time_s);
             }
@@ -285,8 +366,8 @@ fn walk(
         rms_pitch_dev_deg: m.rms_pitch_dev_rad.to_degrees(),
         fell: fall_time_s.is_some(),
         fall_time_s,
-        ending: ending.to_string(),
-        outcome: String::new(),
+        ending,
+        outcome: WalkOutcome::Completed,
         metrics_from_s,
         max_loop_gap_mm: m.max_loop_gap_m * 1e3,
         slope_roll_err_deg: m.slope_roll_err_rad.to_degrees(),
@@ -314,23 +395,23 @@ pub const STOPPED_SPEED_MPS: f64 = 0.05;
 /// early end that is not a fall), `turned round` (heading changed by more than 90°), `slid
 /// back` (net distance backwards), `stopped` (slower than [`STOPPED_SPEED_MPS`]), `turned`
 /// (heading changed by more than the grid's 20°), else `completed`.
-pub fn outcome(m: &Metrics) -> String {
+pub fn outcome(m: &Metrics) -> WalkOutcome {
     if let Some(t) = m.fall_time_s {
-        return format!("fell at {t:.1} s");
+        return WalkOutcome::FellAt(t);
     }
-    if m.ending != "completed" {
-        return format!("ended at {:.1} s ({})", m.walked_s, m.ending);
+    if m.ending != Ending::Completed {
+        return WalkOutcome::EndedAt(m.walked_s, m.ending);
     }
     if m.yaw_drift_deg.abs() > 90.0 {
-        "turned round".into()
+        WalkOutcome::TurnedRound
     } else if m.distance_m < 0.0 {
-        "slid back".into()
+        WalkOutcome::SlidBack
     } else if m.speed_mps < STOPPED_SPEED_MPS {
-        "stopped".into()
+        WalkOutcome::Stopped
     } else if m.yaw_drift_deg.abs() > PASS_YAW_DRIFT_DEG {
-        "turned".into()
+        WalkOutcome::Turned
     } else {
-        "completed".into()
+        WalkOutcome::Completed
     }
 }
 
@@ -546,20 +627,23 @@ mod tests {
         let setup = crate::config::Setup::builtin();
         let scenario = Scenario { terrain: TerrainKind::Plane, slope_rad: 0.0, heading_rad: 0.0, seed: 1 };
         let mut m = evaluate(&setup.robot, &setup.sim, scenario, 2.0, &mut OpenLoop, false).unwrap().metrics;
-        assert_eq!(m.outcome, "completed");
+        assert_eq!(m.outcome, WalkOutcome::Completed);
         let with = |f: &dyn Fn(&mut Metrics)| {
             let mut n = m.clone();
             f(&mut n);
-            outcome(&n)
+            outcome(&n).to_string()
         };
         assert_eq!(with(&|n| n.yaw_drift_deg = -120.0), "turned round");
         assert_eq!(with(&|n| n.yaw_drift_deg = 25.0), "turned");
         assert_eq!(with(&|n| n.distance_m = -0.4), "slid back");
         assert_eq!(with(&|n| n.speed_mps = 0.01), "stopped");
-        assert_eq!(with(&|n| n.ending = "body-contact".into()), "ended at 2.0 s (body-contact)");
+        assert_eq!(with(&|n| n.ending = Ending::BodyContact), "ended at 2.0 s (body-contact)");
         m.fall_time_s = Some(2.44);
         m.fell = true;
-        assert_eq!(outcome(&m), "fell at 2.4 s", "a fall comes first");
+        assert_eq!(outcome(&m).to_string(), "fell at 2.4 s", "a fall comes first");
+        // In JSON both read as they always did.
+        let json = serde_json::to_value(&m).unwrap();
+        assert_eq!((json["ending"].as_str(), json["outcome"].as_str()), (Some("completed"), Some("completed")));
     }
 
     #[test]
@@ -568,7 +652,7 @@ mod tests {
         let steep = Scenario { terrain: TerrainKind::Plane, slope_rad: 40f64.to_radians(), heading_rad: 0.0, seed: 1 };
         let m = evaluate(&setup.robot, &setup.sim, steep, 10.0, &mut OpenLoop, false).unwrap().metrics;
         assert!(m.fell && m.walked_s < 2.0 * WARMUP_S, "40° knocks it over at once: {m:?}");
-        assert!(m.outcome.starts_with("fell at "), "{}", m.outcome);
+        assert!(matches!(m.outcome, WalkOutcome::FellAt(_)), "{}", m.outcome);
         assert_eq!(m.metrics_from_s, 0.0);
         assert!(m.max_pitch_dev_deg > 10.0 && m.distance_m != 0.0, "metrics up to the fall: {m:?}");
         let text = summary(&m);

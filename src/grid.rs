@@ -116,8 +116,9 @@ pub fn controllers(
     out
 }
 
-/// One cell of the grid.
-#[derive(Debug, Clone, Serialize)]
+/// One cell of the grid. In JSON: its controller, condition, slope, heading and seed,
+/// `completed` and `passed`, and the walk's metrics.
+#[derive(Debug, Clone)]
 pub struct Cell {
     /// The controller's name.
     pub controller: String,
@@ -129,13 +130,37 @@ pub struct Cell {
     pub heading_deg: f64,
     /// Sensor seed (on hills also the seed of the field).
     pub seed: u64,
-    /// Walked the whole time without falling.
-    pub completed: bool,
-    /// Completed, at least [`PASS_DISTANCE_M`] forward and the heading held within
-    /// [`PASS_YAW_DRIFT_DEG`]: what the robustness summary counts.
-    pub passed: bool,
     /// All metrics of the walk.
     pub metrics: Metrics,
+}
+
+impl Cell {
+    /// Walked the whole time without falling.
+    pub fn completed(&self) -> bool {
+        self.metrics.completed()
+    }
+
+    /// Completed, at least [`PASS_DISTANCE_M`] forward and the heading held within
+    /// [`PASS_YAW_DRIFT_DEG`] ([`passes`]): what the robustness summary counts.
+    pub fn passed(&self) -> bool {
+        passes(&self.metrics)
+    }
+}
+
+impl Serialize for Cell {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut c = s.serialize_struct("Cell", 8)?;
+        c.serialize_field("controller", &self.controller)?;
+        c.serialize_field("condition", &self.condition)?;
+        c.serialize_field("slope_deg", &self.slope_deg)?;
+        c.serialize_field("heading_deg", &self.heading_deg)?;
+        c.serialize_field("seed", &self.seed)?;
+        c.serialize_field("completed", &self.completed())?;
+        c.serialize_field("passed", &self.passed())?;
+        c.serialize_field("metrics", &self.metrics)?;
+        c.end()
+    }
 }
 
 /// The default slopes: −15° to +15° by 2°.
@@ -187,6 +212,21 @@ pub struct Grid<'a> {
     pub terrain: TerrainKind,
 }
 
+impl<'a> Grid<'a> {
+    /// `controllers` under the nominal condition on every slope × heading × seed of
+    /// `terrain`, walks of `seconds`.
+    pub fn nominal(
+        controllers: &'a [(String, ControllerFactory)],
+        slopes_deg: &'a [f64],
+        headings_deg: &'a [f64],
+        seconds: f64,
+        seeds: &'a [u64],
+        terrain: TerrainKind,
+    ) -> Self {
+        Self { controllers, conditions: &[Condition::Nominal], slopes_deg, headings_deg, seconds, seeds, terrain }
+    }
+}
+
 /// Whether a walk passes: completed, at least [`PASS_DISTANCE_M`] forward after the first
 /// second and the heading held within [`PASS_YAW_DRIFT_DEG`].
 pub fn passes(m: &Metrics) -> bool {
@@ -221,20 +261,70 @@ pub fn run(robot: &RobotConfig, sim: &SimConfig, grid: &Grid) -> Result<Vec<Cell
                 seed,
             };
             let mut controller = (controllers[c].1)();
-            let m = eval::evaluate(robot, sim, scenario, seconds, controller.as_mut(), false)?.metrics;
-            let completed = m.completed();
+            let metrics = eval::evaluate(robot, sim, scenario, seconds, controller.as_mut(), false)?.metrics;
             Ok(Cell {
                 controller: controllers[c].0.clone(),
                 condition: grid.conditions[k].name(),
                 slope_deg: slope,
                 heading_deg: heading,
                 seed,
-                completed,
-                passed: passes(&m),
-                metrics: m,
+                metrics,
             })
         })
         .collect()
+}
+
+/// Why a grid's files could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum GridError {
+    /// The robot could not be built.
+    #[error("cannot build the robot: {0}")]
+    Robot(#[from] KinematicsError),
+    /// The folder could not be made.
+    #[error("cannot create {}: {source}", path.display())]
+    Folder {
+        /// The folder.
+        path: std::path::PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The cells could not be formatted.
+    #[error("cannot format the grid: {0}")]
+    Format(String),
+    /// A file could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
+}
+
+/// Walks `grid` and writes `grid.csv`, `grid.json` and `grid.txt` (the text table) into
+/// `out`; returns the cells and the table.
+pub fn run_into(
+    robot: &RobotConfig,
+    sim: &SimConfig,
+    grid: &Grid,
+    out: &std::path::Path,
+) -> Result<(Vec<Cell>, String), GridError> {
+    let cells = run(robot, sim, grid)?;
+    std::fs::create_dir_all(out).map_err(|source| GridError::Folder { path: out.to_path_buf(), source })?;
+    let csv = csv(&cells).map_err(|e| GridError::Format(e.to_string()))?;
+    crate::io::write_atomic(&out.join("grid.csv"), &csv)?;
+    let json = serde_json::to_string_pretty(&cells).map_err(|e| GridError::Format(e.to_string()))?;
+    crate::io::write_atomic(&out.join("grid.json"), json.as_bytes())?;
+    let table = text_table(&cells, grid.slopes_deg, grid.headings_deg);
+    crate::io::write_atomic(&out.join("grid.txt"), table.as_bytes())?;
+    Ok((cells, table))
+}
+
+/// The conditions named on the command line (names of [`Condition::ALL`], or `all`; the
+/// nominal one when none are given).
+pub fn parse_conditions(names: &[String]) -> Result<Vec<Condition>, String> {
+    if names.is_empty() {
+        return Ok(vec![Condition::Nominal]);
+    }
+    if names.iter().any(|n| n == "all") {
+        return Ok(Condition::ALL.to_vec());
+    }
+    names.iter().map(|n| Condition::parse(n.trim()).map_err(|e| format!("--conditions: {e}, or `all`"))).collect()
 }
 
 /// A text table per controller and condition: rows are slopes, columns headings; a cell
@@ -259,8 +349,8 @@ pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> S
     }
     for (name, condition) in groups {
         let mine: Vec<&Cell> = cells.iter().filter(|c| c.controller == name && c.condition == condition).collect();
-        let walked = mine.iter().filter(|c| c.completed).count();
-        let passed = mine.iter().filter(|c| c.passed).count();
+        let walked = mine.iter().filter(|c| c.completed()).count();
+        let passed = mine.iter().filter(|c| c.passed()).count();
         let label = if conditions.len() > 1 { format!("{name} [{condition}]") } else { name.to_string() };
         let seeds =
             mine.iter().filter(|c| c.slope_deg == mine[0].slope_deg && c.heading_deg == mine[0].heading_deg).count();
@@ -282,10 +372,10 @@ pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> S
                 let here: Vec<&&Cell> = mine.iter().filter(|c| c.slope_deg == *s && c.heading_deg == *h).collect();
                 let text = match here.as_slice() {
                     [] => "-".to_string(),
-                    [c] if c.completed => format!("{:>7.2} m", c.metrics.distance_m),
+                    [c] if c.completed() => format!("{:>7.2} m", c.metrics.distance_m),
                     [c] => format!("FELL {:>4.1} s", c.metrics.fall_time_s.unwrap_or(c.metrics.walked_s)),
                     many => {
-                        let ok = many.iter().filter(|c| c.passed).count();
+                        let ok = many.iter().filter(|c| c.passed()).count();
                         let shortest = many.iter().map(|c| c.metrics.distance_m).fold(f64::INFINITY, f64::min);
                         format!("{ok}/{} {shortest:>5.2}", many.len())
                     }
@@ -310,7 +400,7 @@ pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> S
             for name in &controllers {
                 let mine: Vec<&Cell> =
                     cells.iter().filter(|c| c.controller == *name && c.condition == *condition).collect();
-                let passed = mine.iter().filter(|c| c.passed).count();
+                let passed = mine.iter().filter(|c| c.passed()).count();
                 out += &format!("| {:>10} ", format!("{passed}/{}", mine.len()));
             }
             out += "\n";
@@ -352,8 +442,8 @@ pub fn csv(cells: &[Cell]) -> Result<Vec<u8>, csv::Error> {
             format!("{}", c.slope_deg),
             format!("{}", c.heading_deg),
             c.seed.to_string(),
-            c.completed.to_string(),
-            c.passed.to_string(),
+            c.completed().to_string(),
+            c.passed().to_string(),
             format!("{:.4}", m.distance_m),
             format!("{:.4}", m.speed_mps),
             format!("{:.4}", m.lateral_drift_m),
@@ -364,7 +454,7 @@ pub fn csv(cells: &[Cell]) -> Result<Vec<u8>, csv::Error> {
             format!("{:.3}", m.rms_pitch_dev_deg),
             m.fall_time_s.map(|t| format!("{t:.2}")).unwrap_or_default(),
             format!("{:.2}", m.total_reward),
-            m.outcome.clone(),
+            m.outcome.to_string(),
         ])?;
     }
     w.into_inner().map_err(|e| csv::Error::from(e.into_error()))

@@ -66,6 +66,11 @@ impl PidConfig {
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         load(path)
     }
+
+    /// The gains at `path`, or the built-in ones without it.
+    pub fn load_or_builtin(path: Option<&Path>) -> Result<Self, ConfigError> {
+        path.map_or_else(|| Ok(Self::builtin()), Self::load)
+    }
 }
 
 #[derive(Debug, Clone, Copy, Default)]

@@ -86,6 +86,19 @@ fn body_edges(robot: &RobotConfig, s: &StepInfo) -> Vec<[Vector3<f64>; 2]> {
     out
 }
 
+/// Draws the walk of `trace` on the terrain of `scenario` (as `setup` builds it) into the
+/// GIF at `path` ([`animate`]).
+pub fn animate_walk(
+    path: &Path,
+    setup: &crate::config::Setup,
+    scenario: crate::env::Scenario,
+    trace: &[StepInfo],
+) -> Result<(), PlotError> {
+    let terrain =
+        Terrain::new(scenario.terrain, scenario.slope_rad, scenario.heading_rad, scenario.seed, &setup.sim.terrain);
+    animate(path, &setup.robot, &terrain, trace)
+}
+
 /// Writes the walk in `trace` as an animated GIF.
 pub fn animate(path: &Path, robot: &RobotConfig, terrain: &Terrain, trace: &[StepInfo]) -> Result<(), PlotError> {
     crate::plot::register_font();

@@ -8,18 +8,16 @@
 //! the reward's best is not always the steadiest walk. Selection walks each policy on
 //! `slopes_deg` with each of `seeds` (metrics over seconds 1 to the end, as `spotdog eval`)
 //! and ranks them by the mean over slopes of the mean over seeds of max(roll, pitch).
-//! With [`AnyHeading`], a candidate within the limits must also pass every walk of a
-//! slope × heading grid and of hills (walked only for the candidates within the limits).
+//! With `any_heading`, a candidate within the limits must also pass every walk of the
+//! report's slope × heading grids and of hills (walked only for the candidates within
+//! the limits). A run that sets `[choose]` makes this choice itself as it trains.
 
 use std::path::{Path, PathBuf};
 
-use rayon::prelude::*;
-
+use crate::claims::{self, AttitudeClaim, BeyondWalks, SlopeWalks};
 use crate::config::Setup;
-use crate::env::Scenario;
-use crate::eval::PolicyController;
-use crate::eval::{self, Metrics};
-use crate::grid;
+use crate::eval::{self, PolicyController};
+use crate::grid::{self, Cell, ControllerFactory, Grid};
 use crate::kinematics::KinematicsError;
 use crate::policy::{self, LinearPolicy, PolicyError};
 use crate::rundir::RunDir;
@@ -40,6 +38,9 @@ pub enum SelectError {
     /// The robot could not be built.
     #[error("cannot build the robot: {0}")]
     Robot(#[from] KinematicsError),
+    /// The chosen policy could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
 }
 
 /// How to walk and judge the candidates.
@@ -53,20 +54,9 @@ pub struct SelectSpec {
     pub seeds: Vec<u64>,
     /// Length of each walk (s).
     pub seconds: f64,
-    /// Largest allowed sideways drift, in percent of the distance walked.
-    pub max_drift_pct: f64,
-    /// Also require every heading and hills (`None`: the fall line only).
-    pub any_heading: Option<AnyHeading>,
-}
-
-/// The walks beyond the fall line a candidate must pass ([`grid::passes`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct AnyHeading {
-    /// Plane grids: (slopes, headings) in degrees, each walked with the first of the
-    /// spec's seeds.
-    pub grids: Vec<(Vec<f64>, Vec<f64>)>,
-    /// Hills walks (slope 0): one field per seed.
-    pub hills_seeds: Vec<u64>,
+    /// Also require every walk beyond the paper: the report's grids (on the first of
+    /// `seeds`) and a hills walk per seed.
+    pub any_heading: bool,
 }
 
 impl SelectSpec {
@@ -90,27 +80,21 @@ impl SelectSpec {
         }
         Ok(())
     }
-}
 
-/// How one candidate walked one slope (over all seeds).
-#[derive(Debug, Clone, PartialEq)]
-pub struct SlopeScore {
-    /// The slope (deg).
-    pub slope_deg: f64,
-    /// Largest roll deviation over the seeds (deg).
-    pub worst_roll_deg: f64,
-    /// Largest pitch deviation over the seeds (deg).
-    pub worst_pitch_deg: f64,
-    /// Mean over seeds of max(roll, pitch) deviation (deg).
-    pub mean_dev_deg: f64,
-    /// Largest sideways drift over the seeds (% of the distance).
-    pub worst_drift_pct: f64,
-    /// Mean forward speed (m/s).
-    pub mean_speed_mps: f64,
-    /// Mean walk reward.
-    pub mean_reward: f64,
-    /// Every walk completed (no fall, no turn-round ending).
-    pub all_completed: bool,
+    /// The limits as claims every walk must meet.
+    fn claims(&self) -> Vec<AttitudeClaim> {
+        self.slopes_deg
+            .iter()
+            .zip(&self.limits_deg)
+            .map(|(&slope_deg, &limit_deg)| AttitudeClaim { slope_deg, limit_deg, min_share_within: 1.0 })
+            .collect()
+    }
+
+    /// The walks beyond the paper a candidate within the limits must pass.
+    fn beyond(&self) -> Option<BeyondWalks> {
+        self.any_heading
+            .then(|| BeyondWalks { seconds: self.seconds, ..BeyondWalks::on_seeds(self.seeds[0], &self.seeds) })
+    }
 }
 
 /// One iteration's policy, judged.
@@ -120,14 +104,14 @@ pub struct Candidate {
     pub iteration: usize,
     /// Its history file.
     pub path: PathBuf,
-    /// One score per slope of the spec.
-    pub per_slope: Vec<SlopeScore>,
-    /// Mean over slopes of `mean_dev_deg` (deg): lower is better.
+    /// One judgement per slope of the spec.
+    pub per_slope: Vec<SlopeWalks>,
+    /// Mean over slopes of the mean largest deviation (deg): lower is better.
     pub score_deg: f64,
     /// Completed every walk, within every limit and the drift bound (and, with
-    /// [`AnyHeading`], passed every grid and hills walk).
+    /// `any_heading`, passed every grid and hills walk).
     pub passes: bool,
-    /// With [`AnyHeading`], for a candidate within the limits: (walks passed, walks).
+    /// With `any_heading`, for a candidate within the limits: (walks passed, walks).
     pub any_heading: Option<(usize, usize)>,
 }
 
@@ -144,42 +128,26 @@ pub fn judge(setup: &Setup, candidates: &[(usize, PathBuf)], spec: &SelectSpec) 
         .iter()
         .map(|(it, p)| Ok((*it, p.clone(), policy::load(p)?.0)))
         .collect::<Result<_, PolicyError>>()?;
-    let walks: Vec<(usize, usize, u64)> = (0..policies.len())
-        .flat_map(|c| (0..spec.slopes_deg.len()).flat_map(move |s| spec.seeds.iter().map(move |&seed| (c, s, seed))))
-        .collect();
-    let heading_rad = setup.eval.heading_deg.to_radians();
-    let metrics: Vec<Metrics> = walks
-        .par_iter()
-        .map(|&(c, s, seed)| {
-            let scenario =
-                Scenario { terrain: TerrainKind::Plane, slope_rad: spec.slopes_deg[s].to_radians(), heading_rad, seed };
-            let mut controller = PolicyController { policy: policies[c].2.clone() };
-            Ok(eval::evaluate(&setup.robot, &setup.sim, scenario, spec.seconds, &mut controller, false)?.metrics)
-        })
-        .collect::<Result<_, KinematicsError>>()?;
-    let per_cand = spec.slopes_deg.len() * spec.seeds.len();
-    let mut judged: Vec<Candidate> = policies
+    // Every candidate is a controller of one grid, named by its iteration.
+    let controllers: Vec<(String, ControllerFactory)> = policies
         .iter()
-        .zip(metrics.chunks(per_cand))
-        .map(|((it, path, _), ms)| {
-            let per_slope: Vec<SlopeScore> = ms
-                .chunks(spec.seeds.len())
-                .zip(&spec.slopes_deg)
-                .map(|(walks, &slope_deg)| slope_score(slope_deg, walks))
-                .collect();
-            let score_deg = per_slope.iter().map(|s| s.mean_dev_deg).sum::<f64>() / per_slope.len() as f64;
-            let passes = per_slope.iter().zip(&spec.limits_deg).all(|(s, &limit)| {
-                s.all_completed
-                    && s.worst_roll_deg.max(s.worst_pitch_deg) <= limit
-                    && s.worst_drift_pct < spec.max_drift_pct
-            });
-            Candidate { iteration: *it, path: path.clone(), per_slope, score_deg, passes, any_heading: None }
+        .map(|(it, _, p)| {
+            let p = p.clone();
+            let f: ControllerFactory = Box::new(move || Box::new(PolicyController { policy: p.clone() }));
+            (it.to_string(), f)
         })
         .collect();
-    if let Some(any) = &spec.any_heading {
-        // `judged` is in the order of `policies`.
+    let heading = [setup.eval.heading_deg];
+    let grid = Grid::nominal(&controllers, &spec.slopes_deg, &heading, spec.seconds, &spec.seeds, TerrainKind::Plane);
+    let cells = grid::run(&setup.robot, &setup.sim, &grid)?;
+    let claims = spec.claims();
+    let mut judged: Vec<Candidate> =
+        policies.iter().map(|(it, path, _)| candidate(*it, path, &cells, &claims)).collect();
+    if let Some(beyond) = spec.beyond() {
         for (c, (_, _, policy)) in judged.iter_mut().zip(&policies).filter(|(c, _)| c.passes) {
-            let (passed, walked) = any_heading_walks(setup, policy, any, spec)?;
+            let b = claims::beyond(setup, policy, &beyond)?;
+            let walks = [b.coarse, b.fine, b.hills];
+            let (passed, walked) = (walks.iter().map(|p| p.passed).sum(), walks.iter().map(|p| p.walks).sum());
             c.any_heading = Some((passed, walked));
             c.passes = passed == walked;
         }
@@ -187,70 +155,26 @@ pub fn judge(setup: &Setup, candidates: &[(usize, PathBuf)], spec: &SelectSpec) 
     Ok(judged)
 }
 
-/// Walks one policy on the grid and hills of `any`: (walks passed, walks).
-fn any_heading_walks(
-    setup: &Setup,
-    policy: &LinearPolicy,
-    any: &AnyHeading,
-    spec: &SelectSpec,
-) -> Result<(usize, usize), SelectError> {
-    let p = policy.clone();
-    let controllers: Vec<(String, grid::ControllerFactory)> =
-        vec![("policy".into(), Box::new(move || Box::new(PolicyController { policy: p.clone() })))];
-    let walk = |slopes: &[f64], headings: &[f64], seeds: &[u64], terrain| {
-        grid::run(
-            &setup.robot,
-            &setup.sim,
-            &grid::Grid {
-                controllers: &controllers,
-                conditions: &[grid::Condition::Nominal],
-                slopes_deg: slopes,
-                headings_deg: headings,
-                seconds: spec.seconds,
-                seeds,
-                terrain,
-            },
-        )
-    };
-    let mut cells = Vec::new();
-    for (slopes, headings) in &any.grids {
-        cells.extend(walk(slopes, headings, &spec.seeds[..1], TerrainKind::Plane)?);
-    }
-    cells.extend(walk(&[0.0], &[0.0], &any.hills_seeds, TerrainKind::Hills)?);
-    Ok((cells.iter().filter(|c| c.passed).count(), cells.len()))
+/// The judgement of the candidate of `iteration` from its cells of the grid.
+fn candidate(iteration: usize, path: &Path, cells: &[Cell], claims: &[AttitudeClaim]) -> Candidate {
+    let name = iteration.to_string();
+    let per_slope: Vec<SlopeWalks> = claims
+        .iter()
+        .map(|c| {
+            let walks: Vec<eval::Metrics> = cells
+                .iter()
+                .filter(|x| x.controller == name && x.slope_deg == c.slope_deg)
+                .map(|x| x.metrics.clone())
+                .collect();
+            SlopeWalks::of(*c, &walks)
+        })
+        .collect();
+    let score_deg = per_slope.iter().map(|s| s.mean_dev_deg).sum::<f64>() / per_slope.len() as f64;
+    let passes = per_slope.iter().all(|s| s.limit_met() && s.straight());
+    Candidate { iteration, path: path.to_path_buf(), per_slope, score_deg, passes, any_heading: None }
 }
 
-fn slope_score(slope_deg: f64, walks: &[Metrics]) -> SlopeScore {
-    let n = walks.len() as f64;
-    let worst = |f: &dyn Fn(&Metrics) -> f64| walks.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
-    let mean = |f: &dyn Fn(&Metrics) -> f64| walks.iter().map(f).sum::<f64>() / n;
-    SlopeScore {
-        slope_deg,
-        worst_roll_deg: worst(&|m| m.max_roll_dev_deg),
-        worst_pitch_deg: worst(&|m| m.max_pitch_dev_deg),
-        mean_dev_deg: mean(&Metrics::largest_dev_deg),
-        worst_drift_pct: worst(&Metrics::drift_pct),
-        mean_speed_mps: mean(&|m| m.speed_mps),
-        mean_reward: mean(&|m| m.total_reward),
-        all_completed: walks.iter().all(Metrics::completed),
-    }
-}
-
-/// The largest sideways drift a candidate may have (% of the distance): the results
-/// table's limit.
-pub const DEFAULT_MAX_DRIFT_PCT: f64 = 5.0;
-
-impl AnyHeading {
-    /// The heading walks `spotdog report` judges beside the fall line: the coarse grid
-    /// (3, 7, 11° × every 45°), the fine grid (1…11° by 2° × every 30°) and a hills walk
-    /// per seed.
-    pub fn report(hills_seeds: &[u64]) -> Self {
-        let walks = crate::claims::BeyondWalks::default();
-        Self { grids: vec![walks.coarse, walks.fine], hills_seeds: hills_seeds.to_vec() }
-    }
-}
-
-/// The candidates best first: those within the limits, then (with [`AnyHeading`]) those
+/// The candidates best first: those within the limits, then (with `any_heading`) those
 /// that pass the most heading and hills walks, then by score.
 pub fn rank(candidates: &[Candidate]) -> Vec<&Candidate> {
     let mut ranked: Vec<&Candidate> = candidates.iter().collect();
@@ -298,4 +222,65 @@ pub fn csv(spec: &SelectSpec, candidates: &[Candidate]) -> String {
         out += &(row.join(",") + "\n");
     }
     out
+}
+
+/// A selection asked for: the run, what to walk, which iterations, where to write.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Request {
+    /// The run directory (its config.toml and history/).
+    pub run: PathBuf,
+    /// How to judge.
+    pub spec: SelectSpec,
+    /// Iterations from this one on.
+    pub from: usize,
+    /// Iterations up to this one (`None`: the last).
+    pub to: Option<usize>,
+    /// Where to write the chosen policy (`None`: `RUN/policy_selected.toml`).
+    pub out: Option<PathBuf>,
+}
+
+/// What a selection did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Selection {
+    /// Every candidate judged, by iteration.
+    pub judged: Vec<Candidate>,
+    /// The judgement's CSV (`RUN/select.csv`).
+    pub csv: PathBuf,
+    /// The chosen candidate's iteration and where its policy was written; `None` when no
+    /// candidate qualifies (nothing but the CSV is written then).
+    pub chosen: Option<(usize, PathBuf)>,
+}
+
+/// Runs a selection: judges the run's iterations in range, writes `select.csv` and copies
+/// the chosen policy (atomically) to its place.
+pub fn run(req: &Request) -> Result<Selection, SelectError> {
+    let dir = RunDir::new(&req.run);
+    if !dir.holds_run() {
+        return Err(SelectError::Run(format!("{} is not a run directory: it has no config.toml", req.run.display())));
+    }
+    let setup = Setup::load_resolved(&dir.config()).map_err(|e| SelectError::Run(e.to_string()))?;
+    let candidates: Vec<_> =
+        history(&req.run)?.into_iter().filter(|(it, _)| *it >= req.from && req.to.is_none_or(|to| *it <= to)).collect();
+    if candidates.is_empty() {
+        let to = req.to.map_or_else(|| "the last".to_string(), |t| t.to_string());
+        return Err(SelectError::Spec(format!(
+            "--from {} --to {to}: {} has no iteration in that range",
+            req.from,
+            req.run.display()
+        )));
+    }
+    let judged = judge(&setup, &candidates, &req.spec)?;
+    let csv_path = req.run.join(crate::rundir::SELECT_CSV);
+    crate::io::write_atomic(&csv_path, csv(&req.spec, &judged).as_bytes())?;
+    let chosen = match choose(&judged) {
+        None => None,
+        Some(best) => {
+            let out = req.out.clone().unwrap_or_else(|| dir.selected());
+            let bytes = std::fs::read(&best.path)
+                .map_err(|e| SelectError::Run(format!("cannot read {}: {e}", best.path.display())))?;
+            crate::io::write_atomic(&out, &bytes)?;
+            Some((best.iteration, out))
+        }
+    };
+    Ok(Selection { judged, csv: csv_path, chosen })
 }

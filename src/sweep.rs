@@ -218,10 +218,7 @@ pub fn judge_file(setup: &Setup, file: &Path, spec: &JudgeSpec) -> Result<Judgem
 
 /// Trains (or resumes, or just reads if finished) one run and judges the policy it ships.
 fn run_one(recipe: &Recipe, seed: u64, dir: &Path, spec: &JudgeSpec) -> Result<RunResult, String> {
-    let mut setup = recipe.setup.clone();
-    let mut t = setup.settings();
-    t.seed = seed;
-    setup.set_settings(t);
+    let setup = recipe.setup.clone().overridden(Some(seed), None);
     let name = format!("{} seed {seed}", recipe.name);
     let run = crate::rundir::RunDir::new(dir);
     if run.holds_run() {
@@ -258,6 +255,28 @@ fn run_one(recipe: &Recipe, seed: u64, dir: &Path, spec: &JudgeSpec) -> Result<R
         train_s: last.map_or(f64::NAN, |r| (r.elapsed_s * 1000.0).round() / 1000.0),
         judgement,
     })
+}
+
+/// The recipes and the folder of a sweep, the same on every rank: rank 0 passes its base
+/// config and folder (the other ranks `None`), every rank then builds the same recipes
+/// from it (with `iterations`, if given, as every run's total); rank 0 makes the folder.
+pub fn plan(
+    root: Option<(Setup, PathBuf)>,
+    sets: &[Override],
+    iterations: Option<usize>,
+    cluster: &Cluster,
+) -> Result<(Vec<Recipe>, PathBuf), SweepError> {
+    let shared = root.as_ref().map(|(base, out)| (base.to_toml(), out.display().to_string()));
+    let (text, out) = cluster.share(shared);
+    let fail = |message: String| SweepError::Recipe { recipe: "base".into(), message };
+    let base: Setup = config::from_toml_str::<Setup>(&text, Path::new("the sweep's base config"))
+        .map_err(|e| fail(e.to_string()))?
+        .overridden(None, iterations);
+    let out = PathBuf::from(out);
+    if cluster.is_root() {
+        std::fs::create_dir_all(&out).map_err(|e| SweepError::Runs(format!("cannot create {}: {e}", out.display())))?;
+    }
+    Ok((recipes(&base, sets)?, out))
 }
 
 /// The run directory of `recipe` and `seed` under `out`.
@@ -304,18 +323,28 @@ fn spread(xs: &[f64], worst: fn(f64, f64) -> f64) -> String {
     format!("{m:.2} ± {sd:.2} ({w:.2})")
 }
 
-/// The largest deviation of the fine grid over slopes up to 7° and over steeper ones (deg;
+/// The largest deviation of the fine grid in each band of [`claims::STEADY`] (deg;
 /// infinite when a walk there did not complete), or `None` without the walks.
-pub fn fine_worst(j: &Judgement) -> Option<(f64, f64)> {
+pub fn fine_worst(j: &Judgement) -> Option<[f64; claims::STEADY.len()]> {
     let b = j.beyond.as_ref()?;
-    let part = |steep: bool| {
+    Some(std::array::from_fn(|band| {
         b.fine_worst_deg
             .iter()
-            .filter(|(s, _)| (claims::steady_limit_deg(*s) > 3.5) == steep)
+            .filter(|(s, _)| claims::steady_band(*s) == band)
             .map(|(_, d)| d.unwrap_or(f64::INFINITY))
             .fold(0.0, f64::max)
-    };
-    Some((part(false), part(true)))
+    }))
+}
+
+/// The bands of [`claims::STEADY`] in words: `≤ 7°`, `over 7°`.
+pub fn band_labels() -> Vec<String> {
+    let s = &claims::STEADY;
+    (0..s.len()).map(|i| s[i].label(i.checked_sub(1).map(|j| &s[j]))).collect()
+}
+
+/// The claims straight up in words, `5° within 2°`, for table headers.
+fn claim_labels() -> Vec<String> {
+    claims::ATTITUDE.iter().map(claims::AttitudeClaim::label).collect()
 }
 
 fn deg(x: f64) -> String {
@@ -324,8 +353,11 @@ fn deg(x: f64) -> String {
 
 /// One row per run as Markdown: what the policy it ships does on every claim.
 pub fn runs_table(results: &[RunResult]) -> String {
-    let mut s = String::from(
-        "| recipe | seed | shipped (iteration) | 5° within 2° | 11° within 3.5° | worst 5° / 11° | worst drift | 11° speed | better than PID (5° / 11°) | coarse / fine / hills | fine grid worst ≤ 7° / 9–11° | every claim |\n\
+    let [c5, c11] = claims::ATTITUDE.map(|c| c.slope_deg);
+    let [l5, l11] = [&claim_labels()[0], &claim_labels()[1]];
+    let bands = band_labels().join(" / ");
+    let mut s = format!(
+        "| recipe | seed | shipped (iteration) | {l5} | {l11} | worst {c5}° / {c11}° | worst drift | {c11}° speed | better than PID ({c5}° / {c11}°) | coarse / fine / hills | fine grid worst {bands} | every claim |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in results {
@@ -342,7 +374,7 @@ pub fn runs_table(results: &[RunResult]) -> String {
             None => "–",
         };
         let beyond = j.beyond.as_ref().map_or_else(|| "–".into(), |b| format!("{}, {}, {}", b.coarse, b.fine, b.hills));
-        let fine = fine_worst(j).map_or_else(|| "–".into(), |(a, b)| format!("{} / {}", deg(a), deg(b)));
+        let fine = fine_worst(j).map_or_else(|| "–".into(), |f| f.map(deg).join(" / "));
         let _ = writeln!(
             s,
             "| {} | {} | {} ({}) | {}/{} | {}/{} | {:.2}° / {:.2}° | {:.1}% | {:.3} m/s | {} / {} | {beyond} | {fine} | {} |",
@@ -375,8 +407,11 @@ pub fn recipe_table(results: &[RunResult]) -> String {
             names.push(&r.recipe);
         }
     }
-    let mut s = String::from(
-        "| recipe | runs | every claim | 5° within 2° | 11° within 3.5° | worst 5° (°) | worst 11° (°) | worst drift (%) | better than PID | coarse passed | fine passed | hills passed | fine worst ≤ 7° (°) | fine worst 9–11° (°) | training (s) |\n\
+    let [c5, c11] = claims::ATTITUDE.map(|c| c.slope_deg);
+    let [l5, l11] = [&claim_labels()[0], &claim_labels()[1]];
+    let [b0, b1] = [&band_labels()[0], &band_labels()[1]];
+    let mut s = format!(
+        "| recipe | runs | every claim | {l5} | {l11} | worst {c5}° (°) | worst {c11}° (°) | worst drift (%) | better than PID | coarse passed | fine passed | hills passed | fine worst {b0} (°) | fine worst {b1} (°) | training (s) |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for name in names {
@@ -391,9 +426,9 @@ pub fn recipe_table(results: &[RunResult]) -> String {
                 "–".into()
             }
         };
-        let fine = |steep: bool| {
+        let fine = |band: usize| {
             if rs.iter().all(|r| r.judgement.beyond.is_some()) {
-                col(&|r| fine_worst(&r.judgement).map_or(f64::NAN, |(a, b)| if steep { b } else { a }), f64::max)
+                col(&|r| fine_worst(&r.judgement).map_or(f64::NAN, |f| f[band]), f64::max)
             } else {
                 "–".into()
             }
@@ -414,8 +449,8 @@ pub fn recipe_table(results: &[RunResult]) -> String {
             beyond(|b| b.coarse),
             beyond(|b| b.fine),
             beyond(|b| b.hills),
-            fine(false),
-            fine(true),
+            fine(0),
+            fine(1),
             col(&|r| r.train_s, f64::max),
         );
     }
@@ -429,8 +464,11 @@ pub const SUMMARY_JSON: &str = "summary.json";
 /// `spotdog report --sweep` reads) and `out/summary.md` (the per-recipe and per-run
 /// tables); returns their paths.
 pub fn write_summary(out: &Path, results: &[RunResult], claim_seeds: &[u64]) -> Result<[PathBuf; 3], SweepError> {
-    let mut csv = String::from(
-        "recipe,seed,run_dir,shipped,shipped_iteration,best_eval,best_iteration,final_eval,train_s,walks,within_2deg_on_5deg,within_3.5deg_on_11deg,worst_5deg,worst_11deg,worst_drift_pct,speed_11deg_mps,better_than_pid,coarse_passed,fine_passed,hills_passed,fine_worst_to_7deg,fine_worst_9_to_11deg,every_claim\n",
+    let [c5, c11] = claims::ATTITUDE.map(|c| c.slope_deg);
+    let [w5, w11] = claims::ATTITUDE.map(|c| c.column());
+    let b = claims::STEADY[0].up_to_deg;
+    let mut csv = format!(
+        "recipe,seed,run_dir,shipped,shipped_iteration,best_eval,best_iteration,final_eval,train_s,walks,{w5},{w11},worst_{c5}deg,worst_{c11}deg,worst_drift_pct,speed_{c11}deg_mps,better_than_pid,coarse_passed,fine_passed,hills_passed,fine_worst_to_{b}deg,fine_worst_over_{b}deg,every_claim\n",
     );
     for r in results {
         let j = &r.judgement;
@@ -461,16 +499,17 @@ pub fn write_summary(out: &Path, results: &[RunResult], claim_seeds: &[u64]) -> 
             passed(|b| b.coarse),
             passed(|b| b.fine),
             passed(|b| b.hills),
-            fine.map(|f| format!("{:.4}", f.0)).unwrap_or_default(),
-            fine.map(|f| format!("{:.4}", f.1)).unwrap_or_default(),
+            fine.map(|f| format!("{:.4}", f[0])).unwrap_or_default(),
+            fine.map(|f| format!("{:.4}", f[1])).unwrap_or_default(),
             j.meets_claims(),
         );
     }
     let md = format!(
-        "# Sweep\n\nEach run's shipped policy (the one it wrote to ship: `policy_selected.toml` when the run chose one on held-out walks, else `policy_best.toml`), 10 s walks straight up 5° and 11° for sensor seeds {}, beside the PID on the same walks; and the walks beyond the paper (coarse and fine slope × heading grids on sensor seed 1, hills 1–20). \"Every claim\": both attitude limits (5°: {} of 20 walks), drift under 5%, 11° speed ≥ 0.2 m/s, better than the PID on both slopes, every walk beyond passed.\n\n\
+        "# Sweep\n\nEach run's shipped policy (the one it wrote to ship: `policy_selected.toml` when the run chose one on held-out walks, else `policy_best.toml`), {}-s walks straight up {c5}° and {c11}° for sensor seeds {}, beside the PID on the same walks; and the walks beyond the paper (coarse and fine slope × heading grids on sensor seed 1, hills 1–20). \"Every claim\": {}.\n\n\
          ## Per recipe (mean ± standard deviation over the training seeds; the worst run in brackets)\n\n{}\n## Per run\n\n{}",
+        claims::WALK_S,
         crate::seeds::seeds_label(claim_seeds),
-        claims::ATTITUDE[0].required(20),
+        claims::every_claim_in_words(claim_seeds.len()),
         recipe_table(results),
         runs_table(results)
     );

@@ -364,6 +364,71 @@ pub fn extend(setup: &Setup, dir: &Path, total: usize) -> Result<Setup, TrainErr
     Ok(longer)
 }
 
+/// A training run as the command line asks for it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Request {
+    /// The run file of a new run (`None`: the built-in `configs/train.toml`).
+    pub config: Option<PathBuf>,
+    /// A run directory to continue (with `iterations` past its end: to extend first).
+    pub resume: Option<PathBuf>,
+    /// The new run's directory (`None`: `runs/<timestamp>`).
+    pub out: Option<PathBuf>,
+    /// The new run's training seed, if not the config's.
+    pub seed: Option<u64>,
+    /// The total number of iterations, if not the config's.
+    pub iterations: Option<usize>,
+}
+
+/// A run ready to train: its resolved config and its directory (made and holding
+/// `config.toml`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prepared {
+    /// The resolved config.
+    pub setup: Setup,
+    /// The run directory.
+    pub dir: PathBuf,
+    /// When a resumed run was extended: its iterations before.
+    pub extended_from: Option<usize>,
+}
+
+/// Resolves `req` into a run ready to train: a resumed run's config (extended if asked),
+/// or a new run's (the config file or the built-in one, with the seed and iterations
+/// asked for), its directory started.
+pub fn prepare(req: &Request) -> Result<Prepared, TrainError> {
+    match &req.resume {
+        Some(dir) => {
+            let (setup, extended_from) = resume_setup(dir, req.iterations)?;
+            Ok(Prepared { setup, dir: dir.clone(), extended_from })
+        }
+        None => {
+            let setup = Setup::load_or_builtin(req.config.as_deref())?.overridden(req.seed, req.iterations);
+            let dir = req.out.clone().unwrap_or_else(|| crate::rundir::timestamped("runs"));
+            start(&setup, &dir)?;
+            Ok(Prepared { setup, dir, extended_from: None })
+        }
+    }
+}
+
+/// Trains a prepared run on `cluster`: rank 0 passes it (and gets the summary back), the
+/// other ranks of an MPI job pass `None`, receive rank 0's config and walk their share of
+/// every iteration (rank 0 owns the run directory and decides when to stop).
+pub fn launch(
+    prepared: Option<&Prepared>,
+    stop: &AtomicBool,
+    on_row: &mut dyn FnMut(&LogRow, &TrainSummaryView),
+    cluster: &Cluster,
+) -> Result<Option<TrainSummary>, TrainError> {
+    let text: String = cluster.share(prepared.map(|p| p.setup.to_toml()));
+    match prepared {
+        Some(p) => run_on(&p.setup, &p.dir, stop, on_row, cluster).map(Some),
+        None => {
+            let setup = crate::config::from_toml_str(&text, Path::new("the config rank 0 resolved"))?;
+            run_on(&setup, Path::new(""), stop, &mut |_, _| {}, cluster)?;
+            Ok(None)
+        }
+    }
+}
+
 /// Runs (or continues) the run in `dir` until the curriculum is done or `stop` is set;
 /// `on_row` sees every log row as it is written.
 pub fn run(
@@ -527,8 +592,10 @@ fn choose(
 
 /// The judgements as CSV, one row per candidate.
 fn choose_csv(judged: &[(usize, Judge, LinearPolicy, Judgement)]) -> String {
-    let mut out = String::from(
-        "iteration,judged,fall_line_misses,beyond_misses,unsteady_slopes,score,within_2deg_on_5deg,within_3.5deg_on_11deg,walks,worst_5deg,worst_11deg,worst_drift_pct,speed_11deg_mps,coarse_passed,fine_passed,hills_passed,fine_worst_deg\n",
+    let [c5, c11] = claims::ATTITUDE.map(|c| c.slope_deg);
+    let [w5, w11] = claims::ATTITUDE.map(|c| c.column());
+    let mut out = format!(
+        "iteration,judged,fall_line_misses,beyond_misses,unsteady_slopes,score,{w5},{w11},walks,worst_{c5}deg,worst_{c11}deg,worst_drift_pct,speed_{c11}deg_mps,coarse_passed,fine_passed,hills_passed,fine_worst_deg\n",
     );
     for (iteration, judge, _, j) in judged {
         let (m, b, s, score) = j.rank_key();

@@ -24,21 +24,24 @@ fn png_size(path: &Path) -> (u32, u32) {
 fn report_writes_every_figure_and_the_markdown() {
     let dir = tempfile::tempdir().unwrap();
     let setup = Setup::builtin();
-    let r = report::report(
-        &setup,
-        report::NamedPolicy { policy: &LinearPolicy::zeros(false), name: "W = 0 (the open loop)" },
-        &PidConfig::builtin(),
-        dir.path(),
-        None,
-        &spotdog::seeds::parse_seeds(spotdog::claims::DEFAULT_SEEDS).unwrap(),
-        // A small grid and two hills: the section and its figures, not their numbers.
-        Some(&spotdog::claims::BeyondWalks {
-            coarse: (vec![-7.0, 7.0], vec![0.0, 90.0]),
-            fine: (vec![-5.0, 5.0, 9.0], vec![0.0, 120.0, 240.0]),
-            grid_seed: 1,
-            hills_seeds: vec![1, 2],
-        }),
-    )
+    let seeds = spotdog::seeds::parse_seeds(spotdog::claims::DEFAULT_SEEDS).unwrap();
+    // A small grid and two hills: the section and its figures, not their numbers.
+    let beyond = spotdog::claims::BeyondWalks {
+        coarse: (vec![-7.0, 7.0], vec![0.0, 90.0]),
+        fine: (vec![-5.0, 5.0, 9.0], vec![0.0, 120.0, 240.0]),
+        grid_seed: 1,
+        hills_seeds: vec![1, 2],
+        seconds: spotdog::claims::WALK_S,
+    };
+    let r = report::report(&report::Request {
+        setup: &setup,
+        policy: report::NamedPolicy { policy: &LinearPolicy::zeros(false), name: "W = 0 (the open loop)" },
+        pid: &PidConfig::builtin(),
+        out: dir.path(),
+        run_dir: None,
+        claim_seeds: &seeds,
+        beyond: Some(&beyond),
+    })
     .unwrap();
     for name in [
         "fig4_attitude_0deg",
@@ -64,7 +67,9 @@ fn report_writes_every_figure_and_the_markdown() {
     // The claims table puts the paper's numbers beside ours, one row per claim.
     assert!(
         md.contains("## The paper's claims")
-            && md.contains("| max roll / pitch deviation, 5° up (worst of 20; walks within) | within 2° |")
+            && md.contains(
+                "| max roll / pitch deviation, 5° up (worst of 20; walks within) | within 2° (19 of 20 walks) |"
+            )
             && md.contains("| max roll / pitch deviation, 11° up (worst of 20; walks within) | within 3.5° |")
             && md.contains("ARS better than PID, 11° up")
             && md.contains("up by more than 70%"),
@@ -94,8 +99,16 @@ fn the_claims_are_judged_over_the_seeds_asked_for() {
     let (setup, pid, zero) = (Setup::builtin(), PidConfig::builtin(), LinearPolicy::zeros(false));
     let seeds = spotdog::seeds::parse_seeds("3,7-8").unwrap();
     assert_eq!(seeds, [3, 7, 8]);
-    report::report(&setup, report::NamedPolicy { policy: &zero, name: "W = 0" }, &pid, dir.path(), None, &seeds, None)
-        .unwrap();
+    let request = |seeds| report::Request {
+        setup: &setup,
+        policy: report::NamedPolicy { policy: &zero, name: "W = 0" },
+        pid: &pid,
+        out: dir.path(),
+        run_dir: None,
+        claim_seeds: seeds,
+        beyond: None,
+    };
+    report::report(&request(&seeds)).unwrap();
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(
         md.contains("(worst of 3; walks within)")
@@ -107,9 +120,7 @@ fn the_claims_are_judged_over_the_seeds_asked_for() {
     // larger deviation, so the sign of the row is known.
     let row = md.lines().find(|l| l.starts_with("| ARS − PID, 5° up")).unwrap();
     assert!(row.contains("| +"), "{row}");
-    let err =
-        report::report(&setup, report::NamedPolicy { policy: &zero, name: "W = 0" }, &pid, dir.path(), None, &[], None)
-            .unwrap_err();
+    let err = report::report(&request(&[])).unwrap_err();
     assert!(err.to_string().contains("at least one sensor seed"), "{err}");
 }
 

@@ -89,7 +89,7 @@ fn open_loop_trot_climbs_eleven_degrees_without_falling() {
     let (robot, sim) = defaults();
     let m = eval::evaluate(&robot, &sim, plane(11.0), 10.0, &mut OpenLoop, false).unwrap().metrics;
     assert!(!m.fell, "fell: {m:?}");
-    assert_eq!(m.ending, "completed");
+    assert_eq!(m.ending, spotdog::eval::Ending::Completed);
     assert!(m.distance_m > 0.2, "it should still make progress uphill: {} m", m.distance_m);
     assert!(m.max_loop_gap_mm < 2.0, "loop gap {} mm", m.max_loop_gap_mm);
 }

@@ -167,3 +167,44 @@ pub use train::*;
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
+
+/// Why `spotdog config dump` wrote nothing.
+#[derive(Debug, thiserror::Error)]
+pub enum DumpError {
+    /// A file of that name is already there.
+    #[error("{} already exists: nothing written; choose an empty folder for --out", .0.display())]
+    Exists(PathBuf),
+    /// The folder could not be made.
+    #[error("cannot create {}: {source}", path.display())]
+    Folder {
+        /// The folder.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A file could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
+}
+
+/// Writes the built-in configs (train, robot, sim, PID and smoke files) into `out`, to
+/// edit and train from, never over an existing file; returns the files written.
+pub fn dump(out: &Path) -> Result<Vec<PathBuf>, DumpError> {
+    let files = [
+        ("train.toml", DEFAULT_TRAIN_TOML),
+        ("robot.toml", DEFAULT_ROBOT_TOML),
+        ("sim.toml", DEFAULT_SIM_TOML),
+        ("pid.toml", crate::pid::DEFAULT_PID_TOML),
+        ("smoke.toml", DEFAULT_SMOKE_TOML),
+    ];
+    if let Some((name, _)) = files.iter().find(|(name, _)| out.join(name).exists()) {
+        return Err(DumpError::Exists(out.join(name)));
+    }
+    std::fs::create_dir_all(out).map_err(|source| DumpError::Folder { path: out.to_path_buf(), source })?;
+    let mut written = Vec::new();
+    for (name, text) in files {
+        crate::io::write_atomic(&out.join(name), text.as_bytes())?;
+        written.push(out.join(name));
+    }
+    Ok(written)
+}

@@ -631,6 +631,26 @@ impl Setup {
         Ok(Self::from_parts(run.settings(), robot, sim))
     }
 
+    /// The run file at `path` (with the robot and sim files it names), or the built-in
+    /// defaults without one.
+    pub fn load_or_builtin(path: Option<&Path>) -> Result<Self, ConfigError> {
+        path.map_or_else(|| Ok(Self::builtin()), Self::load)
+    }
+
+    /// The same config with another training seed and/or total number of iterations
+    /// (the curriculum cut or its last stage lengthened; [`TrainSettings::set_total_iterations`]).
+    pub fn overridden(mut self, seed: Option<u64>, iterations: Option<usize>) -> Self {
+        let mut t = self.settings();
+        if let Some(seed) = seed {
+            t.seed = seed;
+        }
+        if let Some(n) = iterations {
+            t.set_total_iterations(n);
+        }
+        self.set_settings(t);
+        self
+    }
+
     /// Loads a resolved config (a run directory's `config.toml`).
     pub fn load_resolved(path: &Path) -> Result<Self, ConfigError> {
         load(path)
