@@ -283,6 +283,9 @@ pub struct BeyondWalks {
     pub hills_seeds: Vec<u64>,
     /// Length of every walk (s; [`WALK_S`] unless asked otherwise).
     pub seconds: f64,
+    /// Walk the fine grid only when every coarse and hills walk passed (otherwise it
+    /// counts as not passed): the cheap first look of a choice among many candidates.
+    pub fine_after_coarse: bool,
 }
 
 impl Default for BeyondWalks {
@@ -295,6 +298,7 @@ impl Default for BeyondWalks {
             grid_seed: 1,
             hills_seeds: (1..=20).collect(),
             seconds: WALK_S,
+            fine_after_coarse: false,
         }
     }
 }
@@ -471,11 +475,18 @@ pub fn beyond(setup: &Setup, policy: &LinearPolicy, walks: &BeyondWalks) -> Resu
         grid::run(&setup.robot, &setup.sim, &grid)
     };
     let coarse = walk(&walks.coarse.0, &walks.coarse.1, &[walks.grid_seed], TerrainKind::Plane)?;
-    let fine = walk(&walks.fine.0, &walks.fine.1, &[walks.grid_seed], TerrainKind::Plane)?;
     let hills = walk(&[0.0], &[0.0], &walks.hills_seeds, TerrainKind::Hills)?;
+    let first_look = coarse.iter().chain(&hills).all(Cell::passed);
     fn all(v: &[Cell]) -> Vec<&Cell> {
         v.iter().collect()
     }
+    if walks.fine_after_coarse && !first_look {
+        let mut b = Beyond::of_cells(walks, &all(&coarse), &[], &all(&hills));
+        b.fine = Passed { passed: 0, walks: walks.fine.0.len() * walks.fine.1.len() };
+        b.fine_worst_deg = walks.fine.0.iter().map(|&s| (s, None)).collect();
+        return Ok(b);
+    }
+    let fine = walk(&walks.fine.0, &walks.fine.1, &[walks.grid_seed], TerrainKind::Plane)?;
     Ok(Beyond::of_cells(walks, &all(&coarse), &all(&fine), &all(&hills)))
 }
 

@@ -310,94 +310,70 @@ impl Env {
         self.control_step(&[0.0; ACTION_DIM], None, Drive::Ticks(tick))
     }
 
-    fn control_step(
-        &mut self,
-        action: &[f64; ACTION_DIM],
-        mut termination: Option<Termination>,
-        mut drive: Drive,
-    ) -> Step {
+    fn control_step(&mut self, action: &[f64; ACTION_DIM], termination: Option<Termination>, drive: Drive) -> Step {
         self.max_loop_gap_m = 0.0;
-        if termination.is_none() && !self.done {
-            let dt = self.world.dt_s();
-            let walk_start_s = self.control_steps as f64 * self.sim.control_dt_s();
-            for sub in 0..self.sim.substeps_per_control() {
-                self.apply_push(walk_start_s + sub as f64 * dt);
-                match drive {
-                    Drive::Gait => {
-                        self.gait.advance(dt);
-                        // A validated config keeps every target reachable; hold the last
-                        // targets if IK ever refuses one.
-                        if let Ok(t) = self.gait.servo_targets(self.world.robot.five_bar()) {
-                            self.servo_targets = t;
-                        }
-                    }
-                    Drive::Ticks(_) => match self.next_targets.take() {
-                        Some(t) if t.iter().all(|j| j.theta1_rad.is_finite() && j.theta2_rad.is_finite()) => {
-                            self.servo_targets = t
-                        }
-                        _ => {
-                            termination = Some(Termination::NonFiniteAction);
-                            break;
-                        }
-                    },
-                }
-                let targets = self.servo_targets;
-                let sample = self.physics_step(&targets);
-                if let Drive::Ticks(tick) = &mut drive {
-                    self.next_targets = tick(&sample);
-                }
-                if !self.world.body_state().is_finite() {
-                    termination = Some(Termination::NonFiniteState);
-                    break;
-                }
-            }
-        }
+        let mut termination = match termination {
+            None if !self.done => self.substeps(drive),
+            t => t,
+        };
         self.control_steps += 1;
         let phi = self.observed_attitude();
         self.history = [self.history[1], self.history[2], phi];
+        let info = self.measure(action);
+        let reward = self.reward(&info);
+        if termination.is_none() {
+            termination = self.termination(&info);
+        }
+        self.done = self.done || termination.is_some() || self.control_steps >= self.sim.episode.steps;
+        Step { obs: self.observation(), reward, done: self.done, termination, info }
+    }
 
+    /// The physics substeps of one control period, driven by the gait or by a ticked
+    /// controller (with the push, if any); `Some` when the period ended early.
+    fn substeps(&mut self, mut drive: Drive) -> Option<Termination> {
+        let dt = self.world.dt_s();
+        let walk_start_s = self.control_steps as f64 * self.sim.control_dt_s();
+        for sub in 0..self.sim.substeps_per_control() {
+            self.apply_push(walk_start_s + sub as f64 * dt);
+            match drive {
+                Drive::Gait => {
+                    self.gait.advance(dt);
+                    // A validated config keeps every target reachable; hold the last
+                    // targets if IK ever refuses one.
+                    if let Ok(t) = self.gait.servo_targets(self.world.robot.five_bar()) {
+                        self.servo_targets = t;
+                    }
+                }
+                Drive::Ticks(_) => match self.next_targets.take() {
+                    Some(t) if t.iter().all(|j| j.theta1_rad.is_finite() && j.theta2_rad.is_finite()) => {
+                        self.servo_targets = t
+                    }
+                    _ => return Some(Termination::NonFiniteAction),
+                },
+            }
+            let targets = self.servo_targets;
+            let sample = self.physics_step(&targets);
+            if let Drive::Ticks(tick) = &mut drive {
+                self.next_targets = tick(&sample);
+            }
+            if !self.world.body_state().is_finite() {
+                return Some(Termination::NonFiniteState);
+            }
+        }
+        None
+    }
+
+    /// What the step measured (ground truth and estimates) after its substeps; moves the
+    /// reference of the next step's progress.
+    fn measure(&mut self, action: &[f64; ACTION_DIM]) -> StepInfo {
         let body = self.world.body_state();
         let true_euler = body.euler();
         let true_slope = self.world.true_slope(&body.position_m, true_euler.yaw_rad);
-        let roll_dev = wrap_angle(true_euler.roll_rad - true_slope.0);
-        let pitch_dev = wrap_angle(true_euler.pitch_rad - true_slope.1);
-        let yaw_err = wrap_angle(true_euler.yaw_rad);
-        let stand_h = self.robot_cfg.standing_height_m();
-        let height_err = self.world.terrain.height_above(&body.position_m) - stand_h;
         let walk = self.world.terrain.walking_direction_at(self.prev_position.x, self.prev_position.y);
         let progress = (body.position_m - self.prev_position).dot(&walk);
         self.prev_position = body.position_m;
-
-        let r = &self.sim.reward;
-        let g = |w: f64, e: f64| (-w * e * e).exp();
-        let mut reward = g(r.w_roll, roll_dev)
-            + g(r.w_pitch, pitch_dev)
-            + g(r.w_yaw, yaw_err)
-            + g(r.w_height, height_err)
-            + r.w_progress * progress;
-        if r.w_lateral > 0.0 {
-            // The walking direction is world +x on every terrain, so sideways is y.
-            reward += g(r.w_lateral, body.position_m.y - self.start_y_m);
-        }
-
-        let ep = &self.sim.episode;
-        if termination.is_none() {
-            if !body.is_finite() {
-                termination = Some(Termination::NonFiniteState);
-            } else if self.world.body_touches_ground() {
-                termination = Some(Termination::BodyContact);
-            } else if roll_dev.abs() > ep.max_roll_dev_deg.to_radians()
-                || pitch_dev.abs() > ep.max_pitch_dev_deg.to_radians()
-            {
-                termination = Some(Termination::Fell { roll_dev_rad: roll_dev, pitch_dev_rad: pitch_dev });
-            }
-        }
-        if !reward.is_finite() {
-            reward = 0.0;
-        }
-        self.done = self.done || termination.is_some() || self.control_steps >= ep.steps;
         let a = self.last_imu.accel_mps2;
-        let info = StepInfo {
+        StepInfo {
             time_s: self.control_steps as f64 * self.sim.control_dt_s(),
             body,
             true_euler,
@@ -405,16 +381,48 @@ impl Env {
             raw_imu_rad: (a.y.atan2(a.z), (-a.x).atan2((a.y * a.y + a.z * a.z).sqrt())),
             est_euler: self.estimator.attitude(),
             est_slope_rad: self.estimator.slope(),
-            roll_dev_rad: roll_dev,
-            pitch_dev_rad: pitch_dev,
-            height_err_m: height_err,
+            roll_dev_rad: wrap_angle(true_euler.roll_rad - true_slope.0),
+            pitch_dev_rad: wrap_angle(true_euler.pitch_rad - true_slope.1),
+            height_err_m: self.world.terrain.height_above(&body.position_m) - self.robot_cfg.standing_height_m(),
             progress_m: progress,
             action: *action,
             servo_targets: self.servo_targets,
             servo_angles: self.world.robot.joint_angles(&self.world.physics),
             contacts: self.world.foot_contacts(self.sim.sensors.foot_contact_threshold_n),
             max_loop_gap_m: self.max_loop_gap_m,
-        };
-        Step { obs: self.observation(), reward, done: self.done, termination, info }
+        }
+    }
+
+    /// The reward of a step (eq. 17, from ground truth; 0 if not finite).
+    fn reward(&self, info: &StepInfo) -> f64 {
+        let r = &self.sim.reward;
+        let g = |w: f64, e: f64| (-w * e * e).exp();
+        let mut reward = g(r.w_roll, info.roll_dev_rad)
+            + g(r.w_pitch, info.pitch_dev_rad)
+            + g(r.w_yaw, wrap_angle(info.true_euler.yaw_rad))
+            + g(r.w_height, info.height_err_m)
+            + r.w_progress * info.progress_m;
+        if r.w_lateral > 0.0 {
+            // The walking direction is world +x on every terrain, so sideways is y.
+            reward += g(r.w_lateral, info.body.position_m.y - self.start_y_m);
+        }
+        if reward.is_finite() { reward } else { 0.0 }
+    }
+
+    /// Whether the robot fell (or the numbers broke) at the end of a step.
+    fn termination(&self, info: &StepInfo) -> Option<Termination> {
+        let ep = &self.sim.episode;
+        let (roll_dev, pitch_dev) = (info.roll_dev_rad, info.pitch_dev_rad);
+        if !info.body.is_finite() {
+            Some(Termination::NonFiniteState)
+        } else if self.world.body_touches_ground() {
+            Some(Termination::BodyContact)
+        } else if roll_dev.abs() > ep.max_roll_dev_deg.to_radians()
+            || pitch_dev.abs() > ep.max_pitch_dev_deg.to_radians()
+        {
+            Some(Termination::Fell { roll_dev_rad: roll_dev, pitch_dev_rad: pitch_dev })
+        } else {
+            None
+        }
     }
 }

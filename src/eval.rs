@@ -249,7 +249,8 @@ pub fn evaluate(
     let mut env = Env::new(robot, &sim, scenario)?;
     let name = controller.name().to_string();
     let mut step = |env: &mut Env, obs: &[f64; OBS_DIM]| env.step(&controller.act(obs));
-    Ok(walk(&mut env, &sim, scenario, seconds, &name, started, keep_trace, &mut step))
+    let how = Walk { sim: &sim, scenario, seconds, name: &name, started, keep_trace };
+    Ok(walk(&mut env, &how, &mut step))
 }
 
 fn episode_steps(sim: &SimConfig, seconds: f64) -> usize {
@@ -293,25 +294,33 @@ pub fn evaluate_onboard(
             }
         })
     };
-    let outcome = walk(&mut env, &sim, scenario, seconds, name, started, keep_trace, &mut step);
+    let how = Walk { sim: &sim, scenario, seconds, name, started, keep_trace };
+    let outcome = walk(&mut env, &how, &mut step);
     match failure {
         Some(e) => Err(e),
         None => Ok(outcome),
     }
 }
 
-/// The walk and its measurement, whatever drives the robot: `step` runs one control step.
-#[allow(clippy::too_many_arguments)]
-fn walk(
-    env: &mut Env,
-    sim: &SimConfig,
+/// How a walk is run and labelled.
+struct Walk<'a> {
+    /// The world's settings (its episode as long as the walk).
+    sim: &'a SimConfig,
+    /// Where it walks.
     scenario: Scenario,
+    /// How long it was asked to walk (s).
     seconds: f64,
-    name: &str,
+    /// The controller's name.
+    name: &'a str,
+    /// When it started (for the speed figures).
     started: Instant,
+    /// Keep every control step's measurements.
     keep_trace: bool,
-    step_fn: &mut dyn FnMut(&mut Env, &[f64; OBS_DIM]) -> crate::env::Step,
-) -> Outcome {
+}
+
+/// The walk and its measurement, whatever drives the robot: `step` runs one control step.
+fn walk(env: &mut Env, how: &Walk, step_fn: &mut dyn FnMut(&mut Env, &[f64; OBS_DIM]) -> crate::env::Step) -> Outcome {
+    let Walk { sim, scenario, seconds, name, started, keep_trace } = *how;
     let steps = sim.episode.steps;
     let physics_before = env.world().steps();
     let mut obs = env.observation();

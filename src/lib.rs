@@ -1,20 +1,27 @@
 //! spotdog: train a slope-adaptive trot gait for the Spot Dog five-bar quadruped.
 //!
-//! The modules, lowest first (each uses only those before it):
-//! [`io`] (atomic writes and the stable hash), [`obs`] (the observation's layout),
-//! [`rundir`] (the run directory and its log), [`kinematics`] (five-bar FK and IK),
-//! [`gait`] (its settings, the trot phase and the semi-elliptical foot trajectories
-//! shaped by the 12-D action), [`config`] (the robot, the simulation and training
-//! settings as validated TOML), [`sim`] (the rapier world: terrain, robot, servos,
-//! sensors), [`estimate`] (attitude filter, leg odometry, slope estimate), [`cluster`]
-//! (jobs on threads or MPI ranks), [`policy`] (the linear policy and its file),
-//! [`onboard`] (the controller as the robot runs it: sensors in, servo targets out),
-//! [`env`](mod@env) (observation, reward, termination), [`eval`] (controllers and
-//! metrics), [`pid`] (the PID baseline), [`grid`] (slope × heading × condition grids),
-//! [`ars`] (Augmented Random Search), [`train`] (curriculum, checkpoints, resume),
-//! [`select`] (choosing the policy to ship), [`plot`] and [`replay`] (figures and the
-//! animated walk), [`report`] (the paper's figures and claims), [`sweep`] (grids of whole
-//! runs) and [`export`] (the controller as portable C).
+//! The modules in layers, lowest first; each uses only modules before it
+//! (`tests/layering.rs` holds the code to this order):
+//!
+//! - **foundation**: [`io`] (atomic writes, the stable hash), [`seeds`] (seed lists),
+//!   [`cluster`] (jobs on threads or MPI ranks), [`rundir`] (the run directory and its
+//!   log), [`plot`] (figures), [`obs`] (the observation's layout);
+//! - **the robot and its world**: [`kinematics`] (five-bar FK and IK), [`gait`] (the
+//!   trot phase and the semi-elliptical foot trajectories shaped by the 12-D action),
+//!   [`config`] (the robot, simulation and training settings as validated TOML), [`sim`]
+//!   (the rapier world: terrain, robot, servos, sensors), [`estimate`] (attitude filter,
+//!   leg odometry, slope estimate);
+//! - **the controller**: [`policy`] (the linear policy and its file), [`onboard`] (the
+//!   controller as the robot runs it: sensors in, servo targets out), [`env`](mod@env)
+//!   (observation, reward, termination);
+//! - **judging**: [`eval`] (controllers and metrics), [`pid`] (the PID baseline),
+//!   [`grid`] (slope × heading × condition grids), [`claims`] (the paper's targets and
+//!   the judgement of a policy against them);
+//! - **learning**: [`ars`] (Augmented Random Search), [`train`] (curriculum, checkpoints,
+//!   resume, the run's own choice of policy), [`select`] (choosing the policy to ship
+//!   from a run), [`sweep`] (grids of whole runs);
+//! - **output**: [`replay`] (the animated walk), [`export`] (the controller as portable
+//!   C), [`report`] (the paper's figures and claims, and a sweep's report).
 
 pub mod ars;
 pub mod claims;

@@ -13,7 +13,7 @@ use crate::eval::Controller;
 use crate::gait::{ACTION_DIM, LEGS};
 
 /// The default gains, `configs/pid.toml`, compiled into the binary.
-pub const DEFAULT_PID_TOML: &str = include_str!("../configs/pid.toml");
+pub use crate::config::DEFAULT_PID_TOML;
 
 /// Gains of one PID loop, in raw action units per radian (a raw action of ±1 is the end
 /// of the component's range).

@@ -115,16 +115,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
     let y1 = y1 + (entries - 3.0).max(0.0) * LEGEND_ROOM * (y1 - y0) / (1.0 + 3.0 * LEGEND_ROOM);
     let integer_x = panel.integer_x;
     let x_fmt = move |x: &f64| if integer_x { format!("{:.0}", x) } else { format!("{x:.1}") };
-    let y_fmt = |y: &f64| {
-        let a = y.abs();
-        if a >= 100.0 {
-            format!("{y:.0}")
-        } else if a >= 10.0 {
-            format!("{y:.1}")
-        } else {
-            format!("{y:.2}")
-        }
-    };
+    let y_fmt = y_label;
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 22))
         .margin(12)
@@ -147,6 +138,42 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| e.to_string())?;
+    draw_marks(&mut chart, panel, ((x0, x1), (y0, y1)))?;
+    draw_lines(&mut chart, panel, (y0, y1))?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// A y tick label: fewer decimals for larger numbers.
+fn y_label(y: &f64) -> String {
+    let a = y.abs();
+    if a >= 100.0 {
+        format!("{y:.0}")
+    } else if a >= 10.0 {
+        format!("{y:.1}")
+    } else {
+        format!("{y:.2}")
+    }
+}
+
+/// A panel's chart.
+type Chart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// The grey band and the vertical markers of a panel.
+fn draw_marks<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    panel: &Panel,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+) -> Result<(), String> {
+    let span_x = x1 - x0;
     if let Some((until, label)) = &panel.shade_until {
         let band = [(x0, y0), (until.min(x1), y1)];
         chart
@@ -167,6 +194,15 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
             .draw_series(std::iter::once(Text::new(label.clone(), (*x, y1), ("sans-serif", 14).into_font())))
             .map_err(|e| e.to_string())?;
     }
+    Ok(())
+}
+
+/// The lines of a panel, faint ones behind the others, each with its legend entry.
+fn draw_lines<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    panel: &Panel,
+    (y0, y1): (f64, f64),
+) -> Result<(), String> {
     // Faint series first, behind the others.
     let ordered = panel.series.iter().filter(|s| s.faint).chain(panel.series.iter().filter(|s| !s.faint));
     for s in ordered {
@@ -191,14 +227,6 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
             .label(s.name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| e.to_string())?;
     Ok(())
 }
 

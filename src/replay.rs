@@ -125,6 +125,20 @@ fn draw_frame<DB: DrawingBackend>(
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
     let (side, top) = root.split_vertically(FRAME.1 / 2);
+    draw_side(&side, robot, terrain, s)?;
+    draw_top(&top, robot, s)?;
+    root.present().map_err(e)
+}
+
+/// The side view: x forward, z up, following the robot, with the ground under each
+/// side's feet.
+fn draw_side<DB: DrawingBackend>(
+    side: &DrawingArea<DB, plotters::coord::Shift>,
+    robot: &RobotConfig,
+    terrain: &Terrain,
+    s: &StepInfo,
+) -> Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     let p = s.body.position_m;
     let legs = leg_segments(robot, s);
     let body = body_edges(robot, s);
@@ -140,7 +154,7 @@ fn draw_frame<DB: DrawingBackend>(
         s.true_slope_rad.1.to_degrees()
     );
     // Side view: x forward, z up, following the robot.
-    let mut chart = ChartBuilder::on(&side)
+    let mut chart = ChartBuilder::on(side)
         .caption(title, ("sans-serif", 16))
         .margin(8)
         .x_label_area_size(28)
@@ -175,8 +189,22 @@ fn draw_frame<DB: DrawingBackend>(
     for [a, b] in &body {
         chart.draw_series(LineSeries::new([(a.x, a.z), (b.x, b.z)], body_style)).map_err(e)?;
     }
+    Ok(())
+}
+
+/// The top view: x forward, y left, the feet black in contact.
+fn draw_top<DB: DrawingBackend>(
+    top: &DrawingArea<DB, plotters::coord::Shift>,
+    robot: &RobotConfig,
+    s: &StepInfo,
+) -> Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let p = s.body.position_m;
+    let legs = leg_segments(robot, s);
+    let body = body_edges(robot, s);
+    let body_style = ShapeStyle::from(&RGBColor(31, 119, 180)).stroke_width(2);
     // Top view: x forward, y left.
-    let mut chart = ChartBuilder::on(&top)
+    let mut chart = ChartBuilder::on(top)
         .margin(8)
         .x_label_area_size(28)
         .y_label_area_size(44)
@@ -199,5 +227,5 @@ fn draw_frame<DB: DrawingBackend>(
         let color = if s.contacts[i] { BLACK } else { RGBColor(170, 170, 170) };
         chart.draw_series(std::iter::once(Circle::new((d.x, d.y), 4, color.filled()))).map_err(e)?;
     }
-    root.present().map_err(e)
+    Ok(())
 }

@@ -32,7 +32,7 @@ pub fn write_stdout(args: std::fmt::Arguments, newline: bool) {
     }
 }
 
-/// `5° within 2° 19/20, 11° within 3.5° 20/20`.
+/// Each claim with its walks within, e.g. `5° within 2° 19/20`.
 pub fn within(slopes: &[SlopeWalks]) -> String {
     slopes.iter().map(|s| format!("{} {}/{}", s.claim.label(), s.within, s.walks)).collect::<Vec<_>>().join(", ")
 }

@@ -1,9 +1,10 @@
-//! Loading and validating configuration files: the defaults load, and every kind of bad
-//! value is refused with a message that names the file, the key, the value and the rule.
+//! Loading and validating configuration files (robot, sim and run files): the defaults
+//! load, and every kind of bad value is refused with a message that names the file, the
+//! key, the value and the rule.
 
 use std::path::Path;
 
-use spotdog::config::{self, ConfigError, DEFAULT_ROBOT_TOML, RobotConfig};
+use spotdog::config::{self, ConfigError, DEFAULT_ROBOT_TOML, RobotConfig, Setup};
 
 fn robot_with(edit: impl Fn(&str) -> String) -> Result<RobotConfig, ConfigError> {
     config::from_toml_str(&edit(DEFAULT_ROBOT_TOML), Path::new("test-robot.toml"))
@@ -156,4 +157,144 @@ fn bad_hills_and_terrains_are_refused_by_name() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("stage[0].terrains"), "{err}");
+}
+
+fn run_file_with(edit: impl Fn(&str) -> String) -> Result<Setup, ConfigError> {
+    let dir = tempfile::tempdir().unwrap();
+    for f in ["robot.toml", "sim.toml"] {
+        std::fs::copy(Path::new("configs").join(f), dir.path().join(f)).unwrap();
+    }
+    // The paper run's config: the default's curriculum without the layout and the third stage.
+    let text = edit(&std::fs::read_to_string("configs/train_fall_line.toml").unwrap());
+    std::fs::write(dir.path().join("train.toml"), text).unwrap();
+    Setup::load(&dir.path().join("train.toml"))
+}
+
+fn refused_run_file(edit: impl Fn(&str) -> String, needles: &[&str]) {
+    let err = run_file_with(edit).expect_err("the edited config was accepted").to_string();
+    for n in needles {
+        assert!(err.contains(n), "message lacks `{n}`: {err}");
+    }
+}
+
+#[test]
+fn bad_training_configs_are_refused_by_name() {
+    refused_run_file(|t| t.replace("noise = 0.03", "noise = 0.03\nlearning = 1"), &["train.toml", "learning"]);
+    refused_run_file(
+        |t| t.replace("top_directions = 8", "top_directions = 17"),
+        &["ars.top_directions", "17", "ars.directions = 16"],
+    );
+    refused_run_file(|t| t.replace("step_size = 0.02", "step_size = 0.0"), &["ars.step_size", "positive"]);
+    refused_run_file(|t| t.replace("step_size = 0.02", "step_size = -0.1"), &["ars.step_size", "-0.1"]);
+    refused_run_file(
+        |t| t.replacen("slopes_deg = [5.0, 6.0, 7.0]", "slopes_deg = []", 1),
+        &["stage[0].slopes_deg", "at least one slope"],
+    );
+    refused_run_file(|t| t.replace("robot = \"robot.toml\"", "robot = \"nowhere.toml\""), &["nowhere.toml"]);
+    refused_run_file(|t| t.replace("algorithm = \"v2-t\"", "algorithm = \"v3\""), &["algorithm", "v3"]);
+    // The default run file ends with its [randomize] table: replace it.
+    fn without_randomize(t: &str) -> &str {
+        t.split("\n[randomize]").next().unwrap_or(t)
+    }
+    fn randomize(friction: &'static str) -> impl Fn(&str) -> String {
+        move |t: &str| {
+            let rest = "body_mass_scale = [1.0, 1.2]\nservo_torque_scale = [0.8, 1.0]\n";
+            format!("{}\n[randomize]\nfriction = {friction}\n{rest}", without_randomize(t))
+        }
+    }
+    refused_run_file(randomize("[1.0, 0.5]"), &["randomize.friction", "[1, 0.5]", "low <= high"]);
+    refused_run_file(randomize("[0.0, 0.5]"), &["randomize.friction", "0.05"]);
+    refused_run_file(
+        |t| format!("{}\n[randomize]\nfriction = [0.5, 1.0]\n", without_randomize(t)),
+        &["train.toml", "body_mass_scale"],
+    );
+    assert!(run_file_with(randomize("[0.5, 1.0]")).unwrap().randomize.is_some());
+    let with_ramp =
+        |ramp: &'static str| move |t: &str| format!("{}start_ramp_s = {ramp}\n", randomize("[0.5, 1.0]")(t));
+    refused_run_file(with_ramp("[1.0, -1.0]"), &["randomize.start_ramp_s", "-1", "between 0 and 10"]);
+    assert_eq!(
+        run_file_with(with_ramp("[0.0, 1.0]")).unwrap().randomize.and_then(|r| r.start_ramp_s),
+        Some([0.0, 1.0])
+    );
+    assert!(run_file_with(|t| without_randomize(t).to_string()).unwrap().randomize.is_none());
+    let err = Setup::load(Path::new("configs/missing.toml")).unwrap_err().to_string();
+    assert!(err.contains("configs/missing.toml"), "{err}");
+    // The defaults themselves are fine, and the built-in copy matches the files.
+    assert!(run_file_with(|t| t.to_string()).is_ok());
+    let on_disk = Setup::load(Path::new("configs/train.toml")).unwrap();
+    assert_eq!(on_disk, Setup::builtin());
+    assert_eq!(on_disk.settings().total_iterations(), 130);
+}
+
+#[test]
+fn cutting_the_curriculum_keeps_a_valid_resolved_config() {
+    let mut setup = Setup::builtin();
+    let mut t = setup.settings();
+    t.set_total_iterations(5);
+    assert_eq!(t.stage.len(), 1, "the steep stage gets no iterations and is dropped");
+    assert_eq!(t.total_iterations(), 5);
+    setup.set_settings(t);
+    let dir = tempfile::tempdir().unwrap();
+    spotdog::train::start(&setup, dir.path()).unwrap();
+    assert_eq!(Setup::load_resolved(&dir.path().join("config.toml")).unwrap(), setup);
+    let mut longer = Setup::builtin().settings();
+    longer.set_total_iterations(250);
+    assert_eq!(longer.stage.iter().map(|s| s.iterations).collect::<Vec<_>>(), [40, 49, 161]);
+}
+
+#[test]
+fn a_paper_run_naming_a_cross_slope_component_is_refused() {
+    refused_run_file(
+        |t| {
+            t.replace(
+                "headings_deg = [0.0]\n\n[[stage]]\nname = \"steep\"",
+                "headings_deg = [0.0]\ntrain_observations = [\"cross_slope_t\"]\n\n[[stage]]\nname = \"steep\"",
+            )
+        },
+        &["stage[0].train_observations", "cross_slope_t", "paper observation (ars.observation)"],
+    );
+}
+
+#[test]
+fn an_unknown_observation_layout_is_refused() {
+    refused_run_file(
+        |t| t.replace("init_std = 0.0", "init_std = 0.0\nobservation = \"wide\""),
+        &["observation", "wide", "paper", "cross-slope"],
+    );
+}
+
+#[test]
+fn a_stage_naming_an_unknown_observation_is_refused() {
+    refused_run_file(
+        |t| {
+            t.replace(
+                "headings_deg = [0.0]\n\n[[stage]]\nname = \"steep\"",
+                "headings_deg = [0.0]\ntrain_observations = [\"slope_yaw\"]\n\n[[stage]]\nname = \"steep\"",
+            )
+        },
+        &["stage[0].train_observations", "slope_yaw", "slope_roll_t"],
+    );
+}
+
+#[test]
+fn choosing_without_its_settings_is_refused_by_name() {
+    let section = "\n[choose]\nseeds = \"101-110\"\ngrid_seed = 101\nhills_seeds = \"101-110\"\nevery = 5\n";
+    let judged =
+        |t: &str| t.replace("slopes_deg = [9.0, 10.0, 11.0]", "slopes_deg = [9.0, 10.0, 11.0]\nchoose = \"fall-line\"");
+    refused_run_file(judged, &["stage[1].choose", "[choose]"]);
+    refused_run_file(
+        |t| t.replace("slopes_deg = [9.0, 10.0, 11.0]", "slopes_deg = [9.0, 10.0, 11.0]\nstart = \"chosen\""),
+        &["stage[1].start", "chosen", "an earlier stage that judges"],
+    );
+    refused_run_file(
+        |t| format!("{}{}", judged(t), section.replace("\"101-110\"\ngrid", "\"101-x\"\ngrid")),
+        &["choose.seeds", "101-x"],
+    );
+    refused_run_file(
+        |t| format!("{}{}", judged(t), section.replace("every = 5", "every = 0")),
+        &["choose.every", "at least 1"],
+    );
+    refused_run_file(|t| t.replace("init_std = 0.0", "init_std = 0.0\nmirror = 1"), &["mirror"]);
+    let ok = run_file_with(|t| format!("{}{}", judged(t), section)).unwrap();
+    assert_eq!(ok.choose.unwrap().seed_list(), (101..=110).collect::<Vec<u64>>());
 }

@@ -2,9 +2,12 @@
 //! the Rust controller — every servo target of recorded episodes to the bit in double,
 //! within a stated bound in float — and walking the simulated robot in closed loop.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
+use common::spotdog as cli;
 use spotdog::config::Setup;
 use spotdog::env::{Env, Recording, Scenario};
 use spotdog::eval::PolicyController;
@@ -379,4 +382,74 @@ fn the_stand_is_the_first_command() {
     assert_eq!(c[0].0, [stand; 4]);
     // At the standing angles every pulse is the neutral one.
     assert!(c[0].1.iter().all(|&p| p == 1500.0), "{:?}", c[0].1);
+}
+
+#[test]
+fn export_writes_a_c_library_that_walks_and_refuses_bad_input_cleanly() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("robot");
+    let out_s = out.to_str().unwrap();
+    let (ok, text, err) = cli(&["export", "--out", out_s]);
+    assert!(ok, "{err}");
+    assert!(text.contains("the shipped policies/spotdog.toml") && text.contains("policy hash"), "{text}");
+    for f in ["spotdog.h", "spotdog.c", "spotdog_params.h", "example_main.c", "Makefile", "README.md"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let params = std::fs::read_to_string(out.join("spotdog_params.h")).unwrap();
+    assert!(params.contains("#define SPOTDOG_POLICY_HASH") && params.contains("#define SPOTDOG_W {"), "{params}");
+    // Built the way its README says, it drives the simulated robot up 11°.
+    let made = Command::new("make").arg("-C").arg(&out).output().unwrap();
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let exe = out.join("spotdog_example");
+    let (ok, text, err) = cli(&["eval", "--slope", "11", "--seconds", "3", "--onboard", exe.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(text.contains("outcome       completed"), "{text}");
+
+    // A bad policy file: a clear error, and nothing written.
+    let bad = root.path().join("bad.toml");
+    std::fs::write(&bad, "format = \"nonsense\"\n").unwrap();
+    let other = root.path().join("other");
+    let (ok, _, err) = cli(&["export", "--policy", bad.to_str().unwrap(), "--out", other.to_str().unwrap()]);
+    assert!(!ok && err.contains("bad.toml"), "{err}");
+    assert!(!other.exists());
+    // An --out whose folder does not exist.
+    let (ok, _, err) = cli(&["export", "--out", root.path().join("a/b").to_str().unwrap()]);
+    assert!(!ok && err.contains("does not exist"), "{err}");
+    // A calibration that makes no sense names the key.
+    let configs = root.path().join("configs");
+    let (ok, _, err) = cli(&["config", "dump", "--out", configs.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let robot = configs.join("robot.toml");
+    let mut text = std::fs::read_to_string(&robot).unwrap();
+    text += "\n[calibration]\ndirection = [1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, 2.0]\n";
+    std::fs::write(&robot, text).unwrap();
+    let train = configs.join("train.toml");
+    let (ok, _, err) = cli(&["export", "--config", train.to_str().unwrap(), "--out", other.to_str().unwrap()]);
+    assert!(!ok && err.contains("calibration.direction[7]") && err.contains("1 or -1"), "{err}");
+    assert!(!other.exists());
+}
+
+#[test]
+fn export_of_a_run_policy_takes_the_config_it_was_trained_with() {
+    let root = tempfile::tempdir().unwrap();
+    let configs = root.path().join("configs");
+    let (ok, _, err) = cli(&["config", "dump", "--out", configs.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let robot = configs.join("robot.toml");
+    let text = std::fs::read_to_string(&robot).unwrap().replace("frequency_hz = 3.0", "frequency_hz = 2.5");
+    assert!(text.contains("frequency_hz = 2.5"));
+    std::fs::write(&robot, text).unwrap();
+    let run = root.path().join("run");
+    let smoke = configs.join("smoke.toml");
+    let (ok, _, err) = cli(&["train", "--config", smoke.to_str().unwrap(), "--out", run.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    for (policy, out) in [("policy_best.toml", "e1"), ("history/iteration_0002.toml", "e2")] {
+        let out = root.path().join(out);
+        let (ok, text, err) =
+            cli(&["export", "--policy", run.join(policy).to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert!(ok, "{err}");
+        assert!(text.contains("the config of") && !text.contains("note:"), "{text}");
+        let params = std::fs::read_to_string(out.join("spotdog_params.h")).unwrap();
+        assert!(params.contains("#define SPOTDOG_FREQUENCY_HZ 0x1.4000000000000p+1"), "{params}");
+    }
 }

@@ -233,8 +233,16 @@ fn a_sweep_over_ranks_equals_the_sweep_alone() {
         run(k, &args);
         let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
         assert_eq!(csv.lines().count(), 5, "{csv}");
-        // Without the run_dir column.
-        csv.lines().map(|l| l.replace(&out_s, "OUT")).collect::<Vec<_>>()
+        // The run directories differ by name and the wall time by chance; the rest is equal.
+        let header: Vec<&str> = csv.lines().next().unwrap_or_default().split(',').collect();
+        let time = header.iter().position(|c| *c == "train_s").expect("a train_s column");
+        csv.lines()
+            .map(|l| {
+                let mut cells: Vec<String> = l.replace(&out_s, "OUT").split(',').map(str::to_string).collect();
+                cells[time] = "-".into();
+                cells.join(",")
+            })
+            .collect::<Vec<_>>()
     };
     assert_eq!(table(0, "alone"), table(3, "three"));
 }

@@ -32,6 +32,7 @@ fn report_writes_every_figure_and_the_markdown() {
         grid_seed: 1,
         hills_seeds: vec![1, 2],
         seconds: spotdog::claims::WALK_S,
+        fine_after_coarse: false,
     };
     let r = report::report(&report::Request {
         setup: &setup,

@@ -168,6 +168,9 @@ fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 
+/// The built-in PID gains, `configs/pid.toml` (the PID baseline reads them).
+pub const DEFAULT_PID_TOML: &str = include_str!("../../configs/pid.toml");
+
 /// Why `spotdog config dump` wrote nothing.
 #[derive(Debug, thiserror::Error)]
 pub enum DumpError {
@@ -194,7 +197,7 @@ pub fn dump(out: &Path) -> Result<Vec<PathBuf>, DumpError> {
         ("train.toml", DEFAULT_TRAIN_TOML),
         ("robot.toml", DEFAULT_ROBOT_TOML),
         ("sim.toml", DEFAULT_SIM_TOML),
-        ("pid.toml", crate::pid::DEFAULT_PID_TOML),
+        ("pid.toml", DEFAULT_PID_TOML),
         ("smoke.toml", DEFAULT_SMOKE_TOML),
     ];
     if let Some((name, _)) = files.iter().find(|(name, _)| out.join(name).exists()) {

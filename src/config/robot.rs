@@ -263,6 +263,15 @@ impl Validate for RobotConfig {
         if !check.is_clean() {
             return; // the geometry checks below need sane numbers
         }
+        self.validate_geometry(check);
+    }
+}
+
+impl RobotConfig {
+    /// The standing pose reachable and well conditioned, the gait's envelope inside the
+    /// leg's workspace (with sane numbers everywhere).
+    fn validate_geometry(&self, check: &mut Checker) {
+        let (l, g) = (&self.leg, &self.gait);
         let leg = match self.five_bar() {
             Ok(leg) => leg,
             Err(e) => {

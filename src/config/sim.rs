@@ -270,6 +270,14 @@ pub struct RewardConfig {
 
 impl Validate for SimConfig {
     fn validate(&self, check: &mut Checker) {
+        self.validate_physics(check);
+        self.validate_terrain(check);
+        self.validate_sensing_and_reward(check);
+    }
+}
+
+impl SimConfig {
+    fn validate_physics(&self, check: &mut Checker) {
         let p = &self.physics;
         check.within("physics.rate_hz", p.rate_hz, 240.0, 5000.0);
         check.within("physics.control_hz", p.control_hz, 1.0, p.rate_hz.max(1.0));
@@ -298,6 +306,9 @@ impl Validate for SimConfig {
         }
         check.within("physics.gravity_mps2", p.gravity_mps2, 0.0, 100.0);
         check.non_negative("physics.passive_joint_damping_nms_per_rad", p.passive_joint_damping_nms_per_rad);
+    }
+
+    fn validate_terrain(&self, check: &mut Checker) {
         let t = &self.terrain;
         check.within("terrain.friction", t.friction, 0.0, 5.0);
         check.within("push.force_n", self.push.force_n, -200.0, 200.0);
@@ -331,6 +342,9 @@ impl Validate for SimConfig {
             );
         }
         check.within("terrain.hills.support_half_span_m", h.support_half_span_m, 0.01, 1.0);
+    }
+
+    fn validate_sensing_and_reward(&self, check: &mut Checker) {
         let s = &self.sensors;
         check.non_negative("sensors.gyro_noise_rad_s", s.gyro_noise_rad_s);
         check.non_negative("sensors.gyro_bias_rad_s", s.gyro_bias_rad_s);

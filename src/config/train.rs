@@ -253,7 +253,7 @@ impl RandomizeConfig {
 /// (they are flat past 2–3°). So each control step after the first second (when the
 /// claims' metrics start) pays `w_excess_per_deg2` × the squared excess (deg) of the roll
 /// and of the pitch deviation over `excess_from_share` × the claim limit at the slope
-/// walked: 2° at 5° and below, 3.5° at 11° and above, linear in between
+/// walked: the first claim's limit below its slope, the last's above, linear in between
 /// ([`crate::claims::limit_at_deg`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -266,9 +266,9 @@ pub struct ShapingConfig {
 
 impl ShapingConfig {
     /// The cost of one control step with these roll and pitch deviations (rad) on a
-    /// slope of `slope_rad`.
-    pub fn cost(&self, slope_rad: f64, roll_dev_rad: f64, pitch_dev_rad: f64) -> f64 {
-        let from = self.excess_from_share * crate::claims::limit_at_deg(slope_rad.to_degrees());
+    /// slope whose claim limit is `limit_deg` ([`crate::claims::limit_at_deg`]).
+    pub fn cost(&self, limit_deg: f64, roll_dev_rad: f64, pitch_dev_rad: f64) -> f64 {
+        let from = self.excess_from_share * limit_deg;
         let excess = |e: f64| (e.to_degrees().abs() - from).max(0.0);
         self.w_excess_per_deg2 * (excess(roll_dev_rad).powi(2) + excess(pitch_dev_rad).powi(2))
     }
@@ -384,74 +384,65 @@ fn check_slopes(check: &mut Checker, key: &str, slopes: &[f64]) {
     }
 }
 
-impl Validate for TrainSettings {
+impl ArsConfig {
     fn validate(&self, check: &mut Checker) {
-        let a = &self.ars;
-        check.positive("ars.step_size", a.step_size);
-        check.positive("ars.noise", a.noise);
-        if a.directions == 0 {
-            check.fail("ars.directions", a.directions, "needs at least 1 direction");
+        check.positive("ars.step_size", self.step_size);
+        check.positive("ars.noise", self.noise);
+        if self.directions == 0 {
+            check.fail("ars.directions", self.directions, "needs at least 1 direction");
         }
-        if a.top_directions == 0 || a.top_directions > a.directions {
+        if self.top_directions == 0 || self.top_directions > self.directions {
             check.fail(
                 "ars.top_directions",
-                a.top_directions,
-                format!("must be between 1 and ars.directions = {}", a.directions),
+                self.top_directions,
+                format!("must be between 1 and ars.directions = {}", self.directions),
             );
         }
-        if a.episode_steps == 0 {
-            check.fail("ars.episode_steps", a.episode_steps, "must be at least 1");
+        if self.episode_steps == 0 {
+            check.fail("ars.episode_steps", self.episode_steps, "must be at least 1");
         }
-        check.within("ars.init_std", a.init_std, 0.0, 10.0);
-        check_slopes(check, "eval.slopes_deg", &self.eval.slopes_deg);
-        check.within("eval.heading_deg", self.eval.heading_deg, -360.0, 360.0);
-        if self.eval.episode_steps == 0 {
-            check.fail("eval.episode_steps", self.eval.episode_steps, "must be at least 1");
+        check.within("ars.init_std", self.init_std, 0.0, 10.0);
+    }
+}
+
+impl StageConfig {
+    /// Checks stage `i` of a run whose policy reads `observation`.
+    fn validate(&self, i: usize, observation: ObsLayout, check: &mut Checker) {
+        if self.iterations == 0 {
+            check.fail(&format!("stage[{i}].iterations"), self.iterations, "must be at least 1");
         }
-        if self.stage.is_empty() {
-            check.fail("stage", "[]", "the curriculum needs at least one [[stage]]");
+        check_slopes(check, &format!("stage[{i}].slopes_deg"), &self.slopes_deg);
+        if self.headings_deg.is_empty() {
+            check.fail(&format!("stage[{i}].headings_deg"), "[]", "needs at least one heading (e.g. [0.0])");
         }
-        for (i, s) in self.stage.iter().enumerate() {
-            if s.iterations == 0 {
-                check.fail(&format!("stage[{i}].iterations"), s.iterations, "must be at least 1");
-            }
-            check_slopes(check, &format!("stage[{i}].slopes_deg"), &s.slopes_deg);
-            if s.headings_deg.is_empty() {
-                check.fail(&format!("stage[{i}].headings_deg"), "[]", "needs at least one heading (e.g. [0.0])");
-            }
-            let names = a.observation.names();
-            for name in &s.train_observations {
-                if !names.contains(&name.as_str()) {
-                    check.fail(
-                        &format!("stage[{i}].train_observations"),
-                        format!("{name:?}"),
-                        format!(
-                            "must name components of the {} observation (ars.observation): {}",
-                            a.observation.key(),
-                            names.join(", ")
-                        ),
-                    );
-                }
-            }
-            if let Some(a) = s.step_size {
-                check.positive(&format!("stage[{i}].step_size"), a);
-            }
-            if s.terrains.is_empty() {
-                check.fail(&format!("stage[{i}].terrains"), "[]", "needs at least one terrain (e.g. [\"plane\"])");
-            }
-            for h in &s.headings_deg {
-                check.within(&format!("stage[{i}].headings_deg"), *h, -360.0, 360.0);
-            }
+        let names = observation.names();
+        for name in self.train_observations.iter().filter(|n| !names.contains(&n.as_str())) {
+            check.fail(
+                &format!("stage[{i}].train_observations"),
+                format!("{name:?}"),
+                format!(
+                    "must name components of the {} observation (ars.observation): {}",
+                    observation.key(),
+                    names.join(", ")
+                ),
+            );
         }
-        if let Some(r) = &self.randomize {
-            r.validate(check);
+        if let Some(a) = self.step_size {
+            check.positive(&format!("stage[{i}].step_size"), a);
         }
-        if let Some(c) = &self.choose {
-            c.validate(check);
+        if self.terrains.is_empty() {
+            check.fail(&format!("stage[{i}].terrains"), "[]", "needs at least one terrain (e.g. [\"plane\"])");
         }
-        if let Some(s) = &self.shaping {
-            s.validate(check);
+        for h in &self.headings_deg {
+            check.within(&format!("stage[{i}].headings_deg"), *h, -360.0, 360.0);
         }
+    }
+}
+
+impl TrainSettings {
+    /// The stages that judge their policies need `[choose]`, and one that starts from the
+    /// chosen policy needs an earlier one that judges.
+    fn validate_choices(&self, check: &mut Checker) {
         for (i, s) in self.stage.iter().enumerate() {
             if s.choose != Judge::None && self.choose.is_none() {
                 check.fail(
@@ -468,6 +459,33 @@ impl Validate for TrainSettings {
                 );
             }
         }
+    }
+}
+
+impl Validate for TrainSettings {
+    fn validate(&self, check: &mut Checker) {
+        self.ars.validate(check);
+        check_slopes(check, "eval.slopes_deg", &self.eval.slopes_deg);
+        check.within("eval.heading_deg", self.eval.heading_deg, -360.0, 360.0);
+        if self.eval.episode_steps == 0 {
+            check.fail("eval.episode_steps", self.eval.episode_steps, "must be at least 1");
+        }
+        if self.stage.is_empty() {
+            check.fail("stage", "[]", "the curriculum needs at least one [[stage]]");
+        }
+        for (i, s) in self.stage.iter().enumerate() {
+            s.validate(i, self.ars.observation, check);
+        }
+        if let Some(r) = &self.randomize {
+            r.validate(check);
+        }
+        if let Some(c) = &self.choose {
+            c.validate(check);
+        }
+        if let Some(s) = &self.shaping {
+            s.validate(check);
+        }
+        self.validate_choices(check);
     }
 }
 

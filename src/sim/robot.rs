@@ -177,9 +177,17 @@ impl Robot {
             Some(body),
         );
 
-        let legs = std::array::from_fn(|i| {
-            Self::build_leg(world, robot, sim, &leg, &stand_pose, i, &to_world, body, robot_groups, friction)
-        });
+        let site = LegSite {
+            robot,
+            sim,
+            leg: &leg,
+            pose: &stand_pose,
+            to_world: &to_world,
+            body,
+            groups: robot_groups,
+            friction,
+        };
+        let legs = std::array::from_fn(|i| site.build(world, i));
         let s = &robot.servo;
         let stand = stand_pose.joints;
         let out = Self {
@@ -196,120 +204,6 @@ impl Robot {
         };
         out.apply_setpoints(world, [[0.0; 2]; LEGS]);
         Ok(out)
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn build_leg(
-        world: &mut PhysicsWorld,
-        robot: &RobotConfig,
-        sim: &SimConfig,
-        leg: &FiveBar,
-        pose: &LegPose,
-        i: usize,
-        to_world: &dyn Fn(Vector3<f64>, UnitQuaternion<f64>) -> Pose,
-        body: RigidBodyHandle,
-        groups: InteractionGroups,
-        friction: f32,
-    ) -> LegHandles {
-        let p = |q: Point2| leg_point_in_body(robot, i, q);
-        let (a, f, b, e, c, d) = (p(pose.a), p(pose.f), p(pose.b), p(pose.e), p(pose.c), p(pose.d));
-        let hip_place = LinkPlacement { centre: 0.5 * (a + f), rot: UnitQuaternion::identity(), length_m: leg.l_m() };
-        let crank_a_place = LinkPlacement::between(a, b, pose.joints.theta1_rad);
-        let crank_f_place = LinkPlacement::between(f, e, pose.joints.theta2_rad);
-        let lower_place = LinkPlacement::between(b, d, pose.theta4_rad);
-        let coupler_place = LinkPlacement::between(e, c, pose.theta3_rad);
-        let l = &robot.leg;
-
-        let mut add_body = |place: &LinkPlacement, mass: MassProperties| {
-            world.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .pose(to_world(place.centre, place.rot))
-                    .additional_mass_properties(mass)
-                    .can_sleep(false),
-            )
-        };
-        let hip = add_body(&hip_place, box_mass(l.hip_mass_kg, HIP_BLOCK_M, HIP_BLOCK_M, HIP_BLOCK_M));
-        let crank_a = add_body(&crank_a_place, rod_mass(l.crank_mass_kg, crank_a_place.length_m));
-        let crank_f = add_body(&crank_f_place, rod_mass(l.crank_mass_kg, crank_f_place.length_m));
-        let lower = add_body(&lower_place, rod_mass(l.lower_link_mass_kg, lower_place.length_m));
-        let coupler = add_body(&coupler_place, rod_mass(l.coupler_mass_kg, coupler_place.length_m));
-
-        let foot = world.insert_collider(
-            ColliderBuilder::ball(l.foot_radius_m as f32)
-                .translation(lower_place.local(d))
-                .density(0.0)
-                .friction(friction)
-                .collision_groups(groups),
-            Some(lower),
-        );
-
-        // The hip block is welded to the trunk.
-        let weld = GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES)
-            .local_frame1(pose_from(hip_place.centre, UnitQuaternion::identity()))
-            .local_frame2(Pose::IDENTITY)
-            .contacts_enabled(false);
-        world.impulse_joints.insert(body, hip, weld, true);
-
-        let revolute = |parent: &LinkPlacement, child: &LinkPlacement, at: Vector3<f64>| {
-            GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                .local_frame1(parent.joint_frame(at))
-                .local_frame2(child.joint_frame(at))
-                .contacts_enabled(false)
-        };
-        let mb = &mut world.multibody_joints;
-        let joint_a = mb.insert(hip, crank_a, revolute(&hip_place, &crank_a_place, a), true);
-        let joint_b = mb.insert(crank_a, lower, revolute(&crank_a_place, &lower_place, b), true);
-        let joint_f = mb.insert(hip, crank_f, revolute(&hip_place, &crank_f_place, f), true);
-        let joint_e = mb.insert(crank_f, coupler, revolute(&crank_f_place, &coupler_place, e), true);
-        let handles = [joint_a, joint_b, joint_f, joint_e];
-        let [Some(joint_a), Some(joint_b), Some(joint_f), Some(joint_e)] = handles else {
-            // Inserting a tree of fresh bodies cannot fail; a failure is a bug.
-            panic!("rapier refused a leg joint: {handles:?}");
-        };
-
-        // Per-DoF settings: no drag on the free root, the servo armature on A and F, a
-        // little viscous friction on the passive joints B and E.
-        let servo = &robot.servo;
-        if let Some((multibody, _)) = mb.get_mut(joint_a) {
-            let ndofs = multibody.ndofs();
-            for k in 0..6.min(ndofs) {
-                multibody.damping_mut()[k] = 0.0;
-            }
-        }
-        for (handle, armature, damping) in [
-            (joint_a, servo.armature_kgm2, 0.0),
-            (joint_f, servo.armature_kgm2, 0.0),
-            (joint_b, 0.0, sim.physics.passive_joint_damping_nms_per_rad),
-            (joint_e, 0.0, sim.physics.passive_joint_damping_nms_per_rad),
-        ] {
-            if let Some((multibody, link_id)) = mb.get_mut(handle) {
-                let dof = multibody.link(link_id).map(|l| l.assembly_id()).unwrap_or(0);
-                multibody.armature_mut()[dof] = armature as f32;
-                multibody.damping_mut()[dof] = damping as f32;
-            }
-        }
-
-        // Close the loop at the knee: lock the two in-plane translations (frame y = +x,
-        // frame z = +z of the leg plane).
-        let closure = GenericJointBuilder::new(JointAxesMask::LIN_Y | JointAxesMask::LIN_Z)
-            .local_frame1(lower_place.joint_frame(c))
-            .local_frame2(coupler_place.joint_frame(c))
-            .contacts_enabled(false);
-        world.impulse_joints.insert(lower, coupler, closure, true);
-
-        LegHandles {
-            hip,
-            crank_a,
-            crank_f,
-            lower,
-            coupler,
-            foot,
-            joint_a,
-            joint_f,
-            c_on_lower: lower_place.local(c),
-            c_on_coupler: coupler_place.local(c),
-            d_on_lower: lower_place.local(d),
-        }
     }
 
     /// The five-bar geometry.
@@ -411,4 +305,158 @@ impl Robot {
 
 fn contact_force_n(world: &PhysicsWorld, a: ColliderHandle, b: ColliderHandle, dt_s: f64) -> f64 {
     world.narrow_phase.contact_pair(a, b).map_or(0.0, |p| p.total_impulse_magnitude() as f64 / dt_s)
+}
+
+/// What every leg is built from: the robot, its standing pose, where the trunk is.
+struct LegSite<'a> {
+    robot: &'a RobotConfig,
+    sim: &'a SimConfig,
+    leg: &'a FiveBar,
+    pose: &'a LegPose,
+    to_world: &'a dyn Fn(Vector3<f64>, UnitQuaternion<f64>) -> Pose,
+    body: RigidBodyHandle,
+    groups: InteractionGroups,
+    friction: f32,
+}
+
+/// Where each link of one leg lies in the standing pose (trunk frame).
+struct LegPlaces {
+    hip: LinkPlacement,
+    crank_a: LinkPlacement,
+    crank_f: LinkPlacement,
+    lower: LinkPlacement,
+    coupler: LinkPlacement,
+    /// The joints A, F, B, E, C and the foot D (trunk frame).
+    points: [Vector3<f64>; 6],
+}
+
+impl LegSite<'_> {
+    fn places(&self, i: usize) -> LegPlaces {
+        let pose = self.pose;
+        let p = |q: Point2| leg_point_in_body(self.robot, i, q);
+        let (a, f, b, e, c, d) = (p(pose.a), p(pose.f), p(pose.b), p(pose.e), p(pose.c), p(pose.d));
+        LegPlaces {
+            hip: LinkPlacement { centre: 0.5 * (a + f), rot: UnitQuaternion::identity(), length_m: self.leg.l_m() },
+            crank_a: LinkPlacement::between(a, b, pose.joints.theta1_rad),
+            crank_f: LinkPlacement::between(f, e, pose.joints.theta2_rad),
+            lower: LinkPlacement::between(b, d, pose.theta4_rad),
+            coupler: LinkPlacement::between(e, c, pose.theta3_rad),
+            points: [a, f, b, e, c, d],
+        }
+    }
+
+    /// Builds leg `i`: its five links, the foot, the weld to the trunk, the four tree
+    /// joints, their settings and the loop closure at the knee, in that order.
+    fn build(&self, world: &mut PhysicsWorld, i: usize) -> LegHandles {
+        let pl = self.places(i);
+        let [.., c, d] = pl.points;
+        let l = &self.robot.leg;
+        let mut add_body = |place: &LinkPlacement, mass: MassProperties| {
+            world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose((self.to_world)(place.centre, place.rot))
+                    .additional_mass_properties(mass)
+                    .can_sleep(false),
+            )
+        };
+        let hip = add_body(&pl.hip, box_mass(l.hip_mass_kg, HIP_BLOCK_M, HIP_BLOCK_M, HIP_BLOCK_M));
+        let crank_a = add_body(&pl.crank_a, rod_mass(l.crank_mass_kg, pl.crank_a.length_m));
+        let crank_f = add_body(&pl.crank_f, rod_mass(l.crank_mass_kg, pl.crank_f.length_m));
+        let lower = add_body(&pl.lower, rod_mass(l.lower_link_mass_kg, pl.lower.length_m));
+        let coupler = add_body(&pl.coupler, rod_mass(l.coupler_mass_kg, pl.coupler.length_m));
+        let foot = world.insert_collider(
+            ColliderBuilder::ball(l.foot_radius_m as f32)
+                .translation(pl.lower.local(d))
+                .density(0.0)
+                .friction(self.friction)
+                .collision_groups(self.groups),
+            Some(lower),
+        );
+        // The hip block is welded to the trunk.
+        let weld = GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES)
+            .local_frame1(pose_from(pl.hip.centre, UnitQuaternion::identity()))
+            .local_frame2(Pose::IDENTITY)
+            .contacts_enabled(false);
+        world.impulse_joints.insert(self.body, hip, weld, true);
+        let [joint_a, joint_b, joint_f, joint_e] =
+            self.tree_joints(world, &pl, [hip, crank_a, crank_f, lower, coupler]);
+        self.joint_settings(world, [joint_a, joint_b, joint_f, joint_e]);
+        // Close the loop at the knee: lock the two in-plane translations (frame y = +x,
+        // frame z = +z of the leg plane).
+        let closure = GenericJointBuilder::new(JointAxesMask::LIN_Y | JointAxesMask::LIN_Z)
+            .local_frame1(pl.lower.joint_frame(c))
+            .local_frame2(pl.coupler.joint_frame(c))
+            .contacts_enabled(false);
+        world.impulse_joints.insert(lower, coupler, closure, true);
+        LegHandles {
+            hip,
+            crank_a,
+            crank_f,
+            lower,
+            coupler,
+            foot,
+            joint_a,
+            joint_f,
+            c_on_lower: pl.lower.local(c),
+            c_on_coupler: pl.coupler.local(c),
+            d_on_lower: pl.lower.local(d),
+        }
+    }
+
+    /// The leg's multibody tree: hip–A–crank–B–lower link and hip–F–crank–E–coupler.
+    fn tree_joints(
+        &self,
+        world: &mut PhysicsWorld,
+        pl: &LegPlaces,
+        [hip, crank_a, crank_f, lower, coupler]: [RigidBodyHandle; 5],
+    ) -> [MultibodyJointHandle; 4] {
+        let [a, f, b, e, _, _] = pl.points;
+        let revolute = |parent: &LinkPlacement, child: &LinkPlacement, at: Vector3<f64>| {
+            GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                .local_frame1(parent.joint_frame(at))
+                .local_frame2(child.joint_frame(at))
+                .contacts_enabled(false)
+        };
+        let mb = &mut world.multibody_joints;
+        let joint_a = mb.insert(hip, crank_a, revolute(&pl.hip, &pl.crank_a, a), true);
+        let joint_b = mb.insert(crank_a, lower, revolute(&pl.crank_a, &pl.lower, b), true);
+        let joint_f = mb.insert(hip, crank_f, revolute(&pl.hip, &pl.crank_f, f), true);
+        let joint_e = mb.insert(crank_f, coupler, revolute(&pl.crank_f, &pl.coupler, e), true);
+        let handles = [joint_a, joint_b, joint_f, joint_e];
+        let [Some(joint_a), Some(joint_b), Some(joint_f), Some(joint_e)] = handles else {
+            // Inserting a tree of fresh bodies cannot fail; a failure is a bug.
+            panic!("rapier refused a leg joint: {handles:?}");
+        };
+        [joint_a, joint_b, joint_f, joint_e]
+    }
+
+    /// Per-DoF settings: no drag on the free root, the servo armature on A and F, a little
+    /// viscous friction on the passive joints B and E.
+    fn joint_settings(
+        &self,
+        world: &mut PhysicsWorld,
+        [joint_a, joint_b, joint_f, joint_e]: [MultibodyJointHandle; 4],
+    ) {
+        let mb = &mut world.multibody_joints;
+        let servo = &self.robot.servo;
+        if let Some((multibody, _)) = mb.get_mut(joint_a) {
+            let ndofs = multibody.ndofs();
+            for k in 0..6.min(ndofs) {
+                multibody.damping_mut()[k] = 0.0;
+            }
+        }
+        let passive = self.sim.physics.passive_joint_damping_nms_per_rad;
+        for (handle, armature, damping) in [
+            (joint_a, servo.armature_kgm2, 0.0),
+            (joint_f, servo.armature_kgm2, 0.0),
+            (joint_b, 0.0, passive),
+            (joint_e, 0.0, passive),
+        ] {
+            if let Some((multibody, link_id)) = mb.get_mut(handle) {
+                let dof = multibody.link(link_id).map(|l| l.assembly_id()).unwrap_or(0);
+                multibody.armature_mut()[dof] = armature as f32;
+                multibody.damping_mut()[dof] = damping as f32;
+            }
+        }
+    }
 }

@@ -19,6 +19,9 @@ use crate::policy::{self, LinearPolicy, PolicyError, Provenance};
 use crate::rundir::RunDir;
 use crate::sim::terrain::TerrainKind;
 
+mod choose;
+use choose::{choose_on, judged_before, judged_in, stage_start};
+
 /// Salts of the keyed draws of a direction's scenario.
 const SALT_SLOPE: u64 = 1;
 const SALT_HEADING: u64 = 2;
@@ -146,6 +149,7 @@ fn rollout(
     let mut obs = env.observation();
     let mut total = 0.0;
     let mut seen = states;
+    let limit_deg = claims::limit_at_deg(scenario.slope_rad.to_degrees());
     loop {
         if let Some(s) = seen.as_deref_mut() {
             s.push(std::array::from_fn(|i| obs[i]));
@@ -154,7 +158,7 @@ fn rollout(
         total += step.reward;
         // The claims' deviations are taken after the first second, and so is this cost.
         if let Some(s) = setup.shaping.as_ref().filter(|_| step.info.time_s > eval::WARMUP_S) {
-            total -= s.cost(scenario.slope_rad, step.info.roll_dev_rad, step.info.pitch_dev_rad);
+            total -= s.cost(limit_deg, step.info.roll_dev_rad, step.info.pitch_dev_rad);
         }
         obs = step.obs;
         if step.done {
@@ -514,120 +518,6 @@ pub fn run_on(
         }
     }
     Ok(TrainSummary { run_dir: dir.to_path_buf(), log: st.log, best_iteration: st.best_iteration, interrupted, chosen })
-}
-
-/// The first iteration (0-based update index) of stage `si`.
-fn stage_start(setup: &Setup, si: usize) -> usize {
-    setup.stage[..si].iter().map(|s| s.iterations).sum()
-}
-
-/// The policies (by iteration: the policy after that many updates) stage `si` has judged:
-/// every `[choose] every` iterations into the stage, and its last.
-fn judged_in(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
-    let (Some(c), judge) = (&setup.choose, setup.stage[si].choose) else { return Vec::new() };
-    if judge == Judge::None {
-        return Vec::new();
-    }
-    let (start, end) = (stage_start(setup, si), stage_start(setup, si) + setup.stage[si].iterations);
-    let mut its: Vec<usize> = (start + c.every..=end).step_by(c.every).collect();
-    if its.last() != Some(&end) {
-        its.push(end);
-    }
-    its.into_iter().map(|i| (i, judge)).collect()
-}
-
-/// The policies every stage before `si` has judged.
-fn judged_before(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
-    (0..si).flat_map(|s| judged_in(setup, s)).collect()
-}
-
-/// The best of the candidates (iterations of the run's `history/`, each with how it is
-/// judged; see [`Judgement::rank_key`], a tie goes to the earlier), on every rank: rank 0
-/// walks them on the held-out walks of `[choose]` and writes every judgement to
-/// `choose.csv`.
-fn choose_on(
-    setup: &Setup,
-    dir: &Path,
-    candidates: &[(usize, Judge)],
-    cluster: &Cluster,
-) -> Result<(usize, LinearPolicy, Judgement), TrainError> {
-    let root = cluster.is_root();
-    let mine = if root { Some(choose(setup, dir, candidates, cluster)) } else { None };
-    let shared: Option<(usize, LinearPolicy)> =
-        cluster.share(root.then(|| mine.as_ref().and_then(|r| r.as_ref().ok()).map(|(i, p, _)| (*i, p.clone()))));
-    match (mine, shared) {
-        (Some(result), _) => result,
-        (None, Some((iteration, policy))) => Ok((iteration, policy, Judgement::default())),
-        (None, None) => Err(TrainError::Walk("rank 0 could not choose a policy".into())),
-    }
-}
-
-fn choose(
-    setup: &Setup,
-    dir: &Path,
-    candidates: &[(usize, Judge)],
-    cluster: &Cluster,
-) -> Result<(usize, LinearPolicy, Judgement), TrainError> {
-    let Some(c) = &setup.choose else {
-        return Err(TrainError::RunDir("no [choose] section: nothing to choose with".into()));
-    };
-    let run = RunDir::new(dir);
-    let mut judged: Vec<(usize, Judge, LinearPolicy, Judgement)> = Vec::new();
-    for &(iteration, judge) in candidates {
-        let (policy, _) = policy::load(&run.history(iteration))?;
-        let plan = claims::Plan {
-            seeds: c.seed_list(),
-            pid: None,
-            beyond: (judge == Judge::AnyHeading).then(|| claims::BeyondWalks::on_seeds(c.grid_seed, &c.hills_list())),
-        };
-        let judgement = cluster.install(|| claims::judge(setup, &policy, &plan))?;
-        judged.push((iteration, judge, policy, judgement));
-    }
-    write_atomic(&run.choose_csv(), choose_csv(&judged).as_bytes())?;
-    let best = judged.into_iter().reduce(|a, b| {
-        if b.3.rank_key().partial_cmp(&a.3.rank_key()) == Some(std::cmp::Ordering::Less) { b } else { a }
-    });
-    best.map(|(i, _, p, j)| (i, p, j)).ok_or_else(|| TrainError::RunDir("no policy to choose from".into()))
-}
-
-/// The judgements as CSV, one row per candidate.
-fn choose_csv(judged: &[(usize, Judge, LinearPolicy, Judgement)]) -> String {
-    let [c5, c11] = claims::ATTITUDE.map(|c| c.slope_deg);
-    let [w5, w11] = claims::ATTITUDE.map(|c| c.column());
-    let mut out = format!(
-        "iteration,judged,fall_line_misses,beyond_misses,unsteady_slopes,score,{w5},{w11},walks,worst_{c5}deg,worst_{c11}deg,worst_drift_pct,speed_{c11}deg_mps,coarse_passed,fine_passed,hills_passed,fine_worst_deg\n",
-    );
-    for (iteration, judge, _, j) in judged {
-        let (m, b, s, score) = j.rank_key();
-        let f = &j.policy.slopes;
-        let beyond = j.beyond.as_ref();
-        let passed = |p: Option<claims::Passed>| p.map(|p| p.to_string()).unwrap_or_default();
-        out += &format!(
-            "{iteration},{},{m},{b},{s},{score:.4},{},{},{},{:.3},{:.3},{:.2},{:.4},{},{},{},{}\n",
-            match judge {
-                Judge::None => "none",
-                Judge::FallLine => "fall-line",
-                Judge::AnyHeading => "any-heading",
-            },
-            f[0].within,
-            f[1].within,
-            f[0].walks,
-            f[0].worst_dev_deg(),
-            f[1].worst_dev_deg(),
-            f[0].worst_drift_pct.max(f[1].worst_drift_pct),
-            f[1].mean_speed_mps,
-            passed(beyond.map(|b| b.coarse)),
-            passed(beyond.map(|b| b.fine)),
-            passed(beyond.map(|b| b.hills)),
-            beyond
-                .map(|b| {
-                    let dev = |d: &Option<f64>| d.map_or_else(|| "fell".to_string(), |d| format!("{d:.2}"));
-                    b.fine_worst_deg.iter().map(|(s, d)| format!("{s}:{}", dev(d))).collect::<Vec<_>>().join(" ")
-                })
-                .unwrap_or_default(),
-        );
-    }
-    out
 }
 
 /// What one rollout brings back besides its return: its control steps and (V2-t) the
