@@ -82,6 +82,10 @@ pub fn limit_at_deg(slope_deg: f64) -> f64 {
 /// A straight path: sideways drift under this share of the distance walked (%).
 pub const MAX_DRIFT_PCT: f64 = 5.0;
 
+/// A choice among policies on held-out walks counts a walk as drifting from this share of
+/// [`MAX_DRIFT_PCT`] on: the winner of a choice drifts more on walks it was not chosen on.
+pub const CHOICE_DRIFT_SHARE: f64 = 0.9;
+
 /// The mean forward speed asked for on the steepest claim slope (m/s).
 pub const MIN_SPEED_MPS: f64 = 0.2;
 
@@ -155,7 +159,8 @@ pub struct SlopeWalks {
     pub mean_dev_deg: f64,
     /// Largest sideways drift (% of the distance).
     pub worst_drift_pct: f64,
-    /// Walks that drifted [`MAX_DRIFT_PCT`] or more (or did not complete).
+    /// Walks that drifted [`CHOICE_DRIFT_SHARE`] of [`MAX_DRIFT_PCT`] or more (or did not
+    /// complete): what a choice of policy counts as missed.
     pub drifting: usize,
     /// Mean distance walked after the first second (m).
     pub mean_distance_m: f64,
@@ -180,7 +185,10 @@ impl SlopeWalks {
             worst_pitch_deg: worst(&|m| m.max_pitch_dev_deg),
             mean_dev_deg: mean(&Metrics::largest_dev_deg),
             worst_drift_pct: worst(&Metrics::drift_pct),
-            drifting: walks.iter().filter(|m| !m.completed() || m.drift_pct() >= MAX_DRIFT_PCT).count(),
+            drifting: walks
+                .iter()
+                .filter(|m| !m.completed() || m.drift_pct() >= CHOICE_DRIFT_SHARE * MAX_DRIFT_PCT)
+                .count(),
             mean_distance_m: mean(&|m| m.distance_m),
             mean_speed_mps: mean(&|m| m.speed_mps),
             mean_reward: mean(&|m| m.total_reward),
@@ -440,12 +448,23 @@ impl Judgement {
             && self.beyond.as_ref().is_none_or(Beyond::all_passed)
     }
 
+    /// The claims missed straight up: [`FallLine::misses`], and one more for every claim
+    /// slope on which the policy is not better than the PID (when it was walked): a
+    /// tie-breaker among candidates as steady as each other, never worth a walk over a
+    /// limit more.
+    pub fn fall_line_misses(&self) -> usize {
+        let worse = |q: &FallLine| -> usize {
+            self.policy.slopes.iter().zip(&q.slopes).filter(|(a, b)| !a.better_than(b)).count()
+        };
+        self.policy.misses() + self.pid.as_ref().map_or(0, worse)
+    }
+
     /// What a choice among candidates minimises, in order: the claims missed straight up,
     /// the walks beyond not passed, the steadiness limits exceeded, then the score.
     pub fn rank_key(&self) -> (usize, usize, usize, f64) {
         let beyond = self.beyond.as_ref();
         (
-            self.policy.misses(),
+            self.fall_line_misses(),
             beyond.map_or(0, Beyond::misses),
             beyond.map_or(0, Beyond::unsteady_slopes),
             self.policy.score(),
@@ -465,6 +484,16 @@ pub fn judge(setup: &Setup, policy: &LinearPolicy, plan: &Plan) -> Result<Judgem
     let pid = plan.pid.as_ref().map(|_| FallLine::of_cells(&of(&controllers[1].0)));
     let beyond = plan.beyond.as_ref().map(|w| beyond(setup, policy, w)).transpose()?;
     Ok(Judgement { policy: fall_line, pid, beyond })
+}
+
+/// Walks the PID with `gains` straight up the claim slopes on sensor `seeds` and judges
+/// the walks (the same as [`judge`]'s PID walks on those seeds).
+pub fn pid_fall_line(setup: &Setup, gains: &PidConfig, seeds: &[u64]) -> Result<FallLine, KinematicsError> {
+    let controllers = grid::controllers(None, Some(gains.clone()), false);
+    let slopes: Vec<f64> = ATTITUDE.iter().map(|c| c.slope_deg).collect();
+    let grid = Grid::nominal(&controllers, &slopes, &[0.0], WALK_S, seeds, TerrainKind::Plane);
+    let cells = grid::run(&setup.robot, &setup.sim, &grid)?;
+    Ok(FallLine::of_cells(&cells.iter().collect::<Vec<_>>()))
 }
 
 /// Walks `policy` on the walks beyond the paper of `walks` and judges them.

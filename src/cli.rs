@@ -150,8 +150,8 @@ pub struct SelectArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct ReportArgs {
-    /// The policy to report on (default: the run's policy_best.toml with --run, else the
-    /// shipped policies/spotdog.toml).
+    /// The policy to report on (default: with --run the policy the run ships, its
+    /// policy_selected.toml or else policy_best.toml; without, the shipped policies/spotdog.toml).
     #[arg(long, value_name = "FILE")]
     pub policy: Option<PathBuf>,
     /// A run directory: its reward curve goes in the report too.

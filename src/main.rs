@@ -22,7 +22,7 @@ fn run_report(args: &ReportArgs) -> anyhow::Result<()> {
         None => {
             let setup = Setup::load_or_builtin(args.config.as_deref())?;
             let policy_path =
-                args.policy.clone().or_else(|| args.run.as_ref().map(|r| spotdog::rundir::RunDir::new(r).best()));
+                args.policy.clone().or_else(|| args.run.as_ref().map(|r| spotdog::rundir::RunDir::new(r).shipped()));
             let (policy, prov) = policy::load_or_shipped(policy_path.as_deref())?;
             let name = policy::describe(policy_path.as_deref(), &policy, &prov);
             let pid = spotdog::pid::PidConfig::load_or_builtin(args.pid.as_deref())?;

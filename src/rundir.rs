@@ -73,6 +73,11 @@ impl RunDir {
         self.path.join(SELECTED)
     }
 
+    /// The file the run ships: [`Self::selected`] when it is there, else [`Self::best`].
+    pub fn shipped(&self) -> PathBuf {
+        if self.selected().exists() { self.selected() } else { self.best() }
+    }
+
     /// `choose.csv`: every judgement of the run's own choice.
     pub fn choose_csv(&self) -> PathBuf {
         self.path.join(CHOOSE_CSV)

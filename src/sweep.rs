@@ -239,7 +239,7 @@ fn run_one(recipe: &Recipe, seed: u64, dir: &Path, spec: &JudgeSpec) -> Result<R
         train::run_on(&setup, dir, &never, &mut |_, _| {}, &Cluster::local()).map_err(|e| format!("{name}: {e}"))?;
     let best = summary.log.iter().find(|r| r.iteration == summary.best_iteration);
     let last = summary.log.last();
-    let shipped = if run.selected().exists() { run.selected() } else { run.best() };
+    let shipped = run.shipped();
     let (_, prov) = policy::load(&shipped).map_err(|e| format!("{name}: {e}"))?;
     let judgement = judge_file(&setup, &shipped, spec).map_err(|e| format!("{name}: {e}"))?;
     Ok(RunResult {

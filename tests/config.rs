@@ -223,7 +223,7 @@ fn bad_training_configs_are_refused_by_name() {
     assert!(run_file_with(|t| t.to_string()).is_ok());
     let on_disk = Setup::load(Path::new("configs/train.toml")).unwrap();
     assert_eq!(on_disk, Setup::builtin());
-    assert_eq!(on_disk.settings().total_iterations(), 130);
+    assert_eq!(on_disk.settings().total_iterations(), 80);
 }
 
 #[test]
@@ -231,7 +231,7 @@ fn cutting_the_curriculum_keeps_a_valid_resolved_config() {
     let mut setup = Setup::builtin();
     let mut t = setup.settings();
     t.set_total_iterations(5);
-    assert_eq!(t.stage.len(), 1, "the steep stage gets no iterations and is dropped");
+    assert_eq!(t.stage.len(), 1, "the later stages get no iterations and are dropped");
     assert_eq!(t.total_iterations(), 5);
     setup.set_settings(t);
     let dir = tempfile::tempdir().unwrap();
@@ -239,7 +239,7 @@ fn cutting_the_curriculum_keeps_a_valid_resolved_config() {
     assert_eq!(Setup::load_resolved(&dir.path().join("config.toml")).unwrap(), setup);
     let mut longer = Setup::builtin().settings();
     longer.set_total_iterations(250);
-    assert_eq!(longer.stage.iter().map(|s| s.iterations).collect::<Vec<_>>(), [40, 49, 161]);
+    assert_eq!(longer.stage.iter().map(|s| s.iterations).collect::<Vec<_>>(), [20, 30, 200]);
 }
 
 #[test]

@@ -304,7 +304,7 @@ fn closed_loop_with_the_exported_program_walks_as_the_policy() {
     let f = eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, "c", &mut program, false).unwrap().metrics;
     assert!(f.completed(), "{f:?}");
     assert!((f.distance_m - rust.distance_m).abs() < 0.1 * rust.distance_m, "{} vs {}", f.distance_m, rust.distance_m);
-    assert!(f.largest_dev_deg() < 3.5, "{f:?}");
+    assert!((f.largest_dev_deg() - rust.largest_dev_deg()).abs() < 1.0, "{f:?} against {rust:?}");
 }
 
 #[test]

@@ -269,6 +269,8 @@ fn a_run_that_chooses_writes_the_policy_it_ships_and_every_judgement() {
     let (shipped, prov) = policy::load(&RunDir::new(dir.path()).selected()).unwrap();
     let (from_history, _) = policy::load(&dir.path().join(format!("history/iteration_{iteration:04}.toml"))).unwrap();
     assert_eq!((shipped, prov.iteration), (from_history, iteration));
+    let eval = summary.log.iter().find(|r| r.iteration == iteration).map(|r| r.eval_mean);
+    assert_eq!(prov.eval_reward, eval, "the file names its iteration's evaluation reward");
     // Stage 3 starts from stage 2's choice, and the fall line stays it: the paper block of
     // the shipped policy is that of iteration 2 or 3.
     let paper = |i: usize| {

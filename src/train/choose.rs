@@ -8,6 +8,7 @@ use crate::claims::{self, Judgement};
 use crate::cluster::Cluster;
 use crate::config::{Judge, Setup};
 use crate::io::write_atomic;
+use crate::pid::PidConfig;
 use crate::policy::{self, LinearPolicy};
 use crate::rundir::RunDir;
 
@@ -68,6 +69,8 @@ fn choose(
     };
     let run = RunDir::new(dir);
     let mut judged: Vec<(usize, Judge, LinearPolicy, Judgement)> = Vec::new();
+    // The PID walks the same held-out walks once; a candidate no better than it misses.
+    let pid = cluster.install(|| claims::pid_fall_line(setup, &PidConfig::builtin(), &c.seed_list()))?;
     for &(iteration, judge) in candidates {
         let (policy, _) = policy::load(&run.history(iteration))?;
         let plan = claims::Plan {
@@ -78,7 +81,8 @@ fn choose(
                 ..claims::BeyondWalks::on_seeds(c.grid_seed, &c.hills_list())
             }),
         };
-        let judgement = cluster.install(|| claims::judge(setup, &policy, &plan))?;
+        let judgement =
+            Judgement { pid: Some(pid.clone()), ..cluster.install(|| claims::judge(setup, &policy, &plan))? };
         judged.push((iteration, judge, policy, judgement));
     }
     write_atomic(&run.choose_csv(), with_earlier_rows(&run.choose_csv(), &choose_csv(&judged)).as_bytes())?;
@@ -111,7 +115,7 @@ fn choose_csv(judged: &[(usize, Judge, LinearPolicy, Judgement)]) -> String {
     let [c5, c11] = claims::ATTITUDE.map(|c| c.slope_deg);
     let [w5, w11] = claims::ATTITUDE.map(|c| c.column());
     let mut out = format!(
-        "iteration,judged,fall_line_misses,beyond_misses,unsteady_slopes,score,{w5},{w11},walks,worst_{c5}deg,worst_{c11}deg,worst_drift_pct,speed_{c11}deg_mps,coarse_passed,fine_passed,hills_passed,fine_worst_deg\n",
+        "iteration,judged,fall_line_misses,beyond_misses,unsteady_slopes,score,{w5},{w11},walks,worst_{c5}deg,worst_{c11}deg,worst_drift_pct,speed_{c11}deg_mps,better_than_pid_on_{c5}_{c11}deg,coarse_passed,fine_passed,hills_passed,fine_worst_deg\n",
     );
     for (iteration, judge, _, j) in judged {
         let (m, b, s, score) = j.rank_key();
@@ -121,7 +125,7 @@ fn choose_csv(judged: &[(usize, Judge, LinearPolicy, Judgement)]) -> String {
         // The fine grid is walked only after the coarse grid and the hills all pass.
         let walked = beyond.is_some_and(|b| b.coarse.all() && b.hills.all());
         out += &format!(
-            "{iteration},{},{m},{b},{s},{score:.4},{},{},{},{:.3},{:.3},{:.2},{:.4},{},{},{},{}\n",
+            "{iteration},{},{m},{b},{s},{score:.4},{},{},{},{:.3},{:.3},{:.2},{:.4},{},{},{},{},{}\n",
             match judge {
                 Judge::None => "none",
                 Judge::FallLine => "fall-line",
@@ -134,6 +138,11 @@ fn choose_csv(judged: &[(usize, Judge, LinearPolicy, Judgement)]) -> String {
             f[1].worst_dev_deg(),
             f[0].worst_drift_pct.max(f[1].worst_drift_pct),
             f[1].mean_speed_mps,
+            j.pid.as_ref().map_or_else(String::new, |q| {
+                let yes =
+                    |(a, b): (&claims::SlopeWalks, &claims::SlopeWalks)| if a.better_than(b) { "yes" } else { "no" };
+                f.iter().zip(&q.slopes).map(yes).collect::<Vec<_>>().join("/")
+            }),
             passed(beyond.map(|b| b.coarse)),
             if walked { passed(beyond.map(|b| b.fine)) } else { "-".into() },
             passed(beyond.map(|b| b.hills)),

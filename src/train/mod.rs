@@ -511,7 +511,8 @@ pub fn run_on(
         if trained || !cluster.share(root.then(|| selected.exists())) {
             let (iteration, policy, judgement) = choose_on(setup, dir, &judged_in(setup, si), cluster)?;
             if root {
-                let text = policy::to_toml(&policy, &provenance(setup, iteration, None));
+                let eval = st.log.iter().find(|r| r.iteration == iteration).map(|r| r.eval_mean);
+                let text = policy::to_toml(&policy, &provenance(setup, iteration, eval));
                 write_atomic(&selected, text.as_bytes())?;
             }
             chosen = Some((iteration, judgement));
