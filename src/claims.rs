@@ -210,6 +210,11 @@ impl SlopeWalks {
         self.all_completed && self.worst_drift_pct < MAX_DRIFT_PCT
     }
 
+    /// Every walk completed, at a mean speed of at least [`MIN_SPEED_MPS`].
+    pub fn fast_enough(&self) -> bool {
+        self.all_completed && self.mean_speed_mps >= MIN_SPEED_MPS
+    }
+
     /// Lower mean largest deviation and higher mean reward than `other` (the PID's walks
     /// on the same seeds), every walk completed: what "ARS beats the PID" means.
     pub fn better_than(&self, other: &SlopeWalks) -> bool {
@@ -238,7 +243,7 @@ impl FallLine {
 
     /// The mean speed on the steepest claim slope reaches [`MIN_SPEED_MPS`].
     pub fn fast_enough(&self) -> bool {
-        self.slopes.last().is_some_and(|s| s.all_completed && s.mean_speed_mps >= MIN_SPEED_MPS)
+        self.slopes.last().is_some_and(SlopeWalks::fast_enough)
     }
 
     /// Better than `pid` on every claim slope.

@@ -104,7 +104,6 @@ fn drift_row(p: &Pair) -> String {
 
 fn speed_row(p: &Pair) -> String {
     let (a, b) = (SlopeWalks::of(p.claim, p.policy), SlopeWalks::of(p.claim, p.pid));
-    let fast = a.all_completed && a.mean_speed_mps >= claims::MIN_SPEED_MPS;
     format!(
         "| forward speed, {}° up (mean of {}) | ≥ {} m/s | {:.3} m/s | {:.3} m/s | {} |\n",
         p.claim.slope_deg,
@@ -112,7 +111,7 @@ fn speed_row(p: &Pair) -> String {
         claims::MIN_SPEED_MPS,
         a.mean_speed_mps,
         b.mean_speed_mps,
-        yes(fast)
+        yes(a.fast_enough())
     )
 }
 
