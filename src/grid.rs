@@ -305,13 +305,15 @@ pub fn run_into(
     out: &std::path::Path,
 ) -> Result<(Vec<Cell>, String), GridError> {
     let cells = run(robot, sim, grid)?;
-    std::fs::create_dir_all(out).map_err(|source| GridError::Folder { path: out.to_path_buf(), source })?;
     let csv = csv(&cells).map_err(|e| GridError::Format(e.to_string()))?;
-    crate::io::write_atomic(&out.join("grid.csv"), &csv)?;
     let json = serde_json::to_string_pretty(&cells).map_err(|e| GridError::Format(e.to_string()))?;
-    crate::io::write_atomic(&out.join("grid.json"), json.as_bytes())?;
     let table = text_table(&cells, grid.slopes_deg, grid.headings_deg);
-    crate::io::write_atomic(&out.join("grid.txt"), table.as_bytes())?;
+    // The three together, or (a failure on the way) none.
+    crate::io::write_files(&[
+        (out.join("grid.csv"), csv),
+        (out.join("grid.json"), json.into_bytes()),
+        (out.join("grid.txt"), table.clone().into_bytes()),
+    ])?;
     Ok((cells, table))
 }
 

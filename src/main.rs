@@ -110,15 +110,19 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
                 .map_err(|e| anyhow!("cannot build the robot: {e}"))?
         }
     };
-    if let Some(path) = &args.trace {
-        spotdog::io::write_atomic(
-            path,
-            &eval::trace_csv(&outcome.trace).map_err(|e| anyhow!("cannot format the trace: {e}"))?,
-        )?;
-    }
-    if let Some(path) = &args.animate {
-        spotdog::replay::animate_walk(path, &setup, scenario, &outcome.trace)?;
-    }
+    // The trace and the animation together, or (a failure on the way) neither.
+    spotdog::io::all_or_nothing(|| -> anyhow::Result<()> {
+        if let Some(path) = &args.trace {
+            spotdog::io::write_atomic(
+                path,
+                &eval::trace_csv(&outcome.trace).map_err(|e| anyhow!("cannot format the trace: {e}"))?,
+            )?;
+        }
+        if let Some(path) = &args.animate {
+            spotdog::replay::animate_walk(path, &setup, scenario, &outcome.trace)?;
+        }
+        Ok(())
+    })?;
     if args.json {
         outln!("{}", serde_json::to_string(&outcome.metrics).map_err(|e| anyhow!("cannot format the metrics: {e}"))?);
     } else {
@@ -248,7 +252,10 @@ fn run_train(args: &TrainArgs, cluster: &Cluster) -> anyhow::Result<ExitCode> {
     }
     match spotdog::report::reward_curve(&summary.run_dir) {
         Ok([png, _]) => outln!("reward curve: {}", png.display()),
-        Err(e) => eprintln!("spotdog: {e}"),
+        Err(e) => eprintln!(
+            "spotdog: the run is saved, but {e}; draw the reward curve later with `spotdog plot {}`",
+            summary.run_dir.display()
+        ),
     }
     Ok(if summary.interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS })
 }

@@ -26,12 +26,18 @@ pub(crate) fn register_font() {
 
 /// A figure that could not be drawn or written.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot draw {}: {message}", path.display())]
-pub struct PlotError {
-    /// The figure.
-    pub path: PathBuf,
-    /// Why.
-    pub message: String,
+pub enum PlotError {
+    /// Drawing it failed.
+    #[error("cannot draw {}: {message}", path.display())]
+    Draw {
+        /// The figure.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// Writing it failed.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
 }
 
 /// One line of a chart.
@@ -246,8 +252,8 @@ pub fn figure(base: &Path, panels: &[Panel]) -> Result<[PathBuf; 2], PlotError> 
     write_png_and_svg(base, size, |a| draw_all(a, panels), |a| draw_all(a, panels))
 }
 
-/// Draws one picture twice, as `<base>.png` and `<base>.svg` of `size` px, each into a
-/// temporary file renamed into place, so a figure is never half written.
+/// Draws one picture twice, as `<base>.png` and `<base>.svg` of `size` px, in memory,
+/// then writes both ([`crate::io::write_atomic`]), so a figure is never half written.
 fn write_png_and_svg(
     base: &Path,
     size: (u32, u32),
@@ -257,14 +263,29 @@ fn write_png_and_svg(
     register_font();
     let png = base.with_extension("png");
     let svg = base.with_extension("svg");
-    let err = |path: &Path, message: String| PlotError { path: path.to_path_buf(), message };
-    let tmp_png = png.with_extension("png.tmp.png");
-    let tmp_svg = png.with_extension("svg.tmp.svg");
-    png_draw(BitMapBackend::new(&tmp_png, size).into_drawing_area()).map_err(|m| err(&png, m))?;
-    svg_draw(SVGBackend::new(&tmp_svg, size).into_drawing_area()).map_err(|m| err(&svg, m))?;
-    std::fs::rename(&tmp_png, &png).map_err(|e| err(&png, e.to_string()))?;
-    std::fs::rename(&tmp_svg, &svg).map_err(|e| err(&svg, e.to_string()))?;
+    let err = |path: &Path, message: String| PlotError::Draw { path: path.to_path_buf(), message };
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    png_draw(BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area()).map_err(|m| err(&png, m))?;
+    let png_bytes = encode_png(&rgb, size).map_err(|m| err(&png, m))?;
+    let mut svg_text = String::new();
+    svg_draw(SVGBackend::with_string(&mut svg_text, size).into_drawing_area()).map_err(|m| err(&svg, m))?;
+    crate::io::all_or_nothing(|| {
+        crate::io::write_atomic(&png, &png_bytes)?;
+        crate::io::write_atomic(&svg, svg_text.as_bytes())
+    })?;
     Ok([png, svg])
+}
+
+/// An RGB picture of `size` px as PNG bytes.
+pub(crate) fn encode_png(rgb: &[u8], size: (u32, u32)) -> Result<Vec<u8>, String> {
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(|e| format!("cannot encode the PNG: {e}"))?;
+    writer.write_image_data(rgb).map_err(|e| format!("cannot encode the PNG: {e}"))?;
+    writer.finish().map_err(|e| format!("cannot encode the PNG: {e}"))?;
+    Ok(bytes)
 }
 
 /// One heat map: a value per (row, column) cell, and whether the cell passed.

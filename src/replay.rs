@@ -99,21 +99,29 @@ pub fn animate_walk(
     animate(path, &setup.robot, &terrain, trace)
 }
 
-/// Writes the walk in `trace` as an animated GIF.
+/// Writes the walk in `trace` as an animated GIF (drawn in memory, then written whole).
 pub fn animate(path: &Path, robot: &RobotConfig, terrain: &Terrain, trace: &[StepInfo]) -> Result<(), PlotError> {
     crate::plot::register_font();
-    let err = |message: String| PlotError { path: path.to_path_buf(), message };
+    let err = |message: String| PlotError::Draw { path: path.to_path_buf(), message };
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
         return Err(err(format!("the folder {} does not exist: create it or choose another path", dir.display())));
     }
-    let tmp = path.with_extension("gif.tmp");
+    let (w, h) = (FRAME.0 as u16, FRAME.1 as u16);
+    let mut bytes = Vec::new();
     {
-        let root = BitMapBackend::gif(&tmp, FRAME, 40).map_err(|e| err(e.to_string()))?.into_drawing_area();
+        let gif_err = |e: gif::EncodingError| err(format!("cannot encode the GIF: {e}"));
+        let mut encoder = gif::Encoder::new(&mut bytes, w, h, &[]).map_err(gif_err)?;
+        encoder.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
+        let mut rgb = vec![0u8; FRAME.0 as usize * FRAME.1 as usize * 3];
         for s in trace.iter().step_by(2) {
-            draw_frame(&root, robot, terrain, s).map_err(err)?;
+            draw_frame(&BitMapBackend::with_buffer(&mut rgb, FRAME).into_drawing_area(), robot, terrain, s)
+                .map_err(err)?;
+            let mut frame = gif::Frame::from_rgb_speed(w, h, &rgb, 10);
+            frame.delay = 4; // centiseconds: 25 frames/s
+            encoder.write_frame(&frame).map_err(gif_err)?;
         }
     }
-    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+    Ok(crate::io::write_atomic(path, &bytes)?)
 }
 
 fn draw_frame<DB: DrawingBackend>(

@@ -271,16 +271,18 @@ pub fn run(req: &Request) -> Result<Selection, SelectError> {
     }
     let judged = judge(&setup, &candidates, &req.spec)?;
     let csv_path = req.run.join(crate::rundir::SELECT_CSV);
-    crate::io::write_atomic(&csv_path, csv(&req.spec, &judged).as_bytes())?;
+    let mut files = vec![(csv_path.clone(), csv(&req.spec, &judged).into_bytes())];
     let chosen = match choose(&judged) {
         None => None,
         Some(best) => {
             let out = req.out.clone().unwrap_or_else(|| dir.selected());
             let bytes = std::fs::read(&best.path)
                 .map_err(|e| SelectError::Run(format!("cannot read {}: {e}", best.path.display())))?;
-            crate::io::write_atomic(&out, &bytes)?;
+            files.push((out.clone(), bytes));
             Some((best.iteration, out))
         }
     };
+    // The judgement and the choice together, or (a failure on the way) neither.
+    crate::io::write_files(&files)?;
     Ok(Selection { judged, csv: csv_path, chosen })
 }

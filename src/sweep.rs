@@ -14,7 +14,7 @@ use std::sync::atomic::AtomicBool;
 use crate::claims::{self, Judgement};
 use crate::cluster::{Cluster, Wire};
 use crate::config::{self, Setup};
-use crate::io::write_atomic;
+use crate::io::write_files;
 use crate::policy;
 use crate::train;
 
@@ -274,7 +274,7 @@ pub fn plan(
         .overridden(None, iterations);
     let out = PathBuf::from(out);
     if cluster.is_root() {
-        std::fs::create_dir_all(&out).map_err(|e| SweepError::Runs(format!("cannot create {}: {e}", out.display())))?;
+        crate::io::create_dir_all(&out)?;
     }
     Ok((recipes(&base, sets)?, out))
 }
@@ -515,9 +515,12 @@ pub fn write_summary(out: &Path, results: &[RunResult], claim_seeds: &[u64]) -> 
     );
     let json = serde_json::to_string_pretty(results).unwrap_or_default();
     let paths = [out.join("summary.csv"), out.join(SUMMARY_JSON), out.join("summary.md")];
-    write_atomic(&paths[0], csv.as_bytes())?;
-    write_atomic(&paths[1], json.as_bytes())?;
-    write_atomic(&paths[2], md.as_bytes())?;
+    // The three together, or (a failure on the way) none.
+    write_files(&[
+        (paths[0].clone(), csv.into_bytes()),
+        (paths[1].clone(), json.into_bytes()),
+        (paths[2].clone(), md.into_bytes()),
+    ])?;
     Ok(paths)
 }
 

@@ -203,11 +203,9 @@ pub fn dump(out: &Path) -> Result<Vec<PathBuf>, DumpError> {
     if let Some((name, _)) = files.iter().find(|(name, _)| out.join(name).exists()) {
         return Err(DumpError::Exists(out.join(name)));
     }
-    std::fs::create_dir_all(out).map_err(|source| DumpError::Folder { path: out.to_path_buf(), source })?;
-    let mut written = Vec::new();
-    for (name, text) in files {
-        crate::io::write_atomic(&out.join(name), text.as_bytes())?;
-        written.push(out.join(name));
-    }
-    Ok(written)
+    // All of them, or (a failure on the way) none.
+    let files: Vec<(PathBuf, Vec<u8>)> =
+        files.iter().map(|(name, text)| (out.join(name), text.as_bytes().to_vec())).collect();
+    crate::io::write_files(&files)?;
+    Ok(files.into_iter().map(|(path, _)| path).collect())
 }

@@ -364,17 +364,17 @@ pub fn export(
         ("Makefile", MAKEFILE),
         ("README.md", &readme),
     ];
-    let replace = check_folder(dir)?;
-    write_folder(dir, &contents, replace)?;
+    check_folder(dir)?;
+    write_folder(dir, &contents)?;
     let trained_config_hash = (provenance.config_hash != config_hash).then(|| provenance.config_hash.clone());
     Ok(Exported { dir: dir.to_path_buf(), policy_hash, config_hash, trained_config_hash })
 }
 
-/// Whether the export folder `dir` replaces an earlier export (`true`), is new or empty
-/// (`false`), or may not be written (an error that says why).
-fn check_folder(dir: &Path) -> Result<bool, ExportError> {
+/// Checks that the export folder `dir` is new, empty or an earlier export (replaced whole);
+/// otherwise an error that says why it may not be written.
+fn check_folder(dir: &Path) -> Result<(), ExportError> {
     let folder = |message: String| ExportError::Folder { path: dir.to_path_buf(), message };
-    let replace = if dir.exists() {
+    if dir.exists() {
         if !dir.is_dir() {
             return Err(folder("exists and is not a folder: choose another --out".into()));
         }
@@ -390,10 +390,7 @@ fn check_folder(dir: &Path) -> Result<bool, ExportError> {
                 entries.join(", ")
             )));
         }
-        true
-    } else {
-        false
-    };
+    }
     let parent = match dir.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -404,41 +401,12 @@ fn check_folder(dir: &Path) -> Result<bool, ExportError> {
             parent.display()
         )));
     }
-    Ok(replace)
+    Ok(())
 }
 
 /// Writes `contents` into a temporary folder beside `dir`, then renames it into place
-/// (after moving an earlier export aside, when `replace`); a failure leaves `dir` as it was.
-fn write_folder(dir: &Path, contents: &[(&str, &str)], replace: bool) -> Result<(), ExportError> {
-    let parent = match dir.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "export".into());
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    let io = |source| ExportError::Io { path: dir.to_path_buf(), source };
-    let written = (|| {
-        if tmp.exists() {
-            std::fs::remove_dir_all(&tmp)?;
-        }
-        std::fs::create_dir(&tmp)?;
-        for (file, text) in contents {
-            std::fs::write(tmp.join(file), text)?;
-        }
-        if replace {
-            let old = parent.join(format!(".{name}.old-{}", std::process::id()));
-            std::fs::rename(dir, &old)?;
-            if let Err(e) = std::fs::rename(&tmp, dir) {
-                let _ = std::fs::rename(&old, dir);
-                return Err(e);
-            }
-            std::fs::remove_dir_all(&old)
-        } else {
-            std::fs::rename(&tmp, dir)
-        }
-    })();
-    if written.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
-    }
-    written.map_err(io)
+/// (after moving an earlier export aside); a failure leaves `dir` as it was.
+fn write_folder(dir: &Path, contents: &[(&str, &str)]) -> Result<(), ExportError> {
+    let files: Vec<(&str, &[u8])> = contents.iter().map(|(name, text)| (*name, text.as_bytes())).collect();
+    crate::io::replace_folder(dir, &files).map_err(|e| ExportError::Io { path: dir.to_path_buf(), source: e.source })
 }

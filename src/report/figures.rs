@@ -49,6 +49,11 @@ fn read_log(run_dir: &Path) -> Result<RunLog, ReportError> {
 /// Draws the reward curve of the run in `run_dir` (from its `log.csv`) into
 /// `run_dir/reward.png` and `.svg`.
 pub fn reward_curve(run_dir: &Path) -> Result<[PathBuf; 2], ReportError> {
+    reward_curve_into(run_dir, &run_dir.join("reward"))
+}
+
+/// Draws the reward curve of the run in `run_dir` into `base.png` and `base.svg`.
+fn reward_curve_into(run_dir: &Path, base: &Path) -> Result<[PathBuf; 2], ReportError> {
     let RunLog { mean: mean_pts, per_slope, stages: markers } = read_log(run_dir)?;
     let mut series: Vec<Series> = per_slope
         .into_iter()
@@ -87,7 +92,7 @@ pub fn reward_curve(run_dir: &Path) -> Result<[PathBuf; 2], ReportError> {
         markers,
         ..Default::default()
     };
-    Ok(plot::figure(&run_dir.join("reward"), &[panel])?)
+    Ok(plot::figure(base, &[panel])?)
 }
 
 /// (first, best, iteration of the best) evaluation reward of the run in `run_dir`.
@@ -98,16 +103,10 @@ pub fn reward_rise(run_dir: &Path) -> Result<(f64, f64, usize), ReportError> {
     Ok((first, best, it as usize))
 }
 
-/// Copies the run's reward curve (drawn afresh) into `out` as `fig3_reward.png` and `.svg`.
-pub fn copy_reward_curve(run_dir: &Path, out: &Path) -> Result<Vec<PathBuf>, ReportError> {
-    let [png, svg] = reward_curve(run_dir)?;
-    let mut files = Vec::new();
-    for (src, name) in [(png, "fig3_reward.png"), (svg, "fig3_reward.svg")] {
-        let dst = out.join(name);
-        std::fs::copy(&src, &dst).map_err(|e| ReportError::Log(format!("cannot copy {}: {e}", src.display())))?;
-        files.push(dst);
-    }
-    Ok(files)
+/// Draws the run's reward curve into `out` as `fig3_reward.png` and `.svg` (the run
+/// folder is only read).
+pub fn reward_curve_in_report(run_dir: &Path, out: &Path) -> Result<Vec<PathBuf>, ReportError> {
+    Ok(reward_curve_into(run_dir, &out.join("fig3_reward"))?.into())
 }
 
 /// Fig. 4: the policy on 0°, roll and pitch from the raw IMU, the estimate and the truth.

@@ -115,8 +115,12 @@ pub fn report(r: &Request) -> Result<Report, ReportError> {
     if r.claim_seeds.is_empty() {
         return Err(ReportError::NoSeeds);
     }
+    // Every figure and report.md land together at the end, or none does.
+    crate::io::all_or_nothing(|| report_files(r))
+}
+
+fn report_files(r: &Request) -> Result<Report, ReportError> {
     let out = r.out;
-    std::fs::create_dir_all(out).map_err(|e| ReportError::Log(format!("cannot create {}: {e}", out.display())))?;
     // The controllers, in the order of every table: policy, PID, open loop.
     let controllers = grid::controllers(Some(r.policy.policy.clone()), Some(r.pid.clone()), true);
     let mut files = Vec::new();
@@ -126,7 +130,7 @@ pub fn report(r: &Request) -> Result<Report, ReportError> {
     let rise = r.run_dir.map(reward_rise).transpose()?;
     let claims = claims_table::walk(r.setup, &controllers[..2], r.claim_seeds, rise)?;
     if let Some(dir) = r.run_dir {
-        files.extend(figures::copy_reward_curve(dir, out)?);
+        files.extend(figures::reward_curve_in_report(dir, out)?);
     }
     let section = match r.beyond {
         Some(w) => beyond::section(r.setup, &controllers, out, w, &mut files)?,

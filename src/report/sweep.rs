@@ -31,8 +31,11 @@ pub fn read_summary(sweep_dir: &Path) -> Result<Vec<RunResult>, ReportError> {
 /// of each run's largest deviations and walks passed (`fig_sweep.png`, `.svg`).
 pub fn sweep_report(sweep_dir: &Path, out: &Path) -> Result<Vec<PathBuf>, ReportError> {
     let results = read_summary(sweep_dir)?;
-    std::fs::create_dir_all(out).map_err(|e| ReportError::Log(format!("cannot create {}: {e}", out.display())))?;
-    let mut files: Vec<PathBuf> = plot::figure(&out.join("fig_sweep"), &panels(&results))?.into();
+    crate::io::all_or_nothing(|| sweep_report_files(sweep_dir, out, &results))
+}
+
+fn sweep_report_files(sweep_dir: &Path, out: &Path, results: &[RunResult]) -> Result<Vec<PathBuf>, ReportError> {
+    let mut files: Vec<PathBuf> = plot::figure(&out.join("fig_sweep"), &panels(results))?.into();
     let every = results.iter().filter(|r| r.judgement.meets_claims()).count();
     let md = format!(
         "# spotdog sweep report\n\nThe sweep in `{}`: {} runs, {every} of which ship a policy that meets every claim ({}). Each run's shipped policy is judged on {} s walks straight up the claim slopes (the sweep's `--claim-seeds`), beside the PID on the same walks, and on the walks beyond the paper (the coarse and fine slope × heading grids on sensor seed 1, hills 1–20).\n\n## Per recipe (mean ± standard deviation over the training seeds; the worst run in brackets)\n\n{}\n## Per run\n\n{}\n![sweep](fig_sweep.png)\n",
@@ -40,8 +43,8 @@ pub fn sweep_report(sweep_dir: &Path, out: &Path) -> Result<Vec<PathBuf>, Report
         results.len(),
         claims::every_claim_in_words(results[0].judgement.policy.slopes.first().map_or(0, |s| s.walks)),
         claims::WALK_S,
-        sweep::recipe_table(&results),
-        sweep::runs_table(&results)
+        sweep::recipe_table(results),
+        sweep::runs_table(results)
     );
     let md_path = out.join("report.md");
     crate::io::write_atomic(&md_path, md.as_bytes())?;
