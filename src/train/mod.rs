@@ -230,20 +230,23 @@ fn eval_row(metrics: &[EvalWalk]) -> (f64, Vec<f64>, f64, usize) {
     (mean, per, dist, falls)
 }
 
+/// Writes the checkpoint of `st`: the log, the best policy, the iteration's policy in
+/// `history/` and the latest policy, all together or (a failure on the way) none. They
+/// land in that order, the latest policy last: it is the commit point, so a kill between
+/// two renames leaves a checkpoint that [`load_state`] resumes from (rows and files
+/// past the latest policy's iteration are written again, to the same bytes).
 fn write_checkpoint(dir: &Path, setup: &Setup, st: &State) -> Result<(), TrainError> {
     let run = RunDir::new(dir);
-    run.write_log(&setup.eval.slopes_deg, &st.log)?;
-    let best = policy::to_toml(&st.best_policy, &provenance(setup, st.best_iteration, Some(st.best_eval)));
-    write_atomic(&run.best(), best.as_bytes())?;
-    let eval = st.log.last().map(|r| r.eval_mean);
-    let latest = policy::to_toml(&st.policy, &provenance(setup, st.iteration, eval));
-    // Every iteration's policy stays in history/, to walk or ship any of them later.
-    let history = run.history_dir();
-    std::fs::create_dir_all(&history)
-        .map_err(|e| TrainError::RunDir(format!("cannot create {}: {e}", history.display())))?;
-    write_atomic(&run.history(st.iteration), latest.as_bytes())?;
-    // The latest policy is written last: it is the commit point of the checkpoint.
-    write_atomic(&run.latest(), latest.as_bytes())?;
+    crate::io::all_or_nothing(|| {
+        run.write_log(&setup.eval.slopes_deg, &st.log)?;
+        let best = policy::to_toml(&st.best_policy, &provenance(setup, st.best_iteration, Some(st.best_eval)));
+        write_atomic(&run.best(), best.as_bytes())?;
+        let eval = st.log.last().map(|r| r.eval_mean);
+        let latest = policy::to_toml(&st.policy, &provenance(setup, st.iteration, eval));
+        // Every iteration's policy stays in history/, to walk or ship any of them later.
+        write_atomic(&run.history(st.iteration), latest.as_bytes())?;
+        write_atomic(&run.latest(), latest.as_bytes())
+    })?;
     Ok(())
 }
 
@@ -257,41 +260,61 @@ pub fn start(setup: &Setup, dir: &Path) -> Result<(), TrainError> {
             dir.display()
         )));
     }
-    std::fs::create_dir_all(dir).map_err(|e| TrainError::RunDir(format!("cannot create {}: {e}", dir.display())))?;
+    // The folder is made with its config.toml, or (a failure) not at all.
     write_atomic(&run.config(), setup.to_toml().as_bytes())?;
     Ok(())
 }
 
-/// Loads the state of the run in `dir`.
+/// Loads the state of the run in `dir`, or `None` when it has no checkpoint yet (a new
+/// run, or one killed before its first checkpoint landed). Reads and checks everything
+/// and changes nothing: a damaged run folder is refused with what to do about it.
 fn load_state(setup: &Setup, dir: &Path) -> Result<Option<State>, TrainError> {
     let run = RunDir::new(dir);
+    let damaged = |what: String| TrainError::RunDir(format!("{what}; nothing was changed"));
     let latest = run.latest();
     if !latest.exists() {
-        return Ok(None);
+        return match last_trace(&run) {
+            Some(it) if it > 0 => Err(damaged(format!(
+                "{} is missing, but the run folder holds iteration {it}: copy history/iteration_{it:04}.toml there \
+                 (or the last iteration that log.csv and history/ both have) and resume again",
+                latest.display()
+            ))),
+            _ => Ok(None),
+        };
     }
-    let (policy, prov) = policy::load(&latest)?;
+    let (policy, prov) = policy::load(&latest).map_err(|e| {
+        damaged(format!(
+            "{e} (restore policy_latest.toml from history/iteration_NNNN.toml, the last iteration log.csv has, and resume again)"
+        ))
+    })?;
     if prov.config_hash != setup.hash() && !setup.extended_from.contains(&prov.config_hash) {
-        return Err(TrainError::RunDir(format!(
-            "{}: its config hash {} does not match {}/config.toml ({}): the run directory was edited",
+        return Err(damaged(format!(
+            "{}: its config hash {} does not match {}/config.toml ({}): config.toml was edited; put it back \
+             as the run wrote it, or train a new run with the edited config",
             latest.display(),
             prov.config_hash,
             dir.display(),
             setup.hash()
         )));
     }
-    let (best_policy, best_prov) = policy::load(&run.best())?;
-    let read = run.read_log().map_err(TrainError::RunDir)?;
+    let (best_policy, best_prov) = policy::load(&run.best()).map_err(|e| {
+        damaged(format!("{e} (restore policy_best.toml from history/, the iteration of the best eval_mean in log.csv)"))
+    })?;
+    let read =
+        run.read_log().map_err(|e| damaged(format!("{e} (log.csv is damaged: restore it, or train a new run)")))?;
     if read.slopes.len() != setup.eval.slopes_deg.len() {
-        return Err(TrainError::RunDir(format!(
+        return Err(damaged(format!(
             "{} has {} evaluation slopes, its config.toml {}",
             run.log().display(),
             read.slopes.len(),
             setup.eval.slopes_deg.len()
         )));
     }
-    // Rows past the last checkpointed policy belong to no checkpoint.
+    // Rows past the last checkpointed policy belong to no checkpoint (a kill between the
+    // renames of one): they are written again.
     let log: Vec<LogRow> = read.rows.into_iter().filter(|r| r.iteration <= prov.iteration).collect();
-    let last = log.last().cloned().ok_or_else(|| TrainError::RunDir(format!("{} has no rows", run.log().display())))?;
+    check_complete(&run, &log, prov.iteration, best_prov.iteration).map_err(damaged)?;
+    let last = log.last().cloned().ok_or_else(|| damaged(format!("{} has no rows", run.log().display())))?;
     Ok(Some(State {
         policy,
         iteration: prov.iteration,
@@ -302,6 +325,47 @@ fn load_state(setup: &Setup, dir: &Path) -> Result<Option<State>, TrainError> {
         elapsed_before_s: last.elapsed_s,
         log,
     }))
+}
+
+/// The last iteration the run folder has any trace of (a log row or a history file).
+fn last_trace(run: &RunDir) -> Option<usize> {
+    let logged = run.read_log().ok().and_then(|l| l.rows.last().map(|r| r.iteration));
+    let kept = run.history_files().ok().and_then(|h| h.last().map(|(i, _)| *i));
+    logged.max(kept)
+}
+
+/// Checks that `log` has one row per iteration 0..=`iteration`, in order, and that
+/// `history/` has each of those iterations' policy, and the best one.
+fn check_complete(run: &RunDir, log: &[LogRow], iteration: usize, best: usize) -> Result<(), String> {
+    if let Some((i, r)) = log.iter().enumerate().find(|(i, r)| r.iteration != *i) {
+        return Err(format!(
+            "{} has iteration {} where iteration {i} belongs: the log was edited; restore it, or train a new run",
+            run.log().display(),
+            r.iteration
+        ));
+    }
+    if log.len() != iteration + 1 {
+        return Err(format!(
+            "{} ends at iteration {}, but policy_latest.toml is iteration {iteration}: the log was cut short; \
+             restore it, or train a new run",
+            run.log().display(),
+            log.len().saturating_sub(1)
+        ));
+    }
+    let have: std::collections::BTreeSet<usize> = run
+        .history_files()
+        .map_err(|e| format!("{e}; restore it, or train a new run"))?
+        .into_iter()
+        .map(|(i, _)| i)
+        .collect();
+    if let Some(gap) = (0..=iteration).chain([best]).find(|i| !have.contains(i)) {
+        return Err(format!(
+            "{} is missing: history/ must keep every iteration's policy (the run's choice and `spotdog select` \
+             read them); restore it, or train a new run",
+            run.history(gap).display()
+        ));
+    }
+    Ok(())
 }
 
 /// The resolved config `policy_file` was trained with, if one lies beside it with hash
@@ -364,6 +428,8 @@ pub fn extend(setup: &Setup, dir: &Path, total: usize) -> Result<Setup, TrainErr
     let mut t = longer.settings();
     t.set_total_iterations(total);
     longer.set_settings(t);
+    // The run must resume before its config changes: a damaged folder stays as it was.
+    load_state(&longer, dir)?;
     write_atomic(&RunDir::new(dir).config(), longer.to_toml().as_bytes())?;
     Ok(longer)
 }
@@ -530,6 +596,13 @@ type Seen = (u64, Vec<[f64; PAPER_DIM]>);
 fn init_or_resume(setup: &Setup, dir: &Path, cluster: &Cluster) -> Result<Option<State>, TrainError> {
     let root = cluster.is_root();
     let loaded = if root { load_state(setup, dir)? } else { None };
+    if root {
+        // What a killed write left (its temporary or backup files) goes now: the checkpoint
+        // it belonged to is either whole or not there.
+        let run = RunDir::new(dir);
+        crate::io::remove_leftovers(run.path())?;
+        crate::io::remove_leftovers(&run.history_dir())?;
+    }
     let resumed: Option<(usize, LinearPolicy)> =
         cluster.share(root.then(|| loaded.as_ref().map(|s| (s.iteration, s.policy.clone()))));
     Ok(match (loaded, resumed) {
