@@ -294,8 +294,11 @@ pub struct EvalArgs {
     /// each: seeds and ranges, comma-separated, e.g. 1-20 (default: --seed).
     #[arg(long, value_name = "SEEDS", value_parser = parse_seeds, requires = "grid")]
     pub grid_seeds: Option<Seeds>,
-    /// Conditions to walk the grid under (comma-separated, or `all`): nominal, imu-x2,
-    /// friction-0.5, friction-1.0, payload+20%, torque-20%, push-5N (default: nominal).
+    /// Conditions to walk the grid under (comma-separated; `all` for the first seven,
+    /// `servo` for nominal and the hobby-servo ones): nominal, imu-x2, friction-0.5,
+    /// friction-1.0, payload+20%, torque-20%, push-5N; servo-50hz, deadband-4us,
+    /// latency-10ms, backlash-0.5deg, battery-0.3ohm, analog-servo, digital-servo
+    /// (default: nominal).
     #[arg(long, value_name = "NAME,NAME,...", value_delimiter = ',', requires = "grid")]
     pub conditions: Vec<String>,
     /// Folder for the grid's CSV and JSON.

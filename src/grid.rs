@@ -26,6 +26,53 @@ pub enum Condition {
     Torque(f64),
     /// A sideways push of this force (N, to the left) for 0.1 s from the middle of the walk.
     Push(f64),
+    /// Hobby servos that read a pulse this many times a second (Hz).
+    PulseHz(f64),
+    /// Hobby servos with this dead band (µs of pulse width).
+    DeadbandUs(f64),
+    /// Hobby servos that move this long after a pulse (s).
+    LatencyS(f64),
+    /// Hobby servos with this much play at the horn (deg).
+    BacklashDeg(f64),
+    /// A battery and wiring of this resistance (Ω), sagging under the servos' current.
+    SupplyOhm(f64),
+    /// A typical analog hobby servo: [`ANALOG_SERVO`].
+    AnalogServo,
+    /// A typical digital hobby servo: [`DIGITAL_SERVO`].
+    DigitalServo,
+}
+
+/// A hobby servo's effects: pulse rate (Hz), dead band (µs), latency (s), backlash (deg).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HobbyEffects {
+    /// Pulse frames read per second (Hz).
+    pub pulse_hz: f64,
+    /// Dead band (µs).
+    pub deadband_us: f64,
+    /// Command-to-motion latency (s).
+    pub latency_s: f64,
+    /// Play at the horn (deg).
+    pub backlash_deg: f64,
+}
+
+/// A typical analog servo (an MG996R class): 50 Hz frames, 4 µs dead band, 10 ms latency,
+/// 0.5° of play.
+pub const ANALOG_SERVO: HobbyEffects =
+    HobbyEffects { pulse_hz: 50.0, deadband_us: 4.0, latency_s: 0.010, backlash_deg: 0.5 };
+/// A typical digital servo: 330 Hz frames, 1 µs dead band, 5 ms latency, 0.5° of play.
+pub const DIGITAL_SERVO: HobbyEffects =
+    HobbyEffects { pulse_hz: 330.0, deadband_us: 1.0, latency_s: 0.005, backlash_deg: 0.5 };
+/// The battery of the robustness set (Ω): a pack and wiring that sag 1.2 V on 6 V when
+/// the eight servos give 2 N·m together.
+pub const SUPPLY_OHM: f64 = 0.3;
+
+impl HobbyEffects {
+    fn apply(&self, servo: &mut crate::config::ServoConfig) {
+        servo.pulse_hz = self.pulse_hz;
+        servo.deadband_us = self.deadband_us;
+        servo.latency_s = self.latency_s;
+        servo.backlash_deg = self.backlash_deg;
+    }
 }
 
 /// The lateral push of the robustness set (N for 0.1 s: about 0.3 m/s sideways for
@@ -50,6 +97,18 @@ impl Condition {
         Condition::Push(PUSH_FORCE_N),
     ];
 
+    /// The hobby-servo conditions (`--conditions servo`): each effect of the analog servo
+    /// alone, a sagging battery, and the analog and the digital servo whole.
+    pub const SERVO: [Condition; 7] = [
+        Condition::PulseHz(ANALOG_SERVO.pulse_hz),
+        Condition::DeadbandUs(ANALOG_SERVO.deadband_us),
+        Condition::LatencyS(ANALOG_SERVO.latency_s),
+        Condition::BacklashDeg(ANALOG_SERVO.backlash_deg),
+        Condition::SupplyOhm(SUPPLY_OHM),
+        Condition::AnalogServo,
+        Condition::DigitalServo,
+    ];
+
     /// The condition's name on the command line and in tables.
     pub fn name(&self) -> String {
         match self {
@@ -59,13 +118,21 @@ impl Condition {
             Condition::Payload(p) => format!("payload+{:.0}%", p * 100.0),
             Condition::Torque(t) => format!("torque-{:.0}%", (1.0 - t) * 100.0),
             Condition::Push(f) => format!("push-{f:.0}N"),
+            Condition::PulseHz(f) => format!("servo-{f:.0}hz"),
+            Condition::DeadbandUs(d) => format!("deadband-{d}us"),
+            Condition::LatencyS(l) => format!("latency-{:.0}ms", l * 1e3),
+            Condition::BacklashDeg(b) => format!("backlash-{b}deg"),
+            Condition::SupplyOhm(r) => format!("battery-{r}ohm"),
+            Condition::AnalogServo => "analog-servo".into(),
+            Condition::DigitalServo => "digital-servo".into(),
         }
     }
 
-    /// Parses a name of [`Condition::ALL`].
+    /// Parses a name of [`Condition::ALL`] or [`Condition::SERVO`].
     pub fn parse(name: &str) -> Result<Self, String> {
-        Self::ALL.into_iter().find(|c| c.name() == name).ok_or_else(|| {
-            let names: Vec<String> = Self::ALL.iter().map(|c| c.name()).collect();
+        let known = || Self::ALL.into_iter().chain(Self::SERVO);
+        known().find(|c| c.name() == name).ok_or_else(|| {
+            let names: Vec<String> = known().map(|c| c.name()).collect();
             format!("unknown condition `{name}`: expected one of {}", names.join(", "))
         })
     }
@@ -88,6 +155,13 @@ impl Condition {
             Condition::Push(f) => {
                 s.push = crate::config::PushConfig { force_n: f, start_s: seconds / 2.0, duration_s: 0.1 };
             }
+            Condition::PulseHz(f) => r.servo.pulse_hz = f,
+            Condition::DeadbandUs(d) => r.servo.deadband_us = d,
+            Condition::LatencyS(l) => r.servo.latency_s = l,
+            Condition::BacklashDeg(b) => r.servo.backlash_deg = b,
+            Condition::SupplyOhm(o) => r.servo.supply_ohm = o,
+            Condition::AnalogServo => ANALOG_SERVO.apply(&mut r.servo),
+            Condition::DigitalServo => DIGITAL_SERVO.apply(&mut r.servo),
         }
         (r, s)
     }
@@ -317,16 +391,27 @@ pub fn run_into(
     Ok((cells, table))
 }
 
-/// The conditions named on the command line (names of [`Condition::ALL`], or `all`; the
-/// nominal one when none are given).
+/// The conditions named on the command line (names of [`Condition::ALL`] and
+/// [`Condition::SERVO`], `all` for the first set, `servo` for the second, nominal first;
+/// the nominal one when none are given).
 pub fn parse_conditions(names: &[String]) -> Result<Vec<Condition>, String> {
     if names.is_empty() {
         return Ok(vec![Condition::Nominal]);
     }
-    if names.iter().any(|n| n == "all") {
-        return Ok(Condition::ALL.to_vec());
+    let mut out: Vec<Condition> = Vec::new();
+    for n in names.iter().map(|n| n.trim()) {
+        let some: Vec<Condition> = match n {
+            "all" => Condition::ALL.to_vec(),
+            "servo" => std::iter::once(Condition::Nominal).chain(Condition::SERVO).collect(),
+            _ => vec![Condition::parse(n).map_err(|e| format!("--conditions: {e}, or `all` or `servo`"))?],
+        };
+        for c in some {
+            if !out.contains(&c) {
+                out.push(c);
+            }
+        }
     }
-    names.iter().map(|n| Condition::parse(n.trim()).map_err(|e| format!("--conditions: {e}, or `all`"))).collect()
+    Ok(out)
 }
 
 /// A text table per controller and condition: rows are slopes, columns headings; a cell
@@ -392,13 +477,14 @@ pub fn text_table(cells: &[Cell], slopes_deg: &[f64], headings_deg: &[f64]) -> S
         out += &format!(
             "walks passed per condition (completed, >= {PASS_DISTANCE_M} m forward, heading within {PASS_YAW_DRIFT_DEG}°)\n"
         );
-        out += &format!("  {:<14}", "condition");
+        let width = conditions.iter().map(|c| c.chars().count()).max().unwrap_or(0).max(14);
+        out += &format!("  {:<width$} ", "condition");
         for name in &controllers {
             out += &format!("| {name:>10} ");
         }
         out += "\n";
         for condition in &conditions {
-            out += &format!("  {condition:<14}");
+            out += &format!("  {condition:<width$} ");
             for name in &controllers {
                 let mine: Vec<&Cell> =
                     cells.iter().filter(|c| c.controller == *name && c.condition == *condition).collect();

@@ -298,3 +298,26 @@ fn choosing_without_its_settings_is_refused_by_name() {
     let ok = run_file_with(|t| format!("{}{}", judged(t), section)).unwrap();
     assert_eq!(ok.choose.unwrap().seed_list(), (101..=110).collect::<Vec<u64>>());
 }
+
+#[test]
+fn hobby_servo_effects_are_off_unless_set_refused_out_of_range_and_part_of_the_config_when_on() {
+    let ideal = robot_with(|t| t.to_string()).unwrap();
+    assert!(ideal.servo.is_ideal());
+    let analog = robot_with(|t| {
+        t.replace("armature_kgm2 = 5.0e-3\n", "armature_kgm2 = 5.0e-3\npulse_hz = 50.0\nbacklash_deg = 0.5\n")
+    })
+    .unwrap();
+    assert!(!analog.servo.is_ideal() && analog.servo.pulse_hz == 50.0 && analog.servo.backlash_deg == 0.5);
+    let msg = message(|t| t.replace("armature_kgm2 = 5.0e-3\n", "armature_kgm2 = 5.0e-3\nbacklash_deg = 20.0\n"));
+    assert!(msg.contains("servo.backlash_deg") && msg.contains("20") && msg.contains("between 0 and 10"), "{msg}");
+    let msg = message(|t| t.replace("armature_kgm2 = 5.0e-3\n", "armature_kgm2 = 5.0e-3\nlatency_s = -0.01\n"));
+    assert!(msg.contains("servo.latency_s") && msg.contains("-0.01"), "{msg}");
+    // Off, the effects are not written into a resolved config (every run keeps its
+    // hash); on, they are, and change it.
+    let mut setup = Setup::builtin();
+    let off = setup.hash();
+    assert!(!setup.to_toml().contains("pulse_hz"));
+    setup.robot.servo.pulse_hz = 50.0;
+    assert!(setup.to_toml().contains("pulse_hz = 50.0"));
+    assert_ne!(setup.hash(), off);
+}

@@ -99,3 +99,19 @@ fn the_shipped_policy_treats_left_and_right_alike_and_its_cross_slope_columns_le
         assert_eq!(walk(&shipped), walk(&paper_block), "{slope_deg}° seed {seed}");
     }
 }
+
+#[test]
+fn the_shipped_policy_walks_up_eleven_degrees_on_analog_and_digital_hobby_servos() {
+    use spotdog::grid::Condition;
+    let (p, _) = policy::shipped();
+    for c in [Condition::AnalogServo, Condition::DigitalServo] {
+        let (robot, sim) = c.apply(&RobotConfig::default_robot(), &SimConfig::default_sim(), 10.0);
+        let scenario =
+            Scenario { terrain: TerrainKind::Plane, slope_rad: 11f64.to_radians(), heading_rad: 0.0, seed: 1 };
+        let m = eval::evaluate(&robot, &sim, scenario, 10.0, &mut PolicyController { policy: p.clone() }, false)
+            .unwrap()
+            .metrics;
+        assert!(!m.fell && m.distance_m > 1.5, "{}: {m:?}", c.name());
+        assert!(m.max_roll_dev_deg.max(m.max_pitch_dev_deg) < 5.0, "{}: {m:?}", c.name());
+    }
+}

@@ -81,3 +81,88 @@ fn ramp_walk_starts_flat_and_meets_the_incline() {
     let heights: Vec<f64> = out.trace.iter().map(|s| s.body.position_m.z).collect();
     assert!(heights.last().unwrap() - heights[0] > 0.02, "it did not climb");
 }
+
+/// Steps a standing robot (servos as in `f`) for `steps` with servo A of the front left
+/// leg commanded `delta_rad` past its standing angle from the start; returns that joint's
+/// angle change after every step (rad).
+fn step_response(f: impl FnOnce(&mut RobotConfig), delta_rad: f64, steps: usize) -> Vec<f64> {
+    let (mut robot, sim) = defaults();
+    f(&mut robot);
+    let terrain = Terrain::new(TerrainKind::Plane, 0.0, 0.0, 0, &sim.terrain);
+    let mut world = World::new(&robot, &sim, terrain).unwrap();
+    let stand = [world.robot.stand_angles(); 4];
+    for _ in 0..50 {
+        world.step(&stand);
+    }
+    let before = world.robot.joint_angles(&world.physics)[0].theta1_rad;
+    let mut target = stand;
+    target[0].theta1_rad += delta_rad;
+    (0..steps)
+        .map(|_| {
+            world.step(&target);
+            world.robot.joint_angles(&world.physics)[0].theta1_rad - before
+        })
+        .collect()
+}
+
+#[test]
+fn a_hobby_servo_moves_after_its_frame_and_latency_and_a_sagging_battery_slows_it() {
+    let first_move = |r: &[f64]| r.iter().position(|d| d.abs() > 0.005).unwrap_or(r.len());
+    let ideal = step_response(|_| {}, 0.1, 40);
+    // Latency 20 ms and 50 Hz frames (the first frame is read at once): 5 steps of 4 ms
+    // before the motor hears of it.
+    let late = step_response(
+        |r| {
+            r.servo.pulse_hz = 50.0;
+            r.servo.latency_s = 0.020;
+        },
+        0.1,
+        40,
+    );
+    assert!(first_move(&ideal) <= 2, "{ideal:?}");
+    assert!(first_move(&late) >= 5 && first_move(&late) <= 8, "{late:?}");
+    // Both end at the command.
+    for r in [&ideal, &late] {
+        assert!((r[39] - 0.1).abs() < 0.02, "{r:?}");
+    }
+    // A 0.5 rad step takes the servo at its speed limit; a battery of 1 Ω sags under
+    // the eight servos' current and slows it.
+    let fast = step_response(|_| {}, 0.5, 40);
+    let sagging = step_response(|r| r.servo.supply_ohm = 1.0, 0.5, 40);
+    let reach = |r: &[f64]| r.iter().position(|d| *d > 0.4).unwrap_or(r.len());
+    assert!(reach(&sagging) > reach(&fast), "fast {fast:?}\nsagging {sagging:?}");
+}
+
+/// The servo joints' angles off the standing pose (deg) after 2 s standing on flat
+/// ground with `backlash_deg` of play, and the trunk's height (m).
+fn standing_offsets(backlash_deg: f64) -> (Vec<f64>, f64) {
+    let (mut robot, sim) = defaults();
+    robot.servo.backlash_deg = backlash_deg;
+    let terrain = Terrain::new(TerrainKind::Plane, 0.0, 0.0, 0, &sim.terrain);
+    let mut world = World::new(&robot, &sim, terrain).unwrap();
+    let stand = [world.robot.stand_angles(); 4];
+    for _ in 0..500 {
+        world.step(&stand);
+    }
+    let q = world.robot.joint_angles(&world.physics);
+    let off = q
+        .iter()
+        .flat_map(|a| [a.theta1_rad - stand[0].theta1_rad, a.theta2_rad - stand[0].theta2_rad])
+        .map(f64::to_degrees)
+        .collect();
+    (off, world.body_state().position_m.z)
+}
+
+#[test]
+fn with_backlash_the_weight_pushes_every_standing_joint_through_half_the_play() {
+    let play_deg = 4.0;
+    let (ideal, _) = standing_offsets(0.0);
+    let (loose, height_m) = standing_offsets(play_deg);
+    // The weight holds every joint against one edge of its play: half of it further
+    // than the ideal servo's own give under the same load.
+    for (i, (a, b)) in ideal.iter().zip(&loose).enumerate() {
+        let extra = (b - a).abs();
+        assert!((extra - play_deg / 2.0).abs() < 0.3, "servo {i}: {extra}° ({ideal:?} / {loose:?})");
+    }
+    assert!(height_m > 0.05, "it sat down: {height_m} m");
+}

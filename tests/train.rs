@@ -36,6 +36,7 @@ fn domain_randomisation_changes_the_rollouts_but_not_the_determinism() {
         body_mass_scale: [1.1, 1.3],
         servo_torque_scale: [0.6, 0.8],
         start_ramp_s: Some([0.0, 0.5]),
+        ..RandomizeConfig::default()
     });
     let (a, b, plain) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let ra = train_in(&setup, a.path(), 1, None);

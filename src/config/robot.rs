@@ -193,6 +193,65 @@ pub struct ServoConfig {
     pub max_speed_rad_s: f64,
     /// Reflected rotor inertia (kg·m²) added to the driven joint.
     pub armature_kgm2: f64,
+    /// Pulse frames the servo reads per second (Hz: an analog servo 50, a digital one up
+    /// to ~330); the target is held between frames. 0 (the default): a new target every
+    /// physics step, an ideal servo.
+    #[serde(default, skip_serializing_if = "super::is_zero")]
+    pub pulse_hz: f64,
+    /// Dead band (µs of pulse width): a frame whose target is closer than this to the
+    /// target held is ignored. 0 (the default): none.
+    #[serde(default, skip_serializing_if = "super::is_zero")]
+    pub deadband_us: f64,
+    /// Pulse width per radian of the servo (µs/rad) that turns `deadband_us` into an
+    /// angle; absent: 2000/π (500–2500 µs over 180°).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pulse_us_per_rad: Option<f64>,
+    /// Command-to-motion latency (s): a frame read moves the servo this much later.
+    #[serde(default, skip_serializing_if = "super::is_zero")]
+    pub latency_s: f64,
+    /// Backlash at the horn (degrees, the whole play): the joint moves freely within it
+    /// and the servo pushes only from its edges.
+    #[serde(default, skip_serializing_if = "super::is_zero")]
+    pub backlash_deg: f64,
+    /// Internal resistance of the battery and wiring (Ω): the supply sags under the
+    /// servos' current and their torque and speed with it. 0 (the default): a stiff supply.
+    #[serde(default, skip_serializing_if = "super::is_zero")]
+    pub supply_ohm: f64,
+    /// The supply voltage at which `max_torque_nm` and `max_speed_rad_s` hold (V); absent: 6.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supply_v: Option<f64>,
+    /// Current each servo draws per N·m of torque it gives (A per N·m); absent: 2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub amps_per_nm: Option<f64>,
+}
+
+/// The pulse width per radian of a hobby servo when the robot file names none (µs/rad).
+pub const DEFAULT_PULSE_US_PER_RAD: f64 = 2000.0 / std::f64::consts::PI;
+
+impl ServoConfig {
+    /// True when none of the hobby-servo effects is on (the ideal servo).
+    pub fn is_ideal(&self) -> bool {
+        self.pulse_hz == 0.0
+            && self.deadband_us == 0.0
+            && self.latency_s == 0.0
+            && self.backlash_deg == 0.0
+            && self.supply_ohm == 0.0
+    }
+
+    /// The dead band as an angle (rad).
+    pub fn deadband_rad(&self) -> f64 {
+        self.deadband_us / self.pulse_us_per_rad.unwrap_or(DEFAULT_PULSE_US_PER_RAD)
+    }
+
+    /// The supply's rated voltage (V).
+    pub fn supply_v(&self) -> f64 {
+        self.supply_v.unwrap_or(6.0)
+    }
+
+    /// The current per N·m of torque (A/(N·m)).
+    pub fn amps_per_nm(&self) -> f64 {
+        self.amps_per_nm.unwrap_or(2.0)
+    }
 }
 
 /// The standing pose: the foot position in every leg's frame.
@@ -246,6 +305,20 @@ impl Validate for RobotConfig {
         check.positive("servo.max_torque_nm", s.max_torque_nm);
         check.positive("servo.max_speed_rad_s", s.max_speed_rad_s);
         check.non_negative("servo.armature_kgm2", s.armature_kgm2);
+        check.within("servo.pulse_hz", s.pulse_hz, 0.0, 1000.0);
+        check.within("servo.deadband_us", s.deadband_us, 0.0, 100.0);
+        if let Some(u) = s.pulse_us_per_rad {
+            check.within("servo.pulse_us_per_rad", u, 100.0, 5000.0);
+        }
+        check.within("servo.latency_s", s.latency_s, 0.0, 0.2);
+        check.within("servo.backlash_deg", s.backlash_deg, 0.0, 10.0);
+        check.within("servo.supply_ohm", s.supply_ohm, 0.0, 5.0);
+        if let Some(v) = s.supply_v {
+            check.within("servo.supply_v", v, 1.0, 30.0);
+        }
+        if let Some(a) = s.amps_per_nm {
+            check.within("servo.amps_per_nm", a, 0.0, 20.0);
+        }
         let g = &self.gait;
         check.within("gait.frequency_hz", g.frequency_hz, 0.1, 10.0);
         check.positive("gait.clearance_m", g.clearance_m);

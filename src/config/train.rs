@@ -211,7 +211,7 @@ fn is_plane_only(t: &[TerrainKind]) -> bool {
 /// walks a robot and ground drawn uniformly from these ranges, keyed on (seed,
 /// iteration, direction) like its slope. The per-iteration evaluation walks the nominal
 /// robot, so the log stays comparable from run to run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RandomizeConfig {
     /// Foot–ground friction coefficient, [low, high].
@@ -224,12 +224,34 @@ pub struct RandomizeConfig {
     /// A short ramp starts the walk with the trunk rocking: a disturbance to learn from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_ramp_s: Option<[f64; 2]>,
+    /// The hobby servos' pulse rate `servo.pulse_hz`, [low, high] (Hz); absent = the robot's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo_pulse_hz: Option<[f64; 2]>,
+    /// Their dead band `servo.deadband_us`, [low, high] (µs); absent = the robot's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo_deadband_us: Option<[f64; 2]>,
+    /// Their latency `servo.latency_s`, [low, high] (s); absent = the robot's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo_latency_s: Option<[f64; 2]>,
+    /// Their backlash `servo.backlash_deg`, [low, high] (deg); absent = the robot's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo_backlash_deg: Option<[f64; 2]>,
+    /// The supply's resistance `servo.supply_ohm`, [low, high] (Ω); absent = the robot's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supply_ohm: Option<[f64; 2]>,
 }
 
 impl RandomizeConfig {
     /// Checks every range under `randomize.*`.
     fn validate(&self, check: &mut Checker) {
         let ramp = self.start_ramp_s.map(|r| ("randomize.start_ramp_s", r, 0.0, 10.0));
+        let servo = [
+            self.servo_pulse_hz.map(|r| ("randomize.servo_pulse_hz", r, 0.0, 1000.0)),
+            self.servo_deadband_us.map(|r| ("randomize.servo_deadband_us", r, 0.0, 100.0)),
+            self.servo_latency_s.map(|r| ("randomize.servo_latency_s", r, 0.0, 0.2)),
+            self.servo_backlash_deg.map(|r| ("randomize.servo_backlash_deg", r, 0.0, 10.0)),
+            self.supply_ohm.map(|r| ("randomize.supply_ohm", r, 0.0, 5.0)),
+        ];
         for (key, [lo, hi], min, max) in [
             ("randomize.friction", self.friction, 0.05, 2.0),
             ("randomize.body_mass_scale", self.body_mass_scale, 0.5, 2.0),
@@ -237,6 +259,7 @@ impl RandomizeConfig {
         ]
         .into_iter()
         .chain(ramp)
+        .chain(servo.into_iter().flatten())
         {
             check.within(key, lo, min, max);
             check.within(key, hi, min, max);

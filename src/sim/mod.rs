@@ -2,6 +2,7 @@
 
 pub mod robot;
 pub mod sensors;
+pub mod servo;
 pub mod terrain;
 
 use nalgebra::{UnitQuaternion, Vector3};

@@ -21,6 +21,7 @@ use rapier3d::prelude::*;
 use crate::config::{RobotConfig, SimConfig};
 use crate::gait::LEGS;
 use crate::kinematics::{FiveBar, JointAngles, LegPose, Point2};
+use crate::sim::servo::{HobbyServo, PerServo};
 use crate::sim::terrain::pose_from;
 
 /// Collision group of the ground.
@@ -79,6 +80,8 @@ pub struct Robot {
     kp: f32,
     kd: f32,
     max_torque: f32,
+    /// The hobby-servo effects, when any is on ([`crate::sim::servo`]).
+    hobby: Option<HobbyServo>,
 }
 
 /// Position of hip servo A of leg `i` in the trunk frame (m): the midpoint of the leg's
@@ -201,6 +204,7 @@ impl Robot {
             kp: s.kp_nm_per_rad as f32,
             kd: s.kd_nms_per_rad as f32,
             max_torque: s.max_torque_nm as f32,
+            hobby: HobbyServo::new(s, sim.dt_s()),
         };
         out.apply_setpoints(world, [[0.0; 2]; LEGS]);
         Ok(out)
@@ -218,22 +222,33 @@ impl Robot {
 
     /// Commands the servos for one physics step of `dt_s`: each set-point moves towards
     /// its target at no more than the servo's speed limit, and the motor holds it with
-    /// the servo's gain, damping and torque limit.
+    /// the servo's gain, damping and torque limit. With hobby-servo effects, the target
+    /// is the last pulse frame read, outside the dead band, a latency late; the supply
+    /// scales speed and torque; the motor pushes the horn through its play.
     pub fn command(&mut self, world: &mut PhysicsWorld, targets: &[JointAngles; LEGS], dt_s: f64) {
-        let max_step = self.max_speed_rad_s * dt_s;
-        let mut rates = [[0.0; 2]; LEGS];
         let zero = [self.stand.theta1_rad, self.stand.theta2_rad];
-        for (i, t) in targets.iter().enumerate() {
-            for (k, target) in [t.theta1_rad, t.theta2_rad].into_iter().enumerate() {
-                // Angles from IK live in (−π, π]; the joint coordinate is relative to the
-                // standing pose, so a target that crosses ±π stays continuous.
-                let target = super::wrap_angle(target - zero[k]);
+        // Angles from IK live in (−π, π]; the joint coordinate is relative to the standing
+        // pose, so a target that crosses ±π stays continuous.
+        let mut cmd: PerServo =
+            targets.map(|t| [super::wrap_angle(t.theta1_rad - zero[0]), super::wrap_angle(t.theta2_rad - zero[1])]);
+        let scale = self.hobby.as_ref().map_or(1.0, HobbyServo::scale);
+        if let Some(h) = &mut self.hobby {
+            cmd = h.target(&cmd, dt_s);
+        }
+        let max_step = self.max_speed_rad_s * scale * dt_s;
+        let mut rates = [[0.0; 2]; LEGS];
+        for (i, c) in cmd.iter().enumerate() {
+            for (k, target) in c.iter().enumerate() {
                 let step = (target - self.setpoint[i][k]).clamp(-max_step, max_step);
                 self.setpoint[i][k] += step;
                 rates[i][k] = step / dt_s;
             }
         }
-        self.apply_setpoints(world, rates);
+        if self.hobby.is_some() {
+            self.apply_hobby(world, &rates, scale, dt_s);
+        } else {
+            self.apply_setpoints(world, rates);
+        }
     }
 
     fn apply_setpoints(&self, world: &mut PhysicsWorld, rates: [[f64; 2]; LEGS]) {
@@ -247,6 +262,30 @@ impl Robot {
                     data.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
                     data.set_motor(JointAxis::AngX, target, rates[i][k] as f32, self.kp, self.kd);
                     data.set_motor_max_force(JointAxis::AngX, self.max_torque);
+                }
+            }
+        }
+    }
+
+    /// The motors through the hobby servos' play, with the supply's torque.
+    fn apply_hobby(&mut self, world: &mut PhysicsWorld, rates: &PerServo, scale: f64, dt_s: f64) {
+        let zero = [self.stand.theta1_rad, self.stand.theta2_rad];
+        let q: PerServo =
+            self.joint_angles(world).map(|a| [a.theta1_rad - zero[0], a.theta2_rad - zero[1]].map(super::wrap_angle));
+        let max_torque = self.max_torque as f64 * scale;
+        let gains = (self.kp as f64, self.kd as f64, max_torque);
+        let Some(h) = &mut self.hobby else { return };
+        let drives = h.drive(&self.setpoint, rates, &q, dt_s, gains);
+        for (leg, d) in self.legs.iter().zip(drives) {
+            for (handle, d) in [leg.joint_a, leg.joint_f].into_iter().zip(d) {
+                if let Some((multibody, link_id)) = world.multibody_joints.get_mut(handle)
+                    && let Some(link) = multibody.link_mut(link_id)
+                {
+                    let data = &mut link.joint.data;
+                    let (kp, kd) = if d.engaged { (self.kp, self.kd) } else { (0.0, 0.0) };
+                    data.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
+                    data.set_motor(JointAxis::AngX, d.target_rad as f32, d.rate_rad_s as f32, kp, kd);
+                    data.set_motor_max_force(JointAxis::AngX, max_torque as f32);
                 }
             }
         }
