@@ -1,6 +1,8 @@
 //! `spotdog export`: the exported C controller, built with the system C compiler, against
 //! the Rust controller — every servo target of recorded episodes to the bit in double,
-//! within a stated bound in float — and walking the simulated robot in closed loop.
+//! within a stated bound in float — and walking the simulated robot in closed loop; and
+//! (an ignored test the CI runs) cross-compiled for a Cortex-M7 and a Cortex-M4F and run
+//! under QEMU on the same recorded walks.
 
 mod common;
 
@@ -451,5 +453,140 @@ fn export_of_a_run_policy_takes_the_config_it_was_trained_with() {
         assert!(text.contains("the config of") && !text.contains("note:"), "{text}");
         let params = std::fs::read_to_string(out.join("spotdog_params.h")).unwrap();
         assert!(params.contains("#define SPOTDOG_FREQUENCY_HZ 0x1.4000000000000p+1"), "{params}");
+    }
+}
+
+/// One chip under QEMU: its board, the compiler's CPU flags, and extra defines.
+struct Chip {
+    name: &'static str,
+    board: &'static str,
+    flags: &'static [&'static str],
+}
+
+/// Cross-compiles the export in `dir` with the QEMU harness (`tests/chip/`) for `chip`;
+/// returns the ELF and the controller's own code size (bytes of text of spotdog.c alone).
+fn build_for_chip(dir: &Path, chip: &Chip) -> (PathBuf, u64) {
+    let harness = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/chip");
+    for f in ["startup.c", "mps2.ld", "qemu_main.c"] {
+        std::fs::copy(harness.join(f), dir.join(f)).unwrap();
+    }
+    let gcc = |args: &[&str]| {
+        let out = Command::new("arm-none-eabi-gcc")
+            .current_dir(dir)
+            .args(["-std=c99", "-O2", "-Wall", "-ffp-contract=off", "-mthumb", "-mfloat-abi=hard"])
+            .args(chip.flags)
+            .args(args)
+            .output()
+            .expect("arm-none-eabi-gcc runs (Debian: gcc-arm-none-eabi libnewlib-arm-none-eabi)");
+        assert!(out.status.success(), "arm-none-eabi-gcc failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    };
+    let object = format!("{}.o", chip.name);
+    gcc(&["-c", "spotdog.c", "-o", &object]);
+    let elf = format!("{}.elf", chip.name);
+    gcc(&[
+        "--specs=rdimon.specs",
+        "-nostartfiles",
+        "-T",
+        "mps2.ld",
+        "startup.c",
+        "qemu_main.c",
+        "spotdog.c",
+        "-lm",
+        "-o",
+        &elf,
+    ]);
+    let size = Command::new("arm-none-eabi-size").current_dir(dir).arg(&object).output().unwrap();
+    let text = String::from_utf8_lossy(&size.stdout);
+    let code: u64 = text.lines().nth(1).and_then(|l| l.split_whitespace().next()).and_then(|t| t.parse().ok()).unwrap();
+    (dir.join(elf), code)
+}
+
+/// Runs `elf` on `board` under QEMU on the recording's samples; returns its commands and
+/// (ticks, SysTick counts in all, the largest, the calibration loop's counts, the bytes of
+/// the controller's state).
+fn run_on_chip(dir: &Path, elf: &Path, board: &str, rec: &Recording) -> (Vec<(Targets, [f64; 8])>, [u64; 5]) {
+    let mut input = onboard::sample_line(rec.first.as_ref().unwrap()) + "\n";
+    for (_, s) in &rec.ticks {
+        input += &onboard::sample_line(s);
+        input.push('\n');
+    }
+    std::fs::write(dir.join("samples.txt"), input).unwrap();
+    let out = Command::new("qemu-system-arm")
+        .current_dir(dir)
+        .args(["-M", board, "-nographic", "-semihosting", "-icount", "shift=0", "-kernel"])
+        .arg(elf)
+        .output()
+        .expect("qemu-system-arm runs (Debian: qemu-system-arm)");
+    let report = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "QEMU failed: {report}");
+    let numbers: Vec<u64> =
+        report.split_whitespace().skip_while(|w| *w != "ticks").filter_map(|w| w.parse().ok()).collect();
+    assert_eq!(numbers.len(), 5, "{report}");
+    let text = std::fs::read_to_string(dir.join("commands.txt")).unwrap();
+    let commands = text.lines().map(|l| onboard::parse_command_line(l).unwrap()).collect();
+    (commands, [numbers[0], numbers[1], numbers[2], numbers[3], numbers[4]])
+}
+
+/// Instructions per SysTick count under `-icount shift=0` (one instruction per virtual
+/// ns, SysTick at the MPS2 boards' 25 MHz): the calibration loop is 6 instructions a pass
+/// for 100000 passes, and the test checks the scale against it.
+const INSTRUCTIONS_PER_COUNT: f64 = 40.0;
+
+#[test]
+#[ignore = "needs arm-none-eabi-gcc, newlib and qemu-system-arm (the CI installs them): cargo test --release --test export -- --ignored"]
+fn the_export_runs_on_cortex_m7_and_m4f_under_qemu() {
+    let (setup, policy, prov) = shipped();
+    let chips = [
+        Chip { name: "cortex-m7-double", board: "mps2-an500", flags: &["-mcpu=cortex-m7", "-mfpu=fpv5-d16"] },
+        Chip {
+            name: "cortex-m4f-float",
+            board: "mps2-an386",
+            flags: &["-mcpu=cortex-m4", "-mfpu=fpv4-sp-d16", "-DSPOTDOG_FLOAT"],
+        },
+    ];
+    for chip in &chips {
+        let dir = tempfile::tempdir().unwrap();
+        export::export(&setup, &policy, &prov, "a test", dir.path()).unwrap();
+        let (elf, code_bytes) = build_for_chip(dir.path(), chip);
+        let (mut ticks, mut exact, mut worst_rad, mut worst_us) = (0usize, 0usize, 0.0f64, 0.0f64);
+        let (mut steps, mut counts, mut worst_counts, mut state_bytes) = (0u64, 0u64, 0u64, 0u64);
+        for sc in scenarios() {
+            let rec = record(&setup, &policy, sc);
+            let rust = rust_commands(&setup, &policy, &rec, ContactSource::Switches);
+            let (chip_commands, [n, total, worst, calibration, state]) =
+                run_on_chip(dir.path(), &elf, chip.board, &rec);
+            state_bytes = state;
+            assert_eq!(rust.len(), chip_commands.len(), "{}", chip.name);
+            let scale = 600_000.0 / calibration as f64;
+            assert!((scale - INSTRUCTIONS_PER_COUNT).abs() < 1.0, "calibration: {calibration} counts");
+            (steps, counts, worst_counts) = (steps + n, counts + total, worst_counts.max(worst));
+            for (r, c) in rust.iter().zip(&chip_commands) {
+                ticks += 1;
+                exact += usize::from(same_bits(r, c));
+                for (a, b) in angles(&r.0).iter().zip(angles(&c.0)) {
+                    worst_rad = worst_rad.max(spotdog::sim::wrap_angle(a - b).abs());
+                }
+                for (a, b) in r.1.iter().zip(&c.1) {
+                    worst_us = worst_us.max((a - b).abs());
+                }
+            }
+        }
+        let per_tick = counts as f64 / steps as f64 * INSTRUCTIONS_PER_COUNT;
+        eprintln!(
+            "{}: {exact} of {ticks} commands bit-identical, largest difference {worst_rad:.2e} rad and {worst_us:.2e} µs; \
+             spotdog.c {code_bytes} bytes of code, its state {state_bytes} bytes of RAM; {per_tick:.0} instructions per \
+             tick on average, {} at most",
+            chip.name,
+            worst_counts as f64 * INSTRUCTIONS_PER_COUNT
+        );
+        assert!(ticks > 6 * 2500, "{ticks}");
+        // Within today's float bound in both builds; the double build differs from the
+        // host only where newlib's libm rounds a last bit otherwise than glibc's.
+        assert!(worst_rad < 1e-3, "{}: {worst_rad} rad", chip.name);
+        if chip.name.ends_with("double") {
+            assert!(worst_rad < 1e-12, "{}: {worst_rad} rad", chip.name);
+        }
+        // A tick is far inside the 4 ms budget: under 100 000 instructions.
+        assert!(per_tick > 1000.0 && per_tick < 100_000.0, "{per_tick}");
     }
 }
