@@ -394,7 +394,7 @@ fn export_writes_a_c_library_that_walks_and_refuses_bad_input_cleanly() {
     let (ok, text, err) = cli(&["export", "--out", out_s]);
     assert!(ok, "{err}");
     assert!(text.contains("the shipped policies/spotdog.toml") && text.contains("policy hash"), "{text}");
-    for f in ["spotdog.h", "spotdog.c", "spotdog_params.h", "example_main.c", "Makefile", "README.md"] {
+    for f in ["spotdog.h", "spotdog.c", "spotdog_params.h", "example_main.c", "robot_main.c", "Makefile", "README.md"] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let params = std::fs::read_to_string(out.join("spotdog_params.h")).unwrap();
@@ -482,6 +482,9 @@ fn build_for_chip(dir: &Path, chip: &Chip) -> (PathBuf, u64) {
     };
     let object = format!("{}.o", chip.name);
     gcc(&["-c", "spotdog.c", "-o", &object]);
+    // The firmware example for a real robot (PCA9685 and MPU-6050 over I2C) compiles for
+    // the chip too, warnings as errors.
+    gcc(&["-Wextra", "-Werror", "-pedantic", "-c", "robot_main.c", "-o", &format!("{}-robot.o", chip.name)]);
     let elf = format!("{}.elf", chip.name);
     gcc(&[
         "--specs=rdimon.specs",

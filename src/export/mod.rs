@@ -25,11 +25,13 @@ use crate::sim::robot::hip_a_in_body;
 const SPOTDOG_H: &str = include_str!("spotdog.h");
 const SPOTDOG_C: &str = include_str!("spotdog.c");
 const EXAMPLE_MAIN_C: &str = include_str!("example_main.c");
+const ROBOT_MAIN_C: &str = include_str!("robot_main.c");
 const MAKEFILE: &str = include_str!("Makefile");
 const README_MD: &str = include_str!("README.md");
 
 /// The files an export writes.
-pub const FILES: [&str; 6] = ["spotdog.h", "spotdog.c", "spotdog_params.h", "example_main.c", "Makefile", "README.md"];
+pub const FILES: [&str; 7] =
+    ["spotdog.h", "spotdog.c", "spotdog_params.h", "example_main.c", "robot_main.c", "Makefile", "README.md"];
 
 /// Why an export failed.
 #[derive(Debug, thiserror::Error)]
@@ -356,11 +358,12 @@ pub fn export(
         .replace("{{DT_MS}}", &format!("{}", setup.sim.dt_s() * 1e3))
         .replace("{{RATE_HZ}}", &format!("{}", setup.sim.physics.rate_hz))
         .replace("{{CONTROL_HZ}}", &format!("{}", setup.sim.physics.control_hz));
-    let contents: [(&str, &str); 6] = [
+    let contents: [(&str, &str); 7] = [
         ("spotdog.h", SPOTDOG_H),
         ("spotdog.c", SPOTDOG_C),
         ("spotdog_params.h", &params),
         ("example_main.c", EXAMPLE_MAIN_C),
+        ("robot_main.c", ROBOT_MAIN_C),
         ("Makefile", MAKEFILE),
         ("README.md", &readme),
     ];
