@@ -345,8 +345,15 @@ fn a_sweep_killed_or_out_of_space_is_run_again_to_the_same_summary() {
     let argv = sweep(&reference);
     assert!(spotdog(&argv.iter().map(String::as_str).collect::<Vec<_>>(), None).ok);
     let expected = summary(&reference);
+    // Its report (`report --sweep`) with each write point failing in turn.
+    let report = dir.path().join("sweep-report");
+    std::fs::create_dir_all(&report).unwrap();
+    std::fs::write(report.join("report.md"), "an earlier version\n").unwrap();
+    let (failures, _) =
+        every_write_point("report --sweep", &["report", "--sweep", s(&reference), "--out", s(&report)], dir.path());
+    assert!(failures >= 8, "report --sweep: {failures}");
     let mut rows = (0, 0);
-    for k in [1, 40, 100, 160, 210] {
+    for k in [1, 40, 100, 150, 190] {
         for kill in [false, true] {
             let out = dir.path().join(format!("k{k}-{kill}"));
             let owned = sweep(&out);
@@ -376,7 +383,7 @@ fn a_sweep_killed_or_out_of_space_is_run_again_to_the_same_summary() {
         }
     }
     println!("sweep                        {} no space, {} killed; each run again to the same summary", rows.0, rows.1);
-    assert!(rows.0 >= 4 && rows.1 >= 4, "{rows:?}");
+    assert!(rows.0 == 5 && rows.1 == 5, "{rows:?}");
 }
 
 /// What a damaged run folder must get from `train --resume RUN --iterations 4`.
