@@ -125,20 +125,39 @@ thread_local! {
 /// all ([`write_files`]) when it succeeds; when it fails, or the writing does, no file has
 /// changed. Nested calls join the outermost.
 pub fn all_or_nothing<T, E: From<WriteError>>(work: impl FnOnce() -> Result<T, E>) -> Result<T, E> {
+    /// Leaves the transaction however `work` ends (a panic too): the outermost takes the
+    /// held files, so none is held on this thread afterwards.
+    struct Leave {
+        outer: bool,
+    }
+    impl Leave {
+        fn files(&self) -> Option<Vec<(PathBuf, Vec<u8>)>> {
+            PENDING.with(|p| {
+                let mut p = p.borrow_mut();
+                if let Some(pending) = p.as_mut() {
+                    pending.depth = pending.depth.saturating_sub(1);
+                }
+                if self.outer { p.take().map(|pending| pending.files) } else { None }
+            })
+        }
+    }
+    impl Drop for Leave {
+        fn drop(&mut self) {
+            if std::thread::panicking() {
+                let _ = self.files();
+            }
+        }
+    }
     let outer = PENDING.with(|p| {
         let mut p = p.borrow_mut();
         let pending = p.get_or_insert_with(Pending::default);
         pending.depth += 1;
         pending.depth == 1
     });
+    let leave = Leave { outer };
     let result = work();
-    let files = PENDING.with(|p| {
-        let mut p = p.borrow_mut();
-        if let Some(pending) = p.as_mut() {
-            pending.depth -= 1;
-        }
-        if outer { p.take().map(|pending| pending.files) } else { None }
-    });
+    let files = leave.files();
+    std::mem::forget(leave);
     let value = result?;
     if let Some(files) = files {
         write_files(&files)?;
@@ -344,6 +363,23 @@ mod tests {
         assert!(!is_leftover(".tmp-12"));
         assert!(!is_leftover(".notes.tmp-x"));
         assert!(!is_leftover("notes.tmp-12"));
+    }
+
+    #[test]
+    fn a_panic_inside_all_or_nothing_holds_nothing_afterwards() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.txt");
+        let panicked = std::panic::catch_unwind(|| {
+            let _: Result<(), WriteError> = all_or_nothing(|| {
+                write_atomic(&a, b"held").unwrap();
+                panic!("the work panicked");
+            });
+        });
+        assert!(panicked.is_err());
+        assert!(!a.exists());
+        // The next write is not held by a transaction that never ended.
+        write_atomic(&a, b"written").unwrap();
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "written");
     }
 
     #[test]
