@@ -321,3 +321,15 @@ fn hobby_servo_effects_are_off_unless_set_refused_out_of_range_and_part_of_the_c
     assert!(setup.to_toml().contains("pulse_hz = 50.0"));
     assert_ne!(setup.hash(), off);
 }
+
+#[test]
+fn hobby_servo_randomize_ranges_are_checked_against_the_robot_files_limits() {
+    let add = |line: &'static str| move |t: &str| t.replacen("\nfriction = [", &format!("\n{line}\nfriction = ["), 1);
+    let ok = run_file_with(add("servo_latency_s = [0.0, 0.012]")).unwrap();
+    assert_eq!(ok.randomize.unwrap().servo_latency_s, Some([0.0, 0.012]));
+    refused_run_file(
+        add("servo_backlash_deg = [0.0, 12.0]"),
+        &["randomize.servo_backlash_deg", "12", "between 0 and 10"],
+    );
+    refused_run_file(add("supply_ohm = [0.5, 0.1]"), &["randomize.supply_ohm", "low <= high"]);
+}

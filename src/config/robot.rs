@@ -225,6 +225,16 @@ pub struct ServoConfig {
     pub amps_per_nm: Option<f64>,
 }
 
+/// The allowed range of each hobby-servo effect: its key under `[servo]` (and, with
+/// `servo_` before it unless it has it, under `[randomize]`), low, high.
+pub const HOBBY_RANGES: [(&str, f64, f64); 5] = [
+    ("pulse_hz", 0.0, 1000.0),
+    ("deadband_us", 0.0, 100.0),
+    ("latency_s", 0.0, 0.2),
+    ("backlash_deg", 0.0, 10.0),
+    ("supply_ohm", 0.0, 5.0),
+];
+
 /// The pulse width per radian of a hobby servo when the robot file names none (µs/rad).
 pub const DEFAULT_PULSE_US_PER_RAD: f64 = 2000.0 / std::f64::consts::PI;
 
@@ -236,6 +246,11 @@ impl ServoConfig {
             && self.latency_s == 0.0
             && self.backlash_deg == 0.0
             && self.supply_ohm == 0.0
+    }
+
+    /// The hobby-servo effects in the order of [`HOBBY_RANGES`].
+    pub fn hobby_mut(&mut self) -> [&mut f64; 5] {
+        [&mut self.pulse_hz, &mut self.deadband_us, &mut self.latency_s, &mut self.backlash_deg, &mut self.supply_ohm]
     }
 
     /// The dead band as an angle (rad).
@@ -305,14 +320,13 @@ impl Validate for RobotConfig {
         check.positive("servo.max_torque_nm", s.max_torque_nm);
         check.positive("servo.max_speed_rad_s", s.max_speed_rad_s);
         check.non_negative("servo.armature_kgm2", s.armature_kgm2);
-        check.within("servo.pulse_hz", s.pulse_hz, 0.0, 1000.0);
-        check.within("servo.deadband_us", s.deadband_us, 0.0, 100.0);
+        let values = [s.pulse_hz, s.deadband_us, s.latency_s, s.backlash_deg, s.supply_ohm];
+        for ((key, lo, hi), v) in HOBBY_RANGES.into_iter().zip(values) {
+            check.within(&format!("servo.{key}"), v, lo, hi);
+        }
         if let Some(u) = s.pulse_us_per_rad {
             check.within("servo.pulse_us_per_rad", u, 100.0, 5000.0);
         }
-        check.within("servo.latency_s", s.latency_s, 0.0, 0.2);
-        check.within("servo.backlash_deg", s.backlash_deg, 0.0, 10.0);
-        check.within("servo.supply_ohm", s.supply_ohm, 0.0, 5.0);
         if let Some(v) = s.supply_v {
             check.within("servo.supply_v", v, 1.0, 30.0);
         }

@@ -244,29 +244,32 @@ pub struct RandomizeConfig {
 impl RandomizeConfig {
     /// Checks every range under `randomize.*`.
     fn validate(&self, check: &mut Checker) {
-        let ramp = self.start_ramp_s.map(|r| ("randomize.start_ramp_s", r, 0.0, 10.0));
-        let servo = [
-            self.servo_pulse_hz.map(|r| ("randomize.servo_pulse_hz", r, 0.0, 1000.0)),
-            self.servo_deadband_us.map(|r| ("randomize.servo_deadband_us", r, 0.0, 100.0)),
-            self.servo_latency_s.map(|r| ("randomize.servo_latency_s", r, 0.0, 0.2)),
-            self.servo_backlash_deg.map(|r| ("randomize.servo_backlash_deg", r, 0.0, 10.0)),
-            self.supply_ohm.map(|r| ("randomize.supply_ohm", r, 0.0, 5.0)),
-        ];
+        let ramp = self.start_ramp_s.map(|r| ("randomize.start_ramp_s".to_string(), r, 0.0, 10.0));
+        let servo = super::HOBBY_RANGES.into_iter().zip(self.hobby()).filter_map(|((key, lo, hi), range)| {
+            let key =
+                if key.starts_with("supply") { format!("randomize.{key}") } else { format!("randomize.servo_{key}") };
+            range.map(|r| (key, r, lo, hi))
+        });
         for (key, [lo, hi], min, max) in [
-            ("randomize.friction", self.friction, 0.05, 2.0),
-            ("randomize.body_mass_scale", self.body_mass_scale, 0.5, 2.0),
-            ("randomize.servo_torque_scale", self.servo_torque_scale, 0.3, 2.0),
+            ("randomize.friction".to_string(), self.friction, 0.05, 2.0),
+            ("randomize.body_mass_scale".to_string(), self.body_mass_scale, 0.5, 2.0),
+            ("randomize.servo_torque_scale".to_string(), self.servo_torque_scale, 0.3, 2.0),
         ]
         .into_iter()
         .chain(ramp)
-        .chain(servo.into_iter().flatten())
+        .chain(servo)
         {
-            check.within(key, lo, min, max);
-            check.within(key, hi, min, max);
+            check.within(&key, lo, min, max);
+            check.within(&key, hi, min, max);
             if lo > hi {
-                check.fail(key, format!("[{lo}, {hi}]"), "must be [low, high] with low <= high");
+                check.fail(&key, format!("[{lo}, {hi}]"), "must be [low, high] with low <= high");
             }
         }
+    }
+
+    /// The hobby-servo ranges in the order of [`super::HOBBY_RANGES`].
+    pub fn hobby(&self) -> [Option<[f64; 2]>; 5] {
+        [self.servo_pulse_hz, self.servo_deadband_us, self.servo_latency_s, self.servo_backlash_deg, self.supply_ohm]
     }
 }
 

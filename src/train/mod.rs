@@ -31,11 +31,8 @@ const SALT_MASS: u64 = 5;
 const SALT_TORQUE: u64 = 6;
 const SALT_RAMP: u64 = 7;
 const SALT_TERRAIN: u64 = 8;
-const SALT_PULSE: u64 = 9;
-const SALT_DEADBAND: u64 = 10;
-const SALT_LATENCY: u64 = 11;
-const SALT_BACKLASH: u64 = 12;
-const SALT_SUPPLY: u64 = 13;
+/// The hobby-servo effects', in the order of [`crate::config::HOBBY_RANGES`].
+const SALT_HOBBY: [u64; 5] = [9, 10, 11, 12, 13];
 
 /// A training run that could not go on.
 #[derive(Debug, thiserror::Error)]
@@ -211,14 +208,7 @@ fn direction_world(setup: &Setup, it: usize, k: usize) -> (RobotConfig, SimConfi
             robot.gait.start_ramp_s = draw(SALT_RAMP, range);
         }
         // The hobby-servo effects, each when its range is given.
-        let servo = &mut robot.servo;
-        for (range, salt, value) in [
-            (r.servo_pulse_hz, SALT_PULSE, &mut servo.pulse_hz),
-            (r.servo_deadband_us, SALT_DEADBAND, &mut servo.deadband_us),
-            (r.servo_latency_s, SALT_LATENCY, &mut servo.latency_s),
-            (r.servo_backlash_deg, SALT_BACKLASH, &mut servo.backlash_deg),
-            (r.supply_ohm, SALT_SUPPLY, &mut servo.supply_ohm),
-        ] {
+        for ((range, salt), value) in r.hobby().into_iter().zip(SALT_HOBBY).zip(robot.servo.hobby_mut()) {
             if let Some(range) = range {
                 *value = draw(salt, range);
             }
