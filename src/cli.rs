@@ -44,6 +44,51 @@ pub enum Command {
     /// Train a grid of runs (recipes from --set × seeds), each in its own run directory,
     /// judge each best policy on the results table's claims, and summarise per recipe.
     Sweep(SweepArgs),
+    /// Drive the robot live: serve a page on 127.0.0.1 that runs the simulation in real
+    /// time, shows it in 3-D and takes the keyboard or a gamepad; Ctrl-C or closing the
+    /// page ends it.
+    Drive(DriveArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct DriveArgs {
+    /// The port to serve the page on (0: any free port, printed).
+    #[arg(long, default_value_t = 8787)]
+    pub port: u16,
+    /// The address to listen on: loopback unless --allow-remote.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub address: std::net::IpAddr,
+    /// Listen on an address other machines can reach (the page has no password: anyone
+    /// who can reach it can drive the robot).
+    #[arg(long)]
+    pub allow_remote: bool,
+    /// The controller the robot starts with (the page can change it).
+    #[arg(long, value_enum, default_value_t = ControllerArg::Policy)]
+    pub controller: ControllerArg,
+    /// A trained policy file (default: the shipped policies/spotdog.toml, built in).
+    #[arg(long, value_name = "FILE")]
+    pub policy: Option<PathBuf>,
+    /// PID gains (default: the built-in configs/pid.toml).
+    #[arg(long, value_name = "FILE")]
+    pub pid: Option<PathBuf>,
+    /// A run file naming the robot and sim configs (default: the built-in configs/).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// The terrain it starts on.
+    #[arg(long, value_enum, default_value_t = TerrainArg::Plane)]
+    pub terrain: TerrainArg,
+    /// The slope it starts on (degrees, within ±45).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_slope, allow_negative_numbers = true)]
+    pub slope: f64,
+    /// The heading it starts at (degrees from the fall line).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_heading, allow_negative_numbers = true)]
+    pub heading: f64,
+    /// Seed of the sensor noise (and of the hills).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// End after this many seconds (default: run until Ctrl-C or the page is closed).
+    #[arg(long, value_parser = parse_seconds, allow_negative_numbers = true)]
+    pub seconds: Option<f64>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -279,9 +324,14 @@ pub struct EvalArgs {
     /// Draw the walk (side and top view of the body and linkages) as an animated GIF.
     #[arg(long, value_name = "FILE.gif")]
     pub animate: Option<PathBuf>,
+    /// Write the walk as a 3-D replay page: one HTML file that opens offline in a browser
+    /// (the robot's links and feet on the terrain, a time slider, the attitude and foot
+    /// contacts beside it).
+    #[arg(long, value_name = "FILE.html")]
+    pub replay: Option<PathBuf>,
     /// Walk a grid of slopes × headings with the policy, PID and open loop,
     /// in parallel; print a table and write grid.csv and grid.json to --out.
-    #[arg(long, conflicts_with_all = ["trace", "animate"])]
+    #[arg(long, conflicts_with_all = ["trace", "animate", "replay"])]
     pub grid: bool,
     /// Slopes of the grid (degrees, comma-separated, e.g. `--grid-slopes -11,0,11`;
     /// default -15 to 15 by 2).

@@ -20,8 +20,9 @@
 //! - **learning**: [`ars`] (Augmented Random Search), [`train`] (curriculum, checkpoints,
 //!   resume, the run's own choice of policy), [`select`] (choosing the policy to ship
 //!   from a run), [`sweep`] (grids of whole runs);
-//! - **output**: [`replay`] (the animated walk), [`export`] (the controller as portable
-//!   C), [`report`] (the paper's figures and claims, and a sweep's report).
+//! - **output**: [`replay`] (the animated walk), [`web`] (the 3-D replay page and the
+//!   live drive page), [`export`] (the controller as portable C), [`report`] (the
+//!   paper's figures and claims, and a sweep's report).
 
 pub mod ars;
 pub mod claims;
@@ -48,3 +49,4 @@ pub mod select;
 pub mod sim;
 pub mod sweep;
 pub mod train;
+pub mod web;

@@ -89,7 +89,7 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
         return run_grid(args, &setup);
     }
     let scenario = args.scenario();
-    let keep_trace = args.trace.is_some() || args.animate.is_some();
+    let keep_trace = args.trace.is_some() || args.animate.is_some() || args.replay.is_some();
     let outcome = match &args.onboard {
         Some(program) => {
             let mut controller = spotdog::onboard::ExternalProgram::spawn(program)?;
@@ -110,7 +110,7 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
                 .map_err(|e| anyhow!("cannot build the robot: {e}"))?
         }
     };
-    // The trace and the animation together, or (a failure on the way) neither.
+    // The trace, the animation and the replay page together, or (a failure on the way) none.
     spotdog::io::all_or_nothing(|| -> anyhow::Result<()> {
         if let Some(path) = &args.trace {
             spotdog::io::write_atomic(
@@ -121,6 +121,10 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
         if let Some(path) = &args.animate {
             spotdog::replay::animate_walk(path, &setup, scenario, &outcome.trace)?;
         }
+        if let Some(path) = &args.replay {
+            let info = spotdog::web::ReplayInfo::of(&outcome.metrics);
+            spotdog::web::write_replay(path, &setup, scenario, &outcome.trace, &info)?;
+        }
         Ok(())
     })?;
     if args.json {
@@ -130,7 +134,59 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
         if let Some(path) = &args.trace {
             outln!("  trace         {} ({} rows)", path.display(), outcome.trace.len());
         }
+        if let Some(path) = &args.replay {
+            outln!("  replay        {} (open it in a browser)", path.display());
+        }
     }
+    Ok(())
+}
+
+fn run_drive(args: &cli::DriveArgs) -> anyhow::Result<()> {
+    use spotdog::web::drive::{ControllerKind, DriveOptions, Scene};
+    if !args.address.is_loopback() && !args.allow_remote {
+        anyhow::bail!(
+            "--address {} can be reached from other machines, and the page has no password: add --allow-remote to serve it there anyway, or leave --address out for 127.0.0.1",
+            args.address
+        );
+    }
+    let setup = Setup::load_or_builtin(args.config.as_deref())?;
+    let policy = spotdog::policy::load_or_shipped(args.policy.as_deref())?.0;
+    let pid = spotdog::pid::PidConfig::load_or_builtin(args.pid.as_deref())?;
+    let controller = match args.controller {
+        cli::ControllerArg::Policy => ControllerKind::Policy,
+        cli::ControllerArg::Pid => ControllerKind::Pid,
+        cli::ControllerArg::OpenLoop => ControllerKind::OpenLoop,
+    };
+    let scene = Scene {
+        terrain: args.terrain.into(),
+        slope_rad: args.slope.to_radians(),
+        heading_rad: args.heading.to_radians(),
+        controller,
+        seed: args.seed,
+    };
+    let opts = DriveOptions {
+        address: std::net::SocketAddr::new(args.address, args.port),
+        setup,
+        policy,
+        pid,
+        scene,
+        seconds: args.seconds,
+    };
+    let interrupted = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&interrupted);
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)).map_err(|e| anyhow!("cannot catch Ctrl-C: {e}"))?;
+    let summary = spotdog::web::drive::drive(&opts, &interrupted, &mut |addr| {
+        outln!("spotdog drive: open http://{addr}/ in a browser (Ctrl-C or closing the page ends it)");
+    })?;
+    let rtf = if summary.wall_s > 0.0 { summary.simulated_s / summary.wall_s } else { 0.0 };
+    let load = if summary.wall_s > 0.0 { 100.0 * summary.busy_s / summary.wall_s } else { 0.0 };
+    outln!(
+        "spotdog drive: ended by {}: {:.1} s simulated in {:.1} s (real-time factor {rtf:.3}; the simulation used {load:.0}% of one core; {} steps ran late)",
+        summary.ended_by,
+        summary.simulated_s,
+        summary.wall_s,
+        summary.late_steps
+    );
     Ok(())
 }
 
@@ -296,6 +352,7 @@ fn main() -> ExitCode {
         Command::Select(args) => done(run_select(args)),
         Command::Export(args) => done(run_export(args)),
         Command::Sweep(args) => on_cluster(args.threads, |c| done(run_sweep(args, c))),
+        Command::Drive(args) => done(run_drive(args)),
     };
     match result {
         Ok(code) => code,

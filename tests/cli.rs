@@ -87,6 +87,7 @@ fn messages_name_the_thing_and_the_fix() {
     let gif = dir.path().join("missing/walk.gif");
     let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
         (vec!["eval", "--seconds", "1", "--animate", gif.to_str().unwrap()], vec!["does not exist", "missing"]),
+        (vec!["drive", "--address", "0.0.0.0"], vec!["0.0.0.0", "--allow-remote"]),
         (vec!["eval", "--policy", d], vec![d, "a directory", "policy_best.toml"]),
         (vec!["train", "--resume", d], vec![d, "not a run directory", "config.toml"]),
         (vec!["eval", "--heading", "400"], vec!["400", "between -360 and 360"]),

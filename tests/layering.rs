@@ -5,7 +5,7 @@
 use std::path::Path;
 
 /// The modules, lowest first, as `src/lib.rs` lists them.
-const ORDER: [&str; 25] = [
+const ORDER: [&str; 26] = [
     "io",
     "seeds",
     "cluster",
@@ -29,6 +29,7 @@ const ORDER: [&str; 25] = [
     "select",
     "sweep",
     "replay",
+    "web",
     "export",
     "report",
 ];

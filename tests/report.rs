@@ -65,6 +65,12 @@ fn report_writes_every_figure_and_the_markdown() {
             && md.contains("fig5_attitude_5deg.png")
             && md.contains("The policy walked: W = 0 (the open loop).")
     );
+    // The policy's three headline walks as 3-D replay pages, linked from the report.
+    for name in ["replay_policy_5deg.html", "replay_policy_11deg.html", "replay_policy_11deg_ramp.html"] {
+        let walk = replay_data(&dir.path().join(name));
+        assert_eq!(walk["frames"].as_array().unwrap().len(), 500, "{name}");
+        assert!(md.contains(&format!("- [{name}]({name})")), "{name} is not linked from report.md");
+    }
     // The claims table puts the paper's numbers beside ours, one row per claim.
     assert!(
         md.contains("## The paper's claims")
@@ -164,6 +170,65 @@ fn pid_keeps_the_body_closer_to_the_slope_than_open_loop_on_five_degrees() {
         pid.rms_pitch_dev_deg,
         open.rms_pitch_dev_deg
     );
+}
+
+/// The walk a replay page carries (the JSON inside its `walk` script).
+fn replay_data(path: &std::path::Path) -> serde_json::Value {
+    let html = std::fs::read_to_string(path).unwrap();
+    let start = html.find(r#"<script id="walk" type="application/json">"#).expect("the walk's data") + 42;
+    let end = start + html[start..].find("</script>").unwrap();
+    serde_json::from_str(&html[start..end]).unwrap()
+}
+
+#[test]
+fn the_replay_page_carries_the_walk_the_robot_and_the_terrain() {
+    let dir = tempfile::tempdir().unwrap();
+    let setup = Setup::builtin();
+    let scenario = Scenario { terrain: TerrainKind::Ramp, slope_rad: 11f64.to_radians(), heading_rad: 0.0, seed: 1 };
+    let out = eval::evaluate(&setup.robot, &setup.sim, scenario, 2.0, &mut OpenLoop, true).unwrap();
+    let path = dir.path().join("walk.html");
+    let info = spotdog::web::ReplayInfo::of(&out.metrics);
+    spotdog::web::write_replay(&path, &setup, scenario, &out.trace, &info).unwrap();
+    let html = std::fs::read_to_string(&path).unwrap();
+    // Self-contained: three.js and its licence inside, nothing fetched.
+    assert!(html.contains("three.js r187") && html.contains("Permission is hereby granted"));
+    assert!(!html.contains("src=\"http") && !html.contains("import("), "the page loads nothing");
+    let walk = replay_data(&path);
+    let frames = walk["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), 100, "2 s at 50 Hz");
+    for (f, s) in frames.iter().zip(&out.trace) {
+        let f: Vec<f64> = f.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert_eq!(f.len(), 16 + 4 * 6 * 3, "{}", spotdog::web::FRAME_LAYOUT);
+        assert!((f[0] - s.time_s).abs() < 1e-3);
+        let p = s.body.position_m;
+        assert!((f[1] - p.x).abs() < 1e-4 && (f[2] - p.y).abs() < 1e-4 && (f[3] - p.z).abs() < 1e-4);
+        for leg in 0..4 {
+            assert_eq!(f[12 + leg] == 1.0, s.contacts[leg]);
+            // Each leg's foot (its sixth joint) is below the trunk, its hips (the first and
+            // third) on it.
+            let joint_z = |j: usize| f[16 + leg * 18 + 3 * j + 2];
+            assert!(joint_z(5) < p.z - 0.05 && (joint_z(0) - p.z).abs() < 0.05, "leg {leg}");
+        }
+    }
+    // The terrain as it was: the ramp's heights on the page's grid.
+    let t = &walk["terrain"];
+    assert_eq!(t["kind"], "ramp");
+    let terrain = spotdog::sim::terrain::Terrain::new(
+        scenario.terrain,
+        scenario.slope_rad,
+        scenario.heading_rad,
+        scenario.seed,
+        &setup.sim.terrain,
+    );
+    let (x0, y0, cell) = (t["x0"].as_f64().unwrap(), t["y0"].as_f64().unwrap(), t["cell"].as_f64().unwrap());
+    let (nx, h) = (t["nx"].as_u64().unwrap() as usize, t["h"].as_array().unwrap());
+    assert_eq!(h.len(), nx * t["ny"].as_u64().unwrap() as usize);
+    for k in (0..h.len()).step_by(97) {
+        let (i, j) = (k % nx, k / nx);
+        let want = terrain.height_at(x0 + i as f64 * cell, y0 + j as f64 * cell);
+        assert!((h[k].as_f64().unwrap() - want).abs() < 1e-4, "height {k}");
+    }
+    assert!(walk["title"].as_str().unwrap().starts_with("open-loop, ramp 11.0°"), "{}", walk["title"]);
 }
 
 #[test]

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use super::{ReportError, line, walk};
 use crate::config::Setup;
-use crate::env::StepInfo;
+use crate::env::{Scenario, StepInfo};
 use crate::eval::{self, Metrics};
 use crate::grid::ControllerFactory;
 use crate::plot::{self, Panel, Series};
@@ -182,6 +182,23 @@ impl PaperWalks {
             .into_iter()
             .flat_map(|(walks, label)| walks.iter().map(move |(m, _)| (label.to_string(), m.clone())))
             .collect()
+    }
+
+    /// The policy's three walks (5°, 11°, the 11° ramp) as 3-D replay pages in `out`.
+    pub fn replays(&self, setup: &Setup, out: &Path) -> Result<Vec<PathBuf>, ReportError> {
+        let mut files = Vec::new();
+        for (walks, terrain, slope_deg, name) in [
+            (&self.on5, TerrainKind::Plane, 5.0_f64, "replay_policy_5deg.html"),
+            (&self.on11, TerrainKind::Plane, 11.0, "replay_policy_11deg.html"),
+            (&self.ramp, TerrainKind::Ramp, 11.0, "replay_policy_11deg_ramp.html"),
+        ] {
+            let Some((metrics, trace)) = walks.first() else { continue };
+            let scenario = Scenario { terrain, slope_rad: slope_deg.to_radians(), heading_rad: 0.0, seed: 1 };
+            let path = out.join(name);
+            crate::web::write_replay(&path, setup, scenario, trace, &crate::web::ReplayInfo::of(metrics))?;
+            files.push(path);
+        }
+        Ok(files)
     }
 
     /// Draws Figs. 5–8 into `out`.

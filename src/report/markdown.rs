@@ -48,6 +48,15 @@ pub fn report_md(
     }
     s += "\n";
     s += beyond;
+    let pages: Vec<_> = files.iter().filter(|f| f.extension().is_some_and(|e| e == "html")).collect();
+    if !pages.is_empty() {
+        s += "## The walks in 3-D\n\nOpen in a browser (offline; drag to turn the view, the slider or the charts to move in time):\n\n";
+        for f in pages {
+            let rel = f.strip_prefix(out).unwrap_or(f);
+            s += &format!("- [{}]({})\n", rel.display(), rel.display());
+        }
+        s += "\n";
+    }
     s += "## Figures\n\n";
     let in_section = |f: &&PathBuf| beyond.contains(&*f.file_name().unwrap_or_default().to_string_lossy());
     for f in files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")).filter(|f| !in_section(f)) {

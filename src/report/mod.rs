@@ -127,6 +127,7 @@ fn report_files(r: &Request) -> Result<Report, ReportError> {
     files.extend(figures::attitude_on_flat(r.setup, &controllers[0].1, out)?);
     let walks = figures::PaperWalks::walk(r.setup, &controllers)?;
     files.extend(walks.draw(out)?);
+    files.extend(walks.replays(r.setup, out)?);
     let rise = r.run_dir.map(reward_rise).transpose()?;
     let claims = claims_table::walk(r.setup, &controllers[..2], r.claim_seeds, rise)?;
     if let Some(dir) = r.run_dir {
