@@ -178,14 +178,17 @@ fn run_drive(args: &cli::DriveArgs) -> anyhow::Result<()> {
     let summary = spotdog::web::drive::drive(&opts, &interrupted, &mut |addr| {
         outln!("spotdog drive: open http://{addr}/ in a browser (Ctrl-C or closing the page ends it)");
     })?;
-    let rtf = if summary.wall_s > 0.0 { summary.simulated_s / summary.wall_s } else { 0.0 };
-    let load = if summary.wall_s > 0.0 { 100.0 * summary.busy_s / summary.wall_s } else { 0.0 };
+    // Over the time the robot walked: a fall's pause before the restart is no lag.
+    let walking_s = summary.wall_s - summary.paused_s;
+    let rtf = if walking_s > 0.0 { summary.simulated_s / walking_s } else { 0.0 };
+    let load = if walking_s > 0.0 { 100.0 * summary.busy_s / walking_s } else { 0.0 };
     outln!(
-        "spotdog drive: ended by {}: {:.1} s simulated in {:.1} s (real-time factor {rtf:.3}; the simulation used {load:.0}% of one core; {} steps ran late)",
+        "spotdog drive: ended by {}: {:.1} s simulated in {:.1} s of walking (real-time factor {rtf:.3}; the simulation used {load:.1}% of one core; {} steps ran late; {:.1} s waiting to start again after falls)",
         summary.ended_by,
         summary.simulated_s,
-        summary.wall_s,
-        summary.late_steps
+        walking_s,
+        summary.late_steps,
+        summary.paused_s
     );
     Ok(())
 }

@@ -111,6 +111,8 @@ pub struct DriveSummary {
     pub simulated_s: f64,
     /// Wall-clock time of the simulation thread (s).
     pub wall_s: f64,
+    /// Of which the robot stood waiting to start again after a fall (s).
+    pub paused_s: f64,
     /// Time spent computing steps (s): the share of one core the live simulation needs.
     pub busy_s: f64,
     /// Control steps that ran more than [`MAX_LAG_S`] behind the clock.
@@ -179,6 +181,7 @@ struct Live {
     yaw_rate_deg_s: f64,
     simulated_s: f64,
     wall_s: f64,
+    paused_s: f64,
     busy_s: f64,
     late_steps: u64,
 }
@@ -265,6 +268,7 @@ pub fn drive(
         yaw_rate_deg_s: 0.0,
         simulated_s: 0.0,
         wall_s: 0.0,
+        paused_s: 0.0,
         busy_s: 0.0,
         late_steps: 0,
     }));
@@ -304,6 +308,7 @@ pub fn drive(
     Ok(DriveSummary {
         simulated_s: l.simulated_s,
         wall_s: l.wall_s,
+        paused_s: l.paused_s,
         busy_s: l.busy_s,
         late_steps: l.late_steps,
         ended_by,
@@ -343,7 +348,9 @@ fn simulate(opts: &DriveOptions, mut walker: Walker, live: &Mutex<Live>, terrain
             l.status = "walking".into();
             deadline = Instant::now();
         }
-        if walker.restart_at.is_none() {
+        if walker.restart_at.is_some() {
+            lock(live).paused_s += dt_s;
+        } else {
             let busy = Instant::now();
             let action = steer(walker.controller.act(&walker.obs), commands.stride, commands.turn);
             let step = walker.env.step(&action);
@@ -597,7 +604,7 @@ fn scene_json(s: &Scene) -> String {
 fn frames_json(l: &Live, after: Option<u64>) -> String {
     let from = after.map_or(0, |a| a + 1);
     let mut out = format!(
-        "{{\"scene\":{},\"scene_id\":{},\"status\":{},\"stride\":{},\"turn\":{},\"speed_mps\":{:.4},\"yaw_rate_deg_s\":{:.3},\"simulated_s\":{:.3},\"wall_s\":{:.3},\"busy_s\":{:.4},\"late_steps\":{},\"next\":{},\"frames\":[",
+        "{{\"scene\":{},\"scene_id\":{},\"status\":{},\"stride\":{},\"turn\":{},\"speed_mps\":{:.4},\"yaw_rate_deg_s\":{:.3},\"simulated_s\":{:.3},\"wall_s\":{:.3},\"paused_s\":{:.3},\"busy_s\":{:.4},\"late_steps\":{},\"next\":{},\"frames\":[",
         scene_json(&l.scene),
         l.scene_id,
         serde_json::Value::String(l.status.clone()),
@@ -607,6 +614,7 @@ fn frames_json(l: &Live, after: Option<u64>) -> String {
         l.yaw_rate_deg_s,
         l.simulated_s,
         l.wall_s,
+        l.paused_s,
         l.busy_s,
         l.late_steps,
         l.next

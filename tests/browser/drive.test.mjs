@@ -85,14 +85,18 @@ test('key presses change the speed, bad requests get an error status, closing th
     assert.ok(long > nominal + 0.03, `the longest stride walks faster: ${long} against ${nominal} m/s`);
     await page.screenshot({ path: join(shots, 'drive.png') });
 
-    // The page changes the scene: the PID on a 5° slope.
+    // The page changes the scene: the PID on a 5° slope; the robot starts again there.
+    const before = await page.evaluate(() => window.spotdogDrive.state().scene_id);
     await page.selectOption('#controller', 'pid');
     await page.fill('#slope', '5');
     await page.click('#apply');
-    await page.waitForFunction(() => {
+    await page.waitForFunction((id) => {
       const s = window.spotdogDrive.state();
-      return s.frames > 0 && document.getElementById('controller').value === 'pid';
-    });
+      return s.scene_id > id && s.recent > 50;
+    }, before, { timeout: 10000 });
+    const scene = await page.evaluate(() => window.spotdogDrive.state().scene);
+    assert.equal(scene.controller, 'pid');
+    assert.equal(scene.slope_deg, 5);
     const rtf = await page.evaluate(() => document.getElementById('hud').textContent);
     console.log(`drive page: ${rtf.replace(/\n/g, ' | ')}`);
 
@@ -117,5 +121,5 @@ test('Ctrl-C ends the drive cleanly', async () => {
   await sleep(1500);
   child.kill('SIGINT');
   assert.equal(await exited(child), 0, out.text);
-  assert.match(out.text, /ended by Ctrl-C: [\d.]+ s simulated/);
+  assert.match(out.text, /ended by Ctrl-C: [\d.]+ s simulated in [\d.]+ s of walking/);
 });

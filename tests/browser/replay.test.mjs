@@ -80,9 +80,55 @@ test('the replay page shows the walk and the slider moves the robot', async () =
     const mid = await page.evaluate(() => window.spotdogReplay.time());
     assert.ok(Math.abs(mid - 5) < 0.3, `a click mid-chart seeks to ${mid} s`);
 
+    // The following camera rides behind the robot.
+    await page.selectOption('#camera', 'follow');
+    await slider.fill('300');
+    await page.waitForFunction(() => window.spotdogReplay.index() === 300);
+    const near = await page.evaluate(() => window.spotdogReplay.robotScreenBox());
+    assert.ok(near.width > 2 * b.box.width, `the follow camera is closer: ${near.width} px against ${b.box.width} px`);
+    await page.screenshot({ path: join(shots, 'replay-follow.png') });
+
     writeFileSync(join(shots, 'replay-errors.txt'), errors.join('\n'));
     assert.deepEqual(errors, [], 'the page logged no error');
     assert.deepEqual(requests, [], 'the page asked the network for nothing');
+  } finally {
+    await browser.close();
+  }
+});
+
+test('a walk on the hills opens with its terrain, and without WebGL the charts still draw', async () => {
+  const dir = mkdtempSync(join(tmpdir(), 'spotdog-replay-'));
+  const file = join(dir, 'hills.html');
+  execFileSync(spotdog, ['eval', '--terrain', 'hills', '--seed', '4', '--seconds', '4', '--controller', 'pid', '--replay', file]);
+  const browser = await launch();
+  try {
+    const { page, errors } = await newPage(browser);
+    await page.goto(pathToFileURL(file).href);
+    await page.waitForFunction(() => window.spotdogReplay && window.spotdogReplay.ready);
+    assert.equal(await page.evaluate(() => window.spotdogReplay.frames), 200);
+    const kind = await page.evaluate(() => JSON.parse(document.getElementById('walk').textContent).terrain.kind);
+    assert.equal(kind, 'hills');
+    await page.screenshot({ path: join(shots, 'replay-hills.png') });
+    assert.deepEqual(errors, [], 'the page logged no error');
+
+    // A browser without WebGL: the page says so, and the slider and charts work.
+    const ctx = await browser.newContext();
+    await ctx.addInitScript(() => {
+      const get = HTMLCanvasElement.prototype.getContext;
+      HTMLCanvasElement.prototype.getContext = function (type, ...rest) {
+        return /webgl/.test(type) ? null : get.call(this, type, ...rest);
+      };
+    });
+    const bare = await ctx.newPage();
+    const bareErrors = [];
+    bare.on('pageerror', (e) => bareErrors.push(e.message));
+    await bare.goto(pathToFileURL(file).href);
+    await bare.waitForFunction(() => window.spotdogReplay && window.spotdogReplay.ready);
+    assert.equal(await bare.evaluate(() => window.spotdogReplay.webgl), false);
+    assert.ok(await bare.isVisible('#nogl'), 'the page says it needs WebGL');
+    await bare.locator('#slider').fill('100');
+    assert.equal(await bare.evaluate(() => window.spotdogReplay.index()), 100);
+    assert.deepEqual(bareErrors, []);
   } finally {
     await browser.close();
   }
