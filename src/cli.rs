@@ -24,7 +24,7 @@ pub enum Command {
     /// Train a policy with ARS over the staged curriculum of a run file.
     Train(TrainArgs),
     /// Walk the robot on a slope for a while and report how it went.
-    Eval(EvalArgs),
+    Eval(Box<EvalArgs>),
     /// Redraw the reward curve of a run (RUN_DIR/reward.png and .svg).
     Plot {
         /// The run directory.
@@ -324,6 +324,25 @@ pub struct EvalArgs {
     /// Draw the walk (side and top view of the body and linkages) as an animated GIF.
     #[arg(long, value_name = "FILE.gif")]
     pub animate: Option<PathBuf>,
+    /// Steer the walk: this forward speed (m/s, from the robot file's [steer] min to max;
+    /// default with --turn-rate or --heading-hold: the gait's own speed).
+    #[arg(long, value_name = "M/S", allow_negative_numbers = true, value_parser = parse_speed, conflicts_with_all = ["commands", "onboard", "grid"])]
+    pub speed: Option<f64>,
+    /// Steer the walk: this yaw rate (deg/s, left +).
+    #[arg(long, value_name = "DEG/S", allow_negative_numbers = true, value_parser = parse_rate, conflicts_with_all = ["commands", "heading_hold", "onboard", "grid"])]
+    pub turn_rate: Option<f64>,
+    /// Steer the walk: turn to this heading and hold it (deg from the start direction,
+    /// left +), with the estimated yaw.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = parse_heading, conflicts_with_all = ["commands", "onboard", "grid"])]
+    pub heading_hold: Option<f64>,
+    /// Steer the walk by a schedule: TIME:SPEED,RATE entries separated by `;` (s, m/s,
+    /// deg/s; RATE as hDEG holds a heading), e.g. "0:0.25,0;3:0.15,30;6:0,h90".
+    #[arg(long, value_name = "SCHEDULE", value_parser = parse_schedule, conflicts_with_all = ["onboard", "grid"])]
+    pub commands: Option<spotdog::steer::Schedule>,
+    /// For a steered walk: draw commanded against actual speed and yaw rate, and the path
+    /// from above (FILE.png and FILE.svg).
+    #[arg(long, value_name = "FILE.png")]
+    pub figure: Option<PathBuf>,
     /// Write the walk as a 3-D replay page: one HTML file that opens offline in a browser
     /// (the robot's links and feet on the terrain, a time slider, the attitude and foot
     /// contacts beside it).
@@ -362,6 +381,28 @@ pub fn finite(s: &str, what: &str) -> Result<f64, String> {
         return Err(format!("`{s}` is not a finite number; {what}"));
     }
     Ok(v)
+}
+
+pub fn parse_speed(s: &str) -> Result<f64, String> {
+    let what = "a forward speed in m/s, e.g. 0.2 (negative walks backwards)";
+    let v = finite(s, what)?;
+    if v.abs() > 2.0 {
+        return Err(format!("{v} m/s: {what}, within ±2"));
+    }
+    Ok(v)
+}
+
+pub fn parse_rate(s: &str) -> Result<f64, String> {
+    let what = "a yaw rate in deg/s, e.g. 20 (left +)";
+    let v = finite(s, what)?;
+    if v.abs() > 360.0 {
+        return Err(format!("{v} deg/s: {what}, within ±360"));
+    }
+    Ok(v)
+}
+
+pub fn parse_schedule(s: &str) -> Result<spotdog::steer::Schedule, String> {
+    spotdog::steer::Schedule::parse(s)
 }
 
 pub fn parse_slope(s: &str) -> Result<f64, String> {
@@ -403,6 +444,26 @@ impl From<TerrainArg> for TerrainKind {
 
 impl EvalArgs {
     /// The walk asked for.
+    /// The command schedule of a steered walk (`--commands`, or `--speed`, `--turn-rate`
+    /// and `--heading-hold` held the whole walk), `None` for a walk on the gait alone.
+    pub fn schedule(&self, gait: &spotdog::gait::GaitConfig) -> Option<spotdog::steer::Schedule> {
+        use spotdog::steer::{Command, Schedule};
+        if let Some(s) = &self.commands {
+            return Some(s.clone());
+        }
+        if self.speed.is_none() && self.turn_rate.is_none() && self.heading_hold.is_none() {
+            return None;
+        }
+        // The gait's own speed: a stance foot moves a step length in duty / f seconds.
+        let own = gait.step_length_m.nominal * gait.frequency_hz / gait.duty_factor;
+        let speed_mps = self.speed.unwrap_or(own);
+        let command = match self.heading_hold {
+            Some(h) => Command::Heading { speed_mps, heading_rad: h.to_radians() },
+            None => Command::Velocity { speed_mps, yaw_rate_rad_s: self.turn_rate.unwrap_or(0.0).to_radians() },
+        };
+        Some(Schedule(vec![(0.0, command)]))
+    }
+
     pub fn scenario(&self) -> Scenario {
         Scenario {
             terrain: self.terrain.into(),

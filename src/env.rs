@@ -1,6 +1,7 @@
 //! The environment: reset on a terrain, step with a 12-D action every 20 ms, observe the
 //! 11-D state (paper eq. 15), reward (eq. 17) and termination.
 
+use crate::steer::{Command, Measured, Steering};
 use nalgebra::Vector3;
 
 use crate::config::{EstimatorKind, RobotConfig, SimConfig};
@@ -75,6 +76,8 @@ pub struct StepInfo {
     pub contacts: [bool; LEGS],
     /// Largest loop-closure gap during the step (m).
     pub max_loop_gap_m: f64,
+    /// What the steering asked for in this step, when the walk is steered.
+    pub commanded: Option<crate::steer::Commanded>,
 }
 
 /// The result of one control step.
@@ -145,6 +148,7 @@ pub struct Env {
     next_targets: Option<Targets>,
     max_loop_gap_m: f64,
     recording: Option<Recording>,
+    steering: Option<Steering>,
 }
 
 impl Env {
@@ -200,6 +204,7 @@ impl Env {
             next_targets: None,
             max_loop_gap_m: 0.0,
             recording,
+            steering: None,
         };
         let settle_steps = (SETTLE_S / env.world.dt_s()).round() as usize;
         for _ in 0..settle_steps {
@@ -210,6 +215,20 @@ impl Env {
         env.prev_position = env.world.body_state().position_m;
         env.start_y_m = env.prev_position.y;
         Ok(env)
+    }
+
+    /// Steers the walk from the next step on: each step's nominal stride lengths come
+    /// from `steering` and what the robot measured (`None`: the gait's own, as
+    /// before).
+    pub fn set_steering(&mut self, steering: Option<Steering>) {
+        self.steering = steering;
+    }
+
+    /// A new command for the steering (nothing without steering).
+    pub fn set_command(&mut self, command: Command) {
+        if let Some(s) = &mut self.steering {
+            s.set_command(command);
+        }
     }
 
     /// The world (ground truth).
@@ -291,7 +310,16 @@ impl Env {
     /// substeps) and returns the observation, reward and termination.
     pub fn step(&mut self, action: &[f64; ACTION_DIM]) -> Step {
         let mut termination = None;
-        match self.map.map(action) {
+        let measured =
+            Measured { speed_mps: self.estimator.forward_speed_mps(), yaw_rad: self.observed_attitude().yaw_rad };
+        let map = match &mut self.steering {
+            Some(s) => {
+                let m = measured;
+                self.map.with_step_lengths(s.update(&m, self.sim.control_dt_s()))
+            }
+            None => self.map,
+        };
+        match map.map(action) {
             Ok(params) => self.gait.set_params(params),
             Err(GaitError::NaNAction { .. }) | Err(GaitError::Kinematics { .. }) => {
                 termination = Some(Termination::NonFiniteAction)
@@ -317,7 +345,11 @@ impl Env {
             t => t,
         };
         self.control_steps += 1;
-        let phi = self.observed_attitude();
+        let mut phi = self.observed_attitude();
+        // A steered walk's policy reads its yaw against the heading it should have now.
+        if let Some(reference) = self.steering.as_ref().and_then(Steering::reference_yaw) {
+            phi.yaw_rad = crate::sim::wrap_angle(phi.yaw_rad - reference);
+        }
         self.history = [self.history[1], self.history[2], phi];
         let info = self.measure(action);
         let reward = self.reward(&info);
@@ -390,6 +422,7 @@ impl Env {
             servo_angles: self.world.robot.joint_angles(&self.world.physics),
             contacts: self.world.foot_contacts(self.sim.sensors.foot_contact_threshold_n),
             max_loop_gap_m: self.max_loop_gap_m,
+            commanded: self.steering.as_ref().map(Steering::commanded),
         }
     }
 

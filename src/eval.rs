@@ -116,6 +116,130 @@ pub struct Metrics {
     pub realtime_factor: f64,
     /// Physics steps per wall-clock second.
     pub physics_steps_per_s: f64,
+    /// How well a steered walk followed its commands (steered walks only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tracking: Option<Tracking>,
+}
+
+/// How a steered walk followed its commands. The speed and the yaw rate are averaged
+/// over one gait cycle (the trot swings both within a step), the speed along the trunk's
+/// forward axis; samples within [`SETTLE_S`] of the start or of a command change are left
+/// out.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Tracking {
+    /// RMS of (speed − commanded speed) (m/s).
+    pub speed_rms_err_mps: f64,
+    /// RMS of (yaw rate − commanded yaw rate) (deg/s), on commands that give a yaw rate.
+    pub yaw_rate_rms_err_deg_s: f64,
+    /// Largest |yaw − held heading| (deg), on heading-hold commands.
+    pub heading_max_err_deg: Option<f64>,
+    /// RMS of (yaw − held heading) (deg), on heading-hold commands.
+    pub heading_rms_err_deg: Option<f64>,
+    /// Samples judged (control steps).
+    pub samples: usize,
+    /// Total turn (deg, left +): the yaw walked through, unwrapped.
+    pub turned_deg: f64,
+}
+
+/// The figure of a steered walk: commanded against actual speed and yaw rate (each
+/// averaged over a gait cycle), and the path from above.
+pub fn tracking_panels(trace: &[StepInfo]) -> Vec<crate::plot::Panel> {
+    use crate::plot::{Panel, Series};
+    let dt_s = trace.get(1).map_or(0.02, |s| s.time_s - trace[0].time_s).max(1e-6);
+    let half = ((1.0 / 6.0) / dt_s).round().max(1.0) as usize;
+    let (mut v, mut w, mut vc, mut wc) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for k in half..trace.len().saturating_sub(half) {
+        let (a, s, b) = (&trace[k - half], &trace[k], &trace[k + half]);
+        let span = b.time_s - a.time_s;
+        let forward = s.body.rotation * nalgebra::Vector3::x();
+        v.push((s.time_s, (b.body.position_m - a.body.position_m).dot(&forward) / span));
+        w.push((s.time_s, crate::sim::wrap_angle(b.true_euler.yaw_rad - a.true_euler.yaw_rad).to_degrees() / span));
+        if let Some(c) = s.commanded {
+            vc.push((s.time_s, c.speed_mps));
+            wc.push((s.time_s, c.yaw_rate_rad_s.to_degrees()));
+        }
+    }
+    let line = |name: &str, points, color, dashed| Series { name: name.into(), points, color, dashed, faint: false };
+    let path: Vec<(f64, f64)> = trace.iter().map(|s| (s.body.position_m.x, s.body.position_m.y)).collect();
+    let panel = |title: &str, x: &str, y: &str, series| Panel {
+        title: title.into(),
+        x_label: x.into(),
+        y_label: y.into(),
+        series,
+        markers: Vec::new(),
+        shade_until: None,
+        integer_x: false,
+    };
+    vec![
+        panel(
+            "forward speed",
+            "time (s)",
+            "speed (m/s)",
+            vec![line("commanded", vc, 5, true), line("walked (over a gait cycle)", v, 0, false)],
+        ),
+        panel(
+            "yaw rate",
+            "time (s)",
+            "yaw rate (deg/s, left +)",
+            vec![line("commanded", wc, 5, true), line("walked (over a gait cycle)", w, 3, false)],
+        ),
+        panel("the path from above", "x (m)", "y (m, left +)", vec![line("trunk", path, 2, false)]),
+    ]
+}
+
+/// After the start and after each command change, tracking is judged from this long on
+/// (s).
+pub const SETTLE_S: f64 = 1.5;
+
+/// How `trace` followed the commands it was steered by (`changes`: the schedule's change
+/// times, s); `None` if no step was steered.
+pub fn tracking(trace: &[StepInfo], changes: &[f64], cycle_s: f64, dt_s: f64) -> Option<Tracking> {
+    if trace.iter().all(|s| s.commanded.is_none()) {
+        return None;
+    }
+    let half = ((0.5 * cycle_s / dt_s).round() as usize).max(1);
+    let window_s = 2 * half;
+    let (mut v2, mut nv, mut w2, mut nw, mut h2, mut nh, mut hmax) = (0.0, 0, 0.0, 0, 0.0, 0, 0.0_f64);
+    for k in half..trace.len().saturating_sub(half) {
+        let s = &trace[k];
+        let Some(c) = s.commanded else { continue };
+        let t = s.time_s;
+        let settled = t >= SETTLE_S && changes.iter().all(|&ch| !(ch <= t && t < ch + SETTLE_S));
+        if !settled {
+            continue;
+        }
+        let (a, b) = (&trace[k - half], &trace[k + half]);
+        let forward = s.body.rotation * nalgebra::Vector3::x();
+        let v = (b.body.position_m - a.body.position_m).dot(&forward) / (window_s as f64 * dt_s);
+        v2 += (v - c.speed_mps).powi(2);
+        nv += 1;
+        match c.heading_rad {
+            Some(h) => {
+                let e = crate::sim::wrap_angle(s.true_euler.yaw_rad - h).to_degrees();
+                h2 += e * e;
+                nh += 1;
+                hmax = hmax.max(e.abs());
+            }
+            None => {
+                let w = crate::sim::wrap_angle(b.true_euler.yaw_rad - a.true_euler.yaw_rad) / (window_s as f64 * dt_s);
+                w2 += (w - c.yaw_rate_rad_s).to_degrees().powi(2);
+                nw += 1;
+            }
+        }
+    }
+    let rms = |sum: f64, n: usize| if n > 0 { (sum / n as f64).sqrt() } else { 0.0 };
+    let turned = trace
+        .windows(2)
+        .map(|p| crate::sim::wrap_angle(p[1].true_euler.yaw_rad - p[0].true_euler.yaw_rad))
+        .sum::<f64>();
+    Some(Tracking {
+        speed_rms_err_mps: rms(v2, nv),
+        yaw_rate_rms_err_deg_s: rms(w2, nw),
+        heading_max_err_deg: (nh > 0).then_some(hmax),
+        heading_rms_err_deg: (nh > 0).then(|| rms(h2, nh)),
+        samples: nv,
+        turned_deg: turned.to_degrees(),
+    })
 }
 
 impl Metrics {
@@ -253,6 +377,41 @@ pub fn evaluate(
     Ok(walk(&mut env, &how, &mut step))
 }
 
+/// Walks `controller` for `seconds` on `scenario` steered by `schedule` (speed and
+/// yaw-rate commands, or heading hold: [`crate::steer`]), and measures it, how it tracked
+/// the commands included ([`Metrics::tracking`]).
+pub fn evaluate_steered(
+    robot: &RobotConfig,
+    sim: &SimConfig,
+    scenario: Scenario,
+    seconds: f64,
+    controller: &mut dyn Controller,
+    schedule: &crate::steer::Schedule,
+    keep_trace: bool,
+) -> Result<Outcome, KinematicsError> {
+    let mut sim = sim.clone();
+    sim.episode.steps = episode_steps(&sim, seconds);
+    let started = Instant::now();
+    let mut env = Env::new(robot, &sim, scenario)?;
+    let first = schedule.at(0.0).unwrap_or(crate::steer::Command::Velocity { speed_mps: 0.0, yaw_rate_rad_s: 0.0 });
+    env.set_steering(Some(crate::steer::Steering::new(&robot.steer, &robot.gait, first)));
+    let dt_s = sim.control_dt_s();
+    let name = controller.name().to_string();
+    let mut step = |env: &mut Env, obs: &[f64; OBS_DIM]| {
+        if let Some(c) = schedule.at(env.control_steps() as f64 * dt_s) {
+            env.set_command(c);
+        }
+        env.step(&controller.act(obs))
+    };
+    let how = Walk { sim: &sim, scenario, seconds, name: &name, started, keep_trace: true };
+    let mut out = walk(&mut env, &how, &mut step);
+    out.metrics.tracking = tracking(&out.trace, &schedule.changes(), 1.0 / robot.gait.frequency_hz, dt_s);
+    if !keep_trace {
+        out.trace.clear();
+    }
+    Ok(out)
+}
+
 fn episode_steps(sim: &SimConfig, seconds: f64) -> usize {
     (seconds * sim.physics.control_hz).round().max(1.0) as usize
 }
@@ -387,6 +546,7 @@ fn walk(env: &mut Env, how: &Walk, step_fn: &mut dyn FnMut(&mut Env, &[f64; OBS_
         walked_s: env.control_steps() as f64 * sim.control_dt_s(),
         realtime_factor: sim_s / wall_s,
         physics_steps_per_s: physics_steps as f64 / wall_s,
+        tracking: None,
     };
     metrics.outcome = outcome(&metrics);
     Outcome { metrics, trace }
@@ -585,6 +745,21 @@ pub fn trace_csv(trace: &[StepInfo]) -> Result<Vec<u8>, csv::Error> {
 
 /// A short, readable summary of the metrics.
 pub fn summary(m: &Metrics) -> String {
+    let mut s = walk_summary(m);
+    if let Some(t) = &m.tracking {
+        let heading = match (t.heading_max_err_deg, t.heading_rms_err_deg) {
+            (Some(max), Some(rms)) => format!(", heading error max {max:.1}° rms {rms:.1}°"),
+            _ => String::new(),
+        };
+        s += &format!(
+            "\n  tracking      speed error rms {:.3} m/s, yaw rate error rms {:.1}°/s{heading}; turned {:+.0}° (over {} settled steps)",
+            t.speed_rms_err_mps, t.yaw_rate_rms_err_deg_s, t.turned_deg, t.samples
+        );
+    }
+    s
+}
+
+fn walk_summary(m: &Metrics) -> String {
     let walked_s = m.walked_s - m.metrics_from_s;
     let after =
         if m.metrics_from_s > 0.0 { "after the first second" } else { "from the start (the walk lasted under 2 s)" };

@@ -151,12 +151,21 @@ pub enum GaitError {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ActionMap {
     ranges: [ActionRange; 3],
+    /// Per-leg nominal step lengths set by steering (m), in place of the range's nominal.
+    step_nominal_m: Option<[f64; LEGS]>,
 }
 
 impl ActionMap {
     /// The map for a gait config.
     pub fn new(gait: &GaitConfig) -> Self {
-        Self { ranges: [gait.step_length_m, gait.x_shift_m, gait.z_shift_m] }
+        Self { ranges: [gait.step_length_m, gait.x_shift_m, gait.z_shift_m], step_nominal_m: None }
+    }
+
+    /// The map with each leg's step length centred on `nominal_m` (from steering) instead
+    /// of the range's nominal: raw −1 … +1 still spans the range's offsets below and above
+    /// it, and the result stays within ±max (a negative step length walks backwards).
+    pub fn with_step_lengths(&self, nominal_m: [f64; LEGS]) -> Self {
+        Self { step_nominal_m: Some(nominal_m), ..*self }
     }
 
     /// The parameters of the zero action: the nominal (open-loop) gait.
@@ -173,7 +182,14 @@ impl ActionMap {
             }
             let r = self.ranges[i / LEGS];
             let a = a.clamp(-1.0, 1.0);
-            *o = if a >= 0.0 { r.nominal + a * (r.max - r.nominal) } else { r.nominal + a * (r.nominal - r.min) };
+            *o = match self.step_nominal_m {
+                Some(n) if i < LEGS => {
+                    let off = if a >= 0.0 { a * (r.max - r.nominal) } else { a * (r.nominal - r.min) };
+                    (n[i] + off).clamp(-r.max, r.max)
+                }
+                _ if a >= 0.0 => r.nominal + a * (r.max - r.nominal),
+                _ => r.nominal + a * (r.nominal - r.min),
+            };
         }
         Ok(GaitParams::from_array(out))
     }

@@ -8,6 +8,7 @@
 //!   log), [`plot`] (figures), [`obs`] (the observation's layout);
 //! - **the robot and its world**: [`kinematics`] (five-bar FK and IK), [`gait`] (the
 //!   trot phase and the semi-elliptical foot trajectories shaped by the 12-D action),
+//!   [`steer`] (speed and yaw-rate commands, heading hold: each leg's stride),
 //!   [`config`] (the robot, simulation and training settings as validated TOML), [`sim`]
 //!   (the rapier world: terrain, robot, servos, sensors), [`estimate`] (attitude filter,
 //!   leg odometry, slope estimate);
@@ -47,6 +48,7 @@ pub mod rundir;
 pub mod seeds;
 pub mod select;
 pub mod sim;
+pub mod steer;
 pub mod sweep;
 pub mod train;
 pub mod web;

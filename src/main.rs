@@ -89,7 +89,13 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
         return run_grid(args, &setup);
     }
     let scenario = args.scenario();
-    let keep_trace = args.trace.is_some() || args.animate.is_some() || args.replay.is_some();
+    let schedule = args.schedule(&setup.robot.gait);
+    if args.figure.is_some() && schedule.is_none() {
+        anyhow::bail!(
+            "--figure draws how a steered walk followed its commands: add --speed, --turn-rate, --heading-hold or --commands"
+        );
+    }
+    let keep_trace = args.trace.is_some() || args.animate.is_some() || args.replay.is_some() || args.figure.is_some();
     let outcome = match &args.onboard {
         Some(program) => {
             let mut controller = spotdog::onboard::ExternalProgram::spawn(program)?;
@@ -106,8 +112,21 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
         }
         None => {
             let mut controller = args.controller()?;
-            eval::evaluate(&setup.robot, &setup.sim, scenario, args.seconds, controller.as_mut(), keep_trace)
-                .map_err(|e| anyhow!("cannot build the robot: {e}"))?
+            match &schedule {
+                Some(s) => eval::evaluate_steered(
+                    &setup.robot,
+                    &setup.sim,
+                    scenario,
+                    args.seconds,
+                    controller.as_mut(),
+                    s,
+                    keep_trace,
+                ),
+                None => {
+                    eval::evaluate(&setup.robot, &setup.sim, scenario, args.seconds, controller.as_mut(), keep_trace)
+                }
+            }
+            .map_err(|e| anyhow!("cannot build the robot: {e}"))?
         }
     };
     // The trace, the animation and the replay page together, or (a failure on the way) none.
@@ -120,6 +139,9 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
         }
         if let Some(path) = &args.animate {
             spotdog::replay::animate_walk(path, &setup, scenario, &outcome.trace)?;
+        }
+        if let Some(path) = &args.figure {
+            spotdog::plot::figure(&path.with_extension(""), &eval::tracking_panels(&outcome.trace))?;
         }
         if let Some(path) = &args.replay {
             let info = spotdog::web::ReplayInfo::of(&outcome.metrics);

@@ -108,6 +108,12 @@ impl Estimator {
     pub fn slope(&self) -> (f64, f64) {
         self.slope.slope()
     }
+
+    /// The trunk's forward speed from leg odometry (m/s, along its own x axis), if the
+    /// estimator runs it.
+    pub fn forward_speed_mps(&self) -> Option<f64> {
+        self.odometry.as_ref().map(|o| o.velocity().x)
+    }
 }
 
 /// Why an on-board controller cannot run.

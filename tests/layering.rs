@@ -5,7 +5,7 @@
 use std::path::Path;
 
 /// The modules, lowest first, as `src/lib.rs` lists them.
-const ORDER: [&str; 26] = [
+const ORDER: [&str; 27] = [
     "io",
     "seeds",
     "cluster",
@@ -14,6 +14,7 @@ const ORDER: [&str; 26] = [
     "obs",
     "kinematics",
     "gait",
+    "steer",
     "config",
     "sim",
     "estimate",

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::{Checker, Validate, builtin};
 use crate::gait::{self, ActionRange, GaitConfig};
 use crate::kinematics::{FiveBar, Point2};
+use crate::steer::SteerConfig;
 
 /// The default robot description, `configs/robot.toml`, compiled into the binary.
 pub const DEFAULT_ROBOT_TOML: &str = include_str!("../../configs/robot.toml");
@@ -29,6 +30,10 @@ pub struct RobotConfig {
     /// configs, so hashes do not change.
     #[serde(default, skip_serializing_if = "CalibrationConfig::is_default")]
     pub calibration: CalibrationConfig,
+    /// Speed and yaw-rate commands and heading hold ([`crate::steer`]); left out, or
+    /// exactly the defaults, it is not written to resolved configs.
+    #[serde(default, skip_serializing_if = "SteerConfig::is_default")]
+    pub steer: SteerConfig,
 }
 
 /// Number of servos.
@@ -341,6 +346,17 @@ impl Validate for RobotConfig {
         check.within("gait.min_transmission_deg", g.min_transmission_deg, 0.0, 60.0);
         check.within("gait.start_ramp_s", g.start_ramp_s, 0.0, 10.0);
         self.calibration.validate(check);
+        let st = &self.steer;
+        check.within("steer.min_speed_mps", st.min_speed_mps, -1.0, 0.0);
+        check.within("steer.max_speed_mps", st.max_speed_mps, 0.0, 2.0);
+        check.within("steer.max_yaw_rate_deg_s", st.max_yaw_rate_deg_s, 0.0, 360.0);
+        check.within("steer.track_m", st.track_m, 0.01, 2.0);
+        check.within("steer.speed_ki", st.speed_ki, 0.0, 50.0);
+        check.within("steer.stride_speed_ratio", st.stride_speed_ratio, 0.2, 5.0);
+        check.within("steer.heading_err_kp", st.heading_err_kp, 0.0, 50.0);
+        check.within("steer.heading_err_ki", st.heading_err_ki, 0.0, 50.0);
+        check.within("steer.heading_kp", st.heading_kp, 0.0, 50.0);
+        check.within("steer.filter_s", st.filter_s, 0.0, 5.0);
         check_range(check, "gait.step_length_m", &g.step_length_m);
         check_range(check, "gait.x_shift_m", &g.x_shift_m);
         check_range(check, "gait.z_shift_m", &g.z_shift_m);

@@ -1,0 +1,347 @@
+//! Steering: a forward speed and a yaw rate, or a compass heading to hold, turned into
+//! each leg's nominal step length. The legs are planar, so the robot turns by walking its
+//! two sides at different speeds (skid steering) and turns in place with opposite strides.
+//!
+//! Per side the stride is L = u · duty / f for a side speed u (a foot in stance moves its
+//! step length in duty / f seconds), with u = v ∓ ω · track / 2 on the left and the right.
+//! The speed v and the yaw rate ω the sides are set for are the commands plus the
+//! integral of their errors (the speed from leg odometry, the yaw rate from the estimated
+//! yaw), so slope, slip and the policy's own stride corrections are trimmed out. Heading
+//! hold commands ω = heading_kp · (heading − estimated yaw), within the yaw-rate limit.
+//! The policy's step-length outputs then shape the stride around these nominal lengths
+//! ([`crate::gait::ActionMap::with_step_lengths`]).
+
+use serde::{Deserialize, Serialize};
+
+use crate::gait::{GaitConfig, LEG_NAMES, LEGS};
+
+/// The steering limits and gains (`[steer]` in the robot file; left out, these
+/// defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SteerConfig {
+    /// Slowest forward speed a command may ask (m/s; negative walks backwards).
+    pub min_speed_mps: f64,
+    /// Fastest forward speed a command may ask (m/s).
+    pub max_speed_mps: f64,
+    /// Largest yaw rate a command may ask, either way (deg/s).
+    pub max_yaw_rate_deg_s: f64,
+    /// Effective track of skid steering (m): the side speeds' difference per yaw rate.
+    /// Wider than the feet's spacing, as the feet slip sideways when the robot turns.
+    pub track_m: f64,
+    /// Integral gain on the speed error (1/s); 0 = feed-forward only.
+    pub speed_ki: f64,
+    /// The walked speed per stride speed (L · f / duty) on flat ground, measured: the
+    /// feed-forward from a speed to the strides divides by it.
+    pub stride_speed_ratio: f64,
+    /// Yaw rate per radian of the yaw's lag behind the reference heading (1/s).
+    pub heading_err_kp: f64,
+    /// Integral gain on that lag (1/s²): trims slope and slip out of the turn.
+    pub heading_err_ki: f64,
+    /// Heading hold: the reference heading turns towards the held one at this yaw rate
+    /// per radian still to go (1/s), within the yaw-rate limit.
+    pub heading_kp: f64,
+    /// Time constant of the low-pass filter on the measured speed (s): the trot swings it
+    /// within a step.
+    pub filter_s: f64,
+}
+
+impl Default for SteerConfig {
+    fn default() -> Self {
+        Self {
+            min_speed_mps: -0.1,
+            max_speed_mps: 0.35,
+            max_yaw_rate_deg_s: 45.0,
+            track_m: 0.3,
+            speed_ki: 0.0,
+            stride_speed_ratio: 1.1,
+            heading_err_kp: 2.0,
+            heading_err_ki: 0.5,
+            heading_kp: 1.5,
+            filter_s: 0.2,
+        }
+    }
+}
+
+impl SteerConfig {
+    /// True for the defaults: left out of resolved configs, so hashes do not change.
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// What the robot is told to do.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Command {
+    /// Walk at a forward speed (m/s) and a yaw rate (rad/s, left +).
+    Velocity {
+        /// Forward speed (m/s).
+        speed_mps: f64,
+        /// Yaw rate (rad/s, counter-clockwise seen from above).
+        yaw_rate_rad_s: f64,
+    },
+    /// Walk at a forward speed (m/s) and turn to, then hold, a heading.
+    Heading {
+        /// Forward speed (m/s).
+        speed_mps: f64,
+        /// The yaw to hold (rad, from the start direction, left +).
+        heading_rad: f64,
+    },
+}
+
+impl Command {
+    /// The commanded forward speed (m/s).
+    pub fn speed_mps(&self) -> f64 {
+        match *self {
+            Self::Velocity { speed_mps, .. } | Self::Heading { speed_mps, .. } => speed_mps,
+        }
+    }
+
+    /// The heading to hold, if any (rad).
+    pub fn heading_rad(&self) -> Option<f64> {
+        match *self {
+            Self::Heading { heading_rad, .. } => Some(heading_rad),
+            Self::Velocity { .. } => None,
+        }
+    }
+}
+
+/// What one control step measured, as the robot knows it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measured {
+    /// Forward speed from leg odometry (m/s); `None` without it.
+    pub speed_mps: Option<f64>,
+    /// Estimated yaw (rad).
+    pub yaw_rad: f64,
+}
+
+/// What the steering asked for in a step (for traces and metrics).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Commanded {
+    /// The commanded forward speed (m/s).
+    pub speed_mps: f64,
+    /// The commanded yaw rate (rad/s; under heading hold, what the hold asked).
+    pub yaw_rate_rad_s: f64,
+    /// The heading held, if any (rad).
+    pub heading_rad: Option<f64>,
+}
+
+/// The steering state: the filters and integrals, and the command.
+#[derive(Debug, Clone)]
+pub struct Steering {
+    cfg: SteerConfig,
+    stride_per_mps_s: f64,
+    max_step_m: f64,
+    command: Command,
+    speed_filt: f64,
+    /// The heading the robot should have now (rad): the commanded yaw rate integrated.
+    reference_yaw: Option<f64>,
+    speed_int: f64,
+    heading_int: f64,
+    commanded: Commanded,
+}
+
+fn wrap(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    a - t * ((a + std::f64::consts::PI) / t).floor()
+}
+
+impl Steering {
+    /// Steering for a robot with this gait, starting with `command`.
+    pub fn new(cfg: &SteerConfig, gait: &GaitConfig, command: Command) -> Self {
+        let mut s = Self {
+            cfg: cfg.clone(),
+            stride_per_mps_s: gait.duty_factor / gait.frequency_hz,
+            max_step_m: gait.step_length_m.max,
+            command,
+            speed_filt: 0.0,
+            reference_yaw: None,
+            speed_int: 0.0,
+            heading_int: 0.0,
+            commanded: Commanded { speed_mps: 0.0, yaw_rate_rad_s: 0.0, heading_rad: None },
+        };
+        s.set_command(command);
+        s
+    }
+
+    /// A new command, clipped to the limits (the integrals carry over: the terrain did
+    /// not change).
+    pub fn set_command(&mut self, command: Command) {
+        let c = &self.cfg;
+        let v = |x: f64| x.clamp(c.min_speed_mps, c.max_speed_mps);
+        let w_max = c.max_yaw_rate_deg_s.to_radians();
+        self.command = match command {
+            Command::Velocity { speed_mps, yaw_rate_rad_s } => {
+                Command::Velocity { speed_mps: v(speed_mps), yaw_rate_rad_s: yaw_rate_rad_s.clamp(-w_max, w_max) }
+            }
+            Command::Heading { speed_mps, heading_rad } => Command::Heading { speed_mps: v(speed_mps), heading_rad },
+        };
+    }
+
+    /// The command in force.
+    pub fn command(&self) -> Command {
+        self.command
+    }
+
+    /// What the last [`Steering::update`] asked for.
+    pub fn commanded(&self) -> Commanded {
+        self.commanded
+    }
+
+    /// The heading the robot should have now (rad, as the estimated yaw): the commanded
+    /// yaw rate integrated from the yaw at the first update. A policy that holds its yaw
+    /// reads its yaw against this, so it turns with the command instead of against it.
+    pub fn reference_yaw(&self) -> Option<f64> {
+        self.reference_yaw
+    }
+
+    /// One control step of `dt_s`: the nominal step length of each leg (m, negative
+    /// backwards) for what was measured.
+    pub fn update(&mut self, m: &Measured, dt_s: f64) -> [f64; LEGS] {
+        let c = &self.cfg;
+        let w_max = c.max_yaw_rate_deg_s.to_radians();
+        let reference = self.reference_yaw.unwrap_or(m.yaw_rad);
+        let (speed, yaw_rate_cmd, heading) = match self.command {
+            Command::Velocity { speed_mps, yaw_rate_rad_s } => (speed_mps, yaw_rate_rad_s, None),
+            Command::Heading { speed_mps, heading_rad } => {
+                let w = (c.heading_kp * wrap(heading_rad - reference)).clamp(-w_max, w_max);
+                (speed_mps, w, Some(heading_rad))
+            }
+        };
+        let reference = wrap(reference + yaw_rate_cmd * dt_s);
+        self.reference_yaw = Some(reference);
+        self.commanded = Commanded { speed_mps: speed, yaw_rate_rad_s: yaw_rate_cmd, heading_rad: heading };
+        if let Some(v) = m.speed_mps {
+            let k = (dt_s / c.filter_s.max(dt_s)).min(1.0);
+            self.speed_filt += k * (v - self.speed_filt);
+            // Anti-windup: the integral trims at most half the speed range.
+            let span = 0.5 * (c.max_speed_mps - c.min_speed_mps);
+            self.speed_int = (self.speed_int + c.speed_ki * (speed - self.speed_filt) * dt_s).clamp(-span, span);
+        }
+        let lag = wrap(reference - m.yaw_rad);
+        self.heading_int = (self.heading_int + c.heading_err_ki * lag * dt_s).clamp(-w_max, w_max);
+        let u_v = (speed + self.speed_int) / c.stride_speed_ratio;
+        let u_w = yaw_rate_cmd + c.heading_err_kp * lag + self.heading_int;
+        std::array::from_fn(|leg| {
+            let side = if LEG_NAMES[leg].ends_with('R') { 1.0 } else { -1.0 };
+            ((u_v + side * 0.5 * c.track_m * u_w) * self.stride_per_mps_s).clamp(-self.max_step_m, self.max_step_m)
+        })
+    }
+}
+
+/// A command schedule: from each time on (s), a command.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Schedule(pub Vec<(f64, Command)>);
+
+impl Schedule {
+    /// The command at time `t_s` (the first one before its time).
+    pub fn at(&self, t_s: f64) -> Option<Command> {
+        let mut out = self.0.first().map(|(_, c)| *c);
+        for (t, c) in &self.0 {
+            if *t <= t_s {
+                out = Some(*c);
+            }
+        }
+        out
+    }
+
+    /// The times at which the command changes (s).
+    pub fn changes(&self) -> Vec<f64> {
+        self.0.iter().map(|(t, _)| *t).collect()
+    }
+
+    /// Parses `T:SPEED,RATE;T:SPEED,RATE;…` (s, m/s, deg/s), e.g. `0:0.25,0;3:0.15,30;6:0,0`;
+    /// a rate written `hDEG` holds that heading instead (deg from the start direction).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let help = "a schedule is TIME:SPEED,RATE entries separated by `;` (s, m/s, deg/s; RATE as hDEG holds a heading), e.g. 0:0.25,0;3:0.15,30;6:0,h90";
+        let mut out: Vec<(f64, Command)> = Vec::new();
+        for entry in text.split(';').map(str::trim).filter(|e| !e.is_empty()) {
+            let bad = |what: &str| format!("`{entry}`: {what}; {help}");
+            let (t, rest) = entry.split_once(':').ok_or_else(|| bad("no `:` after the time"))?;
+            let (v, w) = rest.split_once(',').ok_or_else(|| bad("no `,` between speed and rate"))?;
+            let num = |s: &str, what: &str| -> Result<f64, String> {
+                s.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| bad(&format!("`{}` is not a {what}", s.trim())))
+            };
+            let t = num(t, "time in seconds")?;
+            if t < 0.0 || out.last().is_some_and(|(p, _)| t <= *p) {
+                return Err(bad("times must start at 0 or later and grow from entry to entry"));
+            }
+            let speed_mps = num(v, "speed in m/s")?;
+            let w = w.trim();
+            let command = match w.strip_prefix('h') {
+                Some(h) => Command::Heading { speed_mps, heading_rad: num(h, "heading in degrees")?.to_radians() },
+                None => Command::Velocity { speed_mps, yaw_rate_rad_s: num(w, "yaw rate in deg/s")?.to_radians() },
+            };
+            out.push((t, command));
+        }
+        if out.is_empty() {
+            return Err(format!("the schedule is empty; {help}"));
+        }
+        Ok(Self(out))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gait() -> GaitConfig {
+        crate::config::Setup::builtin().robot.gait
+    }
+
+    #[test]
+    fn a_straight_command_gives_equal_strides_and_a_turn_opposite_ones() {
+        let cfg = SteerConfig { heading_err_kp: 0.0, heading_err_ki: 0.0, ..SteerConfig::default() };
+        let g = gait();
+        let per = g.duty_factor / g.frequency_hz / cfg.stride_speed_ratio;
+        let mut s = Steering::new(&cfg, &g, Command::Velocity { speed_mps: 0.2, yaw_rate_rad_s: 0.0 });
+        let m = Measured { speed_mps: Some(0.2), yaw_rad: 0.0 };
+        let l = s.update(&m, 0.02);
+        assert!(l.iter().all(|x| (x - 0.2 * per).abs() < 1e-12), "{l:?}");
+        // Turning in place: left strides backwards, right forwards.
+        s.set_command(Command::Velocity { speed_mps: 0.0, yaw_rate_rad_s: 0.5 });
+        let l = s.update(&m, 0.02);
+        let want = 0.5 * cfg.track_m * 0.5 * g.duty_factor / g.frequency_hz;
+        assert!((l[1] - want).abs() < 1e-12 && (l[0] + want).abs() < 1e-12, "{l:?}");
+        assert_eq!((l[0], l[1]), (l[2], l[3]));
+    }
+
+    #[test]
+    fn commands_are_clipped_to_the_limits() {
+        let cfg = SteerConfig::default();
+        let mut s = Steering::new(&cfg, &gait(), Command::Velocity { speed_mps: 9.0, yaw_rate_rad_s: -9.0 });
+        assert_eq!(
+            s.command(),
+            Command::Velocity { speed_mps: cfg.max_speed_mps, yaw_rate_rad_s: -cfg.max_yaw_rate_deg_s.to_radians() }
+        );
+        let l = s.update(&Measured { speed_mps: None, yaw_rad: 0.0 }, 0.02);
+        assert!(l.iter().all(|x| x.abs() <= gait().step_length_m.max));
+    }
+
+    #[test]
+    fn heading_hold_turns_towards_the_heading_the_short_way() {
+        let cfg = SteerConfig::default();
+        let mut s = Steering::new(&cfg, &gait(), Command::Heading { speed_mps: 0.2, heading_rad: 170f64.to_radians() });
+        s.update(&Measured { speed_mps: Some(0.2), yaw_rad: -170f64.to_radians() }, 0.02);
+        // 20° to go from the reference (the yaw at the start), clockwise (through ±180°).
+        assert!(s.commanded().yaw_rate_rad_s < 0.0, "{:?}", s.commanded());
+    }
+
+    #[test]
+    fn schedules_parse_and_refuse_with_the_reason() {
+        let s = Schedule::parse("0:0.25,0;3:0.15,30;6:0,h90").unwrap();
+        assert_eq!(s.0.len(), 3);
+        assert_eq!(s.at(4.0), Some(Command::Velocity { speed_mps: 0.15, yaw_rate_rad_s: 30f64.to_radians() }));
+        assert_eq!(s.at(7.0).and_then(|c| c.heading_rad()), Some(90f64.to_radians()));
+        for (bad, why) in
+            [("0:0.2", "no `,`"), ("0:x,0", "`x` is not a speed"), ("3:0.2,0;1:0.1,0", "grow"), ("", "empty")]
+        {
+            let e = Schedule::parse(bad).unwrap_err();
+            assert!(e.contains(why), "{bad}: {e}");
+        }
+    }
+}
