@@ -7,15 +7,14 @@
 //! | `GET /` | the page (and `GET /favicon.ico`: 204, no icon) |
 //! | `GET /frames?after=N` | the frames since N (at most the last 10 s), the scene, the commands, the status, the speed and the real-time factor |
 //! | `GET /terrain?x=X&y=Y` | the terrain's heights on 8 m × 8 m around (X, Y) m |
-//! | `POST /command` | `{"stride": S, "turn": R}` (either or both, each in [−1, 1]) |
+//! | `POST /command` | `{"speed_mps": V, "turn_deg_s": R}` (either or both, within the robot file's `[steer]` limits) |
 //! | `POST /scene` | `{"terrain": "plane", "slope_deg": 5, "heading_deg": 0, "controller": "pid"}` (any of them): the robot starts again there |
 //! | `POST /reset` | the robot starts again on the same scene |
 //! | `POST /quit` | ends the drive (the page sends it when it is closed) |
 //!
-//! The commands are offsets on the gait's raw step lengths (the action's first four
-//! components, −1 … +1 spanning the gait's step-length range): `stride` on all four legs,
-//! `turn` added on the right legs and taken off the left ones (skid steering: the legs are
-//! planar), on top of what the controller chose. A request the server cannot take gets
+//! The commands are a forward speed and a yaw rate for the steering ([`crate::steer`]:
+//! per-side strides, skid steering), which the controller walks with, as `spotdog eval
+//! --speed V --turn-rate R` does. A request the server cannot take gets
 //! 400 (a bad body or value, with the reason), 404 (an unknown path) or 405 (a wrong
 //! method), never a panic.
 
@@ -30,11 +29,11 @@ use serde::Deserialize;
 use crate::config::Setup;
 use crate::env::{Env, Scenario, StepInfo};
 use crate::eval::{Controller, OpenLoop, PolicyController};
-use crate::gait::{ACTION_DIM, LEG_NAMES, LEGS};
 use crate::obs::OBS_DIM;
 use crate::pid::{Pid, PidConfig};
 use crate::policy::LinearPolicy;
 use crate::sim::terrain::{Terrain, TerrainKind};
+use crate::steer::{Command, Steering};
 
 /// The frames kept for the page (10 s at 50 Hz).
 const KEEP_FRAMES: usize = 500;
@@ -161,8 +160,14 @@ pub enum DriveError {
 /// The commands the page sets.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct Commands {
-    stride: f64,
-    turn: f64,
+    speed_mps: f64,
+    turn_rad_s: f64,
+}
+
+impl Commands {
+    fn command(&self) -> Command {
+        Command::Velocity { speed_mps: self.speed_mps, yaw_rate_rad_s: self.turn_rad_s }
+    }
 }
 
 /// What the simulation thread and the server share.
@@ -203,16 +208,6 @@ fn controller(opts: &DriveOptions, kind: ControllerKind) -> Box<dyn Controller +
     }
 }
 
-/// The action with the commands on its step lengths: `stride` on every leg, `turn` on
-/// the right legs and against the left ones.
-pub fn steer(mut action: [f64; ACTION_DIM], stride: f64, turn: f64) -> [f64; ACTION_DIM] {
-    for (leg, name) in LEG_NAMES.iter().enumerate().take(LEGS) {
-        let side = if name.ends_with('R') { 1.0 } else { -1.0 };
-        action[leg] += stride + side * turn;
-    }
-    action
-}
-
 /// One robot on one scene.
 struct Walker {
     env: Env,
@@ -224,10 +219,12 @@ struct Walker {
 }
 
 impl Walker {
-    fn new(opts: &DriveOptions, scene: &Scene) -> Result<Self, DriveError> {
+    fn new(opts: &DriveOptions, scene: &Scene, commands: Commands) -> Result<Self, DriveError> {
         let mut sim = opts.setup.sim.clone();
         sim.episode.steps = usize::MAX / 4;
-        let env = Env::new(&opts.setup.robot, &sim, scenario(scene))?;
+        let mut env = Env::new(&opts.setup.robot, &sim, scenario(scene))?;
+        let robot = &opts.setup.robot;
+        env.set_steering(Some(Steering::new(&robot.steer, &robot.gait, commands.command())));
         let obs = env.observation();
         let terrain =
             Terrain::new(scene.terrain, scene.slope_rad, scene.heading_rad, scene.seed, &opts.setup.sim.terrain);
@@ -255,14 +252,15 @@ pub fn drive(
     let server = tiny_http::Server::http(opts.address)
         .map_err(|e| DriveError::Listen { address: opts.address, message: e.to_string() })?;
     let bound = server.server_addr().to_ip().unwrap_or(opts.address);
-    let walker = Walker::new(opts, &opts.scene)?;
+    let commands = Commands { speed_mps: own_speed_mps(&opts.setup), turn_rad_s: 0.0 };
+    let walker = Walker::new(opts, &opts.scene, commands)?;
     let live = Arc::new(Mutex::new(Live {
         frames: VecDeque::with_capacity(KEEP_FRAMES),
         next: 0,
         scene: opts.scene,
         scene_id: 0,
         pending: None,
-        commands: Commands::default(),
+        commands,
         status: "walking".into(),
         speed_mps: 0.0,
         yaw_rate_deg_s: 0.0,
@@ -332,7 +330,7 @@ fn simulate(opts: &DriveOptions, mut walker: Walker, live: &Mutex<Live>, terrain
         let restart = walker.restart_at.is_some_and(|t| Instant::now() >= t);
         if pending.is_some() || restart {
             scene = pending.unwrap_or(scene);
-            match Walker::new(opts, &scene) {
+            match Walker::new(opts, &scene, commands) {
                 Ok(w) => walker = w,
                 Err(e) => {
                     lock(live).status = format!("cannot build the robot there: {e}");
@@ -352,8 +350,8 @@ fn simulate(opts: &DriveOptions, mut walker: Walker, live: &Mutex<Live>, terrain
             lock(live).paused_s += dt_s;
         } else {
             let busy = Instant::now();
-            let action = steer(walker.controller.act(&walker.obs), commands.stride, commands.turn);
-            let step = walker.env.step(&action);
+            walker.env.set_command(commands.command());
+            let step = walker.env.step(&walker.controller.act(&walker.obs));
             walker.obs = step.obs;
             let s = step.info;
             let yaw = s.body.euler().yaw_rad;
@@ -420,8 +418,8 @@ enum Answered {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CommandBody {
-    stride: Option<f64>,
-    turn: Option<f64>,
+    speed_mps: Option<f64>,
+    turn_deg_s: Option<f64>,
 }
 
 /// The body of a `POST /scene`.
@@ -542,15 +540,19 @@ fn answer(
             }
             (Err(e), _) | (_, Err(e)) => error(400, &e),
         },
-        "/command" => match serde_json::from_str::<CommandBody>(&body)
-            .map_err(|e| e.to_string())
-            .and_then(|c| Ok((within("stride", c.stride, -1.0, 1.0)?, within("turn", c.turn, -1.0, 1.0)?)))
-        {
-            Ok((stride, turn)) => {
+        "/command" => match serde_json::from_str::<CommandBody>(&body).map_err(|e| e.to_string()).and_then(|c| {
+            let st = &opts.setup.robot.steer;
+            let w = st.max_yaw_rate_deg_s;
+            Ok((
+                within("speed_mps", c.speed_mps, st.min_speed_mps, st.max_speed_mps)?,
+                within("turn_deg_s", c.turn_deg_s, -w, w)?,
+            ))
+        }) {
+            Ok((speed, turn)) => {
                 let mut l = lock(live);
-                l.commands.stride = stride.unwrap_or(l.commands.stride);
-                l.commands.turn = turn.unwrap_or(l.commands.turn);
-                json_response(200, format!("{{\"stride\":{},\"turn\":{}}}", l.commands.stride, l.commands.turn))
+                l.commands.speed_mps = speed.unwrap_or(l.commands.speed_mps);
+                l.commands.turn_rad_s = turn.map_or(l.commands.turn_rad_s, f64::to_radians);
+                json_response(200, commands_json(&l.commands))
             }
             Err(e) => error(400, &format!("bad command: {e}")),
         },
@@ -585,6 +587,16 @@ fn answer(
     Answered::Done
 }
 
+fn commands_json(c: &Commands) -> String {
+    serde_json::json!({ "speed_mps": c.speed_mps, "turn_deg_s": c.turn_rad_s.to_degrees() }).to_string()
+}
+
+/// The gait's own speed (m/s): a stance foot moves a step length in duty / f seconds.
+fn own_speed_mps(setup: &Setup) -> f64 {
+    let g = &setup.robot.gait;
+    g.step_length_m.nominal * g.frequency_hz / g.duty_factor
+}
+
 fn scene_json(s: &Scene) -> String {
     let terrain = match s.terrain {
         TerrainKind::Plane => "plane",
@@ -604,12 +616,11 @@ fn scene_json(s: &Scene) -> String {
 fn frames_json(l: &Live, after: Option<u64>) -> String {
     let from = after.map_or(0, |a| a + 1);
     let mut out = format!(
-        "{{\"scene\":{},\"scene_id\":{},\"status\":{},\"stride\":{},\"turn\":{},\"speed_mps\":{:.4},\"yaw_rate_deg_s\":{:.3},\"simulated_s\":{:.3},\"wall_s\":{:.3},\"paused_s\":{:.3},\"busy_s\":{:.4},\"late_steps\":{},\"next\":{},\"frames\":[",
+        "{{\"scene\":{},\"scene_id\":{},\"status\":{},\"commands\":{},\"speed_mps\":{:.4},\"yaw_rate_deg_s\":{:.3},\"simulated_s\":{:.3},\"wall_s\":{:.3},\"paused_s\":{:.3},\"busy_s\":{:.4},\"late_steps\":{},\"next\":{},\"frames\":[",
         scene_json(&l.scene),
         l.scene_id,
         serde_json::Value::String(l.status.clone()),
-        l.commands.stride,
-        l.commands.turn,
+        commands_json(&l.commands),
         l.speed_mps,
         l.yaw_rate_deg_s,
         l.simulated_s,
@@ -633,7 +644,17 @@ fn frames_json(l: &Live, after: Option<u64>) -> String {
 }
 
 fn page(opts: &DriveOptions) -> String {
-    let data = format!("{{\"robot\":{}}}", super::robot_json(&opts.setup.robot));
+    let st = &opts.setup.robot.steer;
+    let data = format!(
+        "{{\"robot\":{},\"limits\":{}}}",
+        super::robot_json(&opts.setup.robot),
+        serde_json::json!({
+            "min_speed_mps": st.min_speed_mps,
+            "max_speed_mps": st.max_speed_mps,
+            "max_turn_deg_s": st.max_yaw_rate_deg_s,
+            "own_speed_mps": own_speed_mps(&opts.setup),
+        })
+    );
     super::page(super::DRIVE_HTML, "spotdog drive", &data)
 }
 
@@ -642,17 +663,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn turning_lengthens_the_right_strides_and_shortens_the_left() {
-        let a = steer([0.0; ACTION_DIM], 0.25, 0.5);
-        // FL, FR, RL, RR
-        assert_eq!(&a[..4], &[-0.25, 0.75, -0.25, 0.75]);
-        assert!(a[4..].iter().all(|v| *v == 0.0));
-    }
-
-    #[test]
     fn out_of_range_values_are_named() {
-        let e = within("stride", Some(2.0), -1.0, 1.0).unwrap_err();
-        assert!(e.contains("stride = 2") && e.contains("from -1 to 1"), "{e}");
+        let e = within("speed_mps", Some(2.0), -0.1, 0.35).unwrap_err();
+        assert!(e.contains("speed_mps = 2") && e.contains("from -0.1 to 0.35"), "{e}");
         assert!(within("turn", Some(f64::NAN), -1.0, 1.0).is_err());
         assert_eq!(within("turn", None, -1.0, 1.0), Ok(None));
         assert_eq!(query_number("/frames?after=12", "after"), Ok(Some(12.0)));

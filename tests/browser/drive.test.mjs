@@ -45,9 +45,9 @@ test('key presses change the speed, bad requests get an error status, closing th
   try {
     // Bad requests: errors with a reason, never a crash.
     const post = (path, body) => fetch(base + path, { method: 'POST', body });
-    let r = await post('/command', '{"stride": 5}');
+    let r = await post('/command', '{"speed_mps": 5}');
     assert.equal(r.status, 400);
-    assert.match((await r.json()).error, /stride = 5 is out of range/);
+    assert.match((await r.json()).error, /speed_mps = 5 is out of range/);
     r = await post('/command', 'not json');
     assert.equal(r.status, 400);
     r = await post('/command', '{"speed": 1}');
@@ -69,20 +69,23 @@ test('key presses change the speed, bad requests get an error status, closing th
     await page.waitForFunction(() => window.spotdogDrive && window.spotdogDrive.state().frames > 150, null, { timeout: 20000 });
     assert.ok(await page.evaluate(() => window.spotdogDrive.webgl), 'WebGL is available, so the robot is drawn');
     await page.locator('#view').click();
-    const speed = () => page.evaluate(() => window.spotdogDrive.state().speed_mps);
+    const state = () => page.evaluate(() => window.spotdogDrive.state());
     await sleep(2500);
-    const nominal = await speed();
+    const own = await state();
+    // Four presses of ↓: 0.05 m/s each, from the gait's own 0.3 m/s to 0.1 m/s.
     for (let k = 0; k < 4; k++) await page.keyboard.press('ArrowDown');
-    await page.waitForFunction(() => window.spotdogDrive.state().stride === -1);
+    await page.waitForFunction(() => Math.abs(window.spotdogDrive.state().commands.speed_mps - 0.1) < 1e-9);
     await sleep(3000);
-    const short = await speed();
-    for (let k = 0; k < 8; k++) await page.keyboard.press('ArrowUp');
-    await page.waitForFunction(() => window.spotdogDrive.state().stride === 1);
+    const slow = await state();
+    // Three presses of ←: turn left at 30°/s.
+    for (let k = 0; k < 3; k++) await page.keyboard.press('ArrowLeft');
+    await page.waitForFunction(() => Math.abs(window.spotdogDrive.state().commands.turn_deg_s - 30) < 1e-9);
     await sleep(3000);
-    const long = await speed();
-    console.log(`reported speed: nominal stride ${nominal.toFixed(3)} m/s, shortest ${short.toFixed(3)} m/s, longest ${long.toFixed(3)} m/s`);
-    assert.ok(short < nominal - 0.05, `the shortest stride walks slower: ${short} against ${nominal} m/s`);
-    assert.ok(long > nominal + 0.03, `the longest stride walks faster: ${long} against ${nominal} m/s`);
+    const turning = await state();
+    console.log(`reported: commanded ${own.commands.speed_mps} m/s walks ${own.speed_mps.toFixed(3)} m/s; 0.1 m/s walks ${slow.speed_mps.toFixed(3)} m/s; turning at 30°/s: ${turning.yaw_rate_deg_s.toFixed(1)}°/s`);
+    assert.ok(Math.abs(own.speed_mps - 0.3) < 0.06, `the gait's own speed: ${own.speed_mps} m/s`);
+    assert.ok(Math.abs(slow.speed_mps - 0.1) < 0.05, `commanded 0.1 m/s, walks ${slow.speed_mps} m/s`);
+    assert.ok(turning.yaw_rate_deg_s > 20, `commanded 30°/s left, turns ${turning.yaw_rate_deg_s}°/s`);
     await page.screenshot({ path: join(shots, 'drive.png') });
 
     // The page changes the scene: the PID on a 5° slope; the robot starts again there.
