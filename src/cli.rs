@@ -339,6 +339,12 @@ pub struct EvalArgs {
     /// deg/s; RATE as hDEG holds a heading), e.g. "0:0.25,0;3:0.15,30;6:0,h90".
     #[arg(long, value_name = "SCHEDULE", value_parser = parse_schedule, conflicts_with_all = ["onboard", "grid"])]
     pub commands: Option<spotdog::steer::Schedule>,
+    /// Walk a path: `square` (1.5 m sides), `eight` (two 0.75 m circles) or X,Y points
+    /// (m, from the start; x ahead, y left) separated by `;`, at --speed (default the
+    /// gait's own), until the last point, for at most twice the path's time at that speed
+    /// plus 10 s (or --seconds, if longer).
+    #[arg(long, value_name = "PATH", value_parser = parse_waypoints, conflicts_with_all = ["commands", "turn_rate", "heading_hold", "onboard", "grid"])]
+    pub waypoints: Option<spotdog::steer::Waypoints>,
     /// For a steered walk: draw commanded against actual speed and yaw rate, and the path
     /// from above (FILE.png and FILE.svg).
     #[arg(long, value_name = "FILE.png")]
@@ -401,6 +407,10 @@ pub fn parse_rate(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
+pub fn parse_waypoints(s: &str) -> Result<spotdog::steer::Waypoints, String> {
+    spotdog::steer::Waypoints::parse(s)
+}
+
 pub fn parse_schedule(s: &str) -> Result<spotdog::steer::Schedule, String> {
     spotdog::steer::Schedule::parse(s)
 }
@@ -451,7 +461,7 @@ impl EvalArgs {
         if let Some(s) = &self.commands {
             return Some(s.clone());
         }
-        if self.speed.is_none() && self.turn_rate.is_none() && self.heading_hold.is_none() {
+        if self.speed.is_none() && self.turn_rate.is_none() && self.heading_hold.is_none() && self.waypoints.is_none() {
             return None;
         }
         // The gait's own speed: a stance foot moves a step length in duty / f seconds.

@@ -119,6 +119,26 @@ pub struct Metrics {
     /// How well a steered walk followed its commands (steered walks only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tracking: Option<Tracking>,
+    /// How a waypoint walk followed its path (waypoint walks only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub path: Option<PathFollowing>,
+}
+
+/// How a waypoint walk followed its path ([`evaluate_waypoints`]).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct PathFollowing {
+    /// Waypoints reached (the start not counted) of those on the path.
+    pub reached: usize,
+    /// Waypoints on the path (the start not counted).
+    pub waypoints: usize,
+    /// Largest distance of the trunk from the path while following it (m).
+    pub cross_track_max_m: f64,
+    /// RMS distance of the trunk from the path while following it (m).
+    pub cross_track_rms_m: f64,
+    /// The path's length (m).
+    pub length_m: f64,
+    /// Time to the last waypoint (s), if reached.
+    pub finished_s: Option<f64>,
 }
 
 /// How a steered walk followed its commands. The speed and the yaw rate are averaged
@@ -143,7 +163,7 @@ pub struct Tracking {
 
 /// The figure of a steered walk: commanded against actual speed and yaw rate (each
 /// averaged over a gait cycle), and the path from above.
-pub fn tracking_panels(trace: &[StepInfo]) -> Vec<crate::plot::Panel> {
+pub fn tracking_panels(trace: &[StepInfo], waypoints: Option<&crate::steer::Waypoints>) -> Vec<crate::plot::Panel> {
     use crate::plot::{Panel, Series};
     let dt_s = trace.get(1).map_or(0.02, |s| s.time_s - trace[0].time_s).max(1e-6);
     let half = ((1.0 / 6.0) / dt_s).round().max(1.0) as usize;
@@ -160,7 +180,13 @@ pub fn tracking_panels(trace: &[StepInfo]) -> Vec<crate::plot::Panel> {
         }
     }
     let line = |name: &str, points, color, dashed| Series { name: name.into(), points, color, dashed, faint: false };
-    let path: Vec<(f64, f64)> = trace.iter().map(|s| (s.body.position_m.x, s.body.position_m.y)).collect();
+    let start = trace.first().map_or_else(nalgebra::Vector3::zeros, |s| s.body.position_m);
+    let path: Vec<(f64, f64)> =
+        trace.iter().map(|s| (s.body.position_m.x - start.x, s.body.position_m.y - start.y)).collect();
+    let mut from_above = vec![line("trunk", path, 2, false)];
+    if let Some(w) = waypoints {
+        from_above.insert(0, line("waypoints", w.points.clone(), 5, true));
+    }
     let panel = |title: &str, x: &str, y: &str, series| Panel {
         title: title.into(),
         x_label: x.into(),
@@ -183,7 +209,7 @@ pub fn tracking_panels(trace: &[StepInfo]) -> Vec<crate::plot::Panel> {
             "yaw rate (deg/s, left +)",
             vec![line("commanded", wc, 5, true), line("walked (over a gait cycle)", w, 3, false)],
         ),
-        panel("the path from above", "x (m)", "y (m, left +)", vec![line("trunk", path, 2, false)]),
+        panel("the path from above", "x from the start (m)", "y (m, left +)", from_above),
     ]
 }
 
@@ -412,6 +438,77 @@ pub fn evaluate_steered(
     Ok(out)
 }
 
+/// Walks `controller` along `waypoints` at `speed_mps` (the pair) on `scenario`: each step the
+/// line-of-sight guidance ([`crate::steer::Waypoints::guide`]) sets a heading to hold,
+/// from the trunk's position (the simulator's, as a position fix such as motion capture
+/// would give a real robot) and the robot's own estimated yaw. The walk lasts until the
+/// last waypoint (then the robot steps in place) or `seconds`.
+pub fn evaluate_waypoints(
+    robot: &RobotConfig,
+    sim: &SimConfig,
+    scenario: Scenario,
+    seconds: f64,
+    controller: &mut dyn Controller,
+    (waypoints, speed_mps): (&crate::steer::Waypoints, f64),
+    keep_trace: bool,
+) -> Result<Outcome, KinematicsError> {
+    use crate::steer::{Command, Steering};
+    let mut sim = sim.clone();
+    sim.episode.steps = episode_steps(&sim, seconds);
+    let started = Instant::now();
+    let mut env = Env::new(robot, &sim, scenario)?;
+    let start = env.world().body_state().position_m;
+    env.set_steering(Some(Steering::new(&robot.steer, &robot.gait, Command::Heading { speed_mps, heading_rad: 0.0 })));
+    let dt_s = sim.control_dt_s();
+    let name = controller.name().to_string();
+    let mut leg = Some(0);
+    let mut finished_s = None;
+    let mut following = Vec::new();
+    let mut step = |env: &mut Env, obs: &[f64; OBS_DIM]| {
+        let p = env.world().body_state().position_m - start;
+        if let Some(l) = leg {
+            following.push(waypoints.cross_track_m(p.x, p.y));
+            match waypoints.guide(l, p.x, p.y) {
+                Some((heading_rad, next)) => {
+                    leg = Some(next);
+                    env.set_command(Command::Heading { speed_mps, heading_rad });
+                }
+                None => {
+                    leg = None;
+                    finished_s = Some(env.control_steps() as f64 * dt_s);
+                    env.set_command(Command::Velocity { speed_mps: 0.0, yaw_rate_rad_s: 0.0 });
+                }
+            }
+        }
+        env.step(&controller.act(obs))
+    };
+    let how = Walk { sim: &sim, scenario, seconds, name: &name, started, keep_trace: true };
+    let mut out = walk(&mut env, &how, &mut step);
+    let n = waypoints.points.len().saturating_sub(1);
+    let reached = match (leg, finished_s) {
+        (_, Some(_)) => n,
+        (Some(l), None) => l,
+        (None, None) => 0,
+    };
+    let rms = if following.is_empty() {
+        0.0
+    } else {
+        (following.iter().map(|e| e * e).sum::<f64>() / following.len() as f64).sqrt()
+    };
+    out.metrics.path = Some(PathFollowing {
+        reached,
+        waypoints: n,
+        cross_track_max_m: following.iter().copied().fold(0.0, f64::max),
+        cross_track_rms_m: rms,
+        length_m: waypoints.length_m(),
+        finished_s,
+    });
+    if !keep_trace {
+        out.trace.clear();
+    }
+    Ok(out)
+}
+
 fn episode_steps(sim: &SimConfig, seconds: f64) -> usize {
     (seconds * sim.physics.control_hz).round().max(1.0) as usize
 }
@@ -547,6 +644,7 @@ fn walk(env: &mut Env, how: &Walk, step_fn: &mut dyn FnMut(&mut Env, &[f64; OBS_
         realtime_factor: sim_s / wall_s,
         physics_steps_per_s: physics_steps as f64 / wall_s,
         tracking: None,
+        path: None,
     };
     metrics.outcome = outcome(&metrics);
     Outcome { metrics, trace }
@@ -746,6 +844,13 @@ pub fn trace_csv(trace: &[StepInfo]) -> Result<Vec<u8>, csv::Error> {
 /// A short, readable summary of the metrics.
 pub fn summary(m: &Metrics) -> String {
     let mut s = walk_summary(m);
+    if let Some(p) = &m.path {
+        let done = p.finished_s.map_or_else(|| "not finished".to_string(), |t| format!("finished in {t:.1} s"));
+        s += &format!(
+            "\n  waypoints     {} of {} reached ({done}) on a {:.1} m path; cross-track error max {:.3} m rms {:.3} m",
+            p.reached, p.waypoints, p.length_m, p.cross_track_max_m, p.cross_track_rms_m
+        );
+    }
     if let Some(t) = &m.tracking {
         let heading = match (t.heading_max_err_deg, t.heading_rms_err_deg) {
             (Some(max), Some(rms)) => format!(", heading error max {max:.1}° rms {rms:.1}°"),

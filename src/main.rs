@@ -112,8 +112,22 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
         }
         None => {
             let mut controller = args.controller()?;
-            match &schedule {
-                Some(s) => eval::evaluate_steered(
+            match (&schedule, &args.waypoints) {
+                (Some(s), Some(w)) => {
+                    let speed = s.at(0.0).map_or(0.3, |c| c.speed_mps());
+                    // Long enough for the path, or --seconds if that is longer.
+                    let seconds = args.seconds.max(2.0 * w.length_m() / speed.abs().max(0.05) + 10.0);
+                    eval::evaluate_waypoints(
+                        &setup.robot,
+                        &setup.sim,
+                        scenario,
+                        seconds,
+                        controller.as_mut(),
+                        (w, speed),
+                        keep_trace,
+                    )
+                }
+                (Some(s), None) => eval::evaluate_steered(
                     &setup.robot,
                     &setup.sim,
                     scenario,
@@ -122,7 +136,7 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
                     s,
                     keep_trace,
                 ),
-                None => {
+                (None, _) => {
                     eval::evaluate(&setup.robot, &setup.sim, scenario, args.seconds, controller.as_mut(), keep_trace)
                 }
             }
@@ -141,7 +155,10 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
             spotdog::replay::animate_walk(path, &setup, scenario, &outcome.trace)?;
         }
         if let Some(path) = &args.figure {
-            spotdog::plot::figure(&path.with_extension(""), &eval::tracking_panels(&outcome.trace))?;
+            spotdog::plot::figure(
+                &path.with_extension(""),
+                &eval::tracking_panels(&outcome.trace, args.waypoints.as_ref()),
+            )?;
         }
         if let Some(path) = &args.replay {
             let info = spotdog::web::ReplayInfo::of(&outcome.metrics);

@@ -345,3 +345,127 @@ mod tests {
         }
     }
 }
+
+/// A path of waypoints (m, in the world frame of the walk: x the start direction, y to
+/// its left, from the start position) and the line-of-sight guidance that follows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waypoints {
+    /// The points, the start first.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Guidance looks this far ahead along the path (m): the heading points at the path this
+/// far on, so the robot turns back onto it smoothly.
+pub const LOOKAHEAD_M: f64 = 0.3;
+/// A waypoint is reached within this distance (m).
+pub const REACHED_M: f64 = 0.15;
+
+impl Waypoints {
+    /// A named path: `square` (1.5 m sides, turning left), `eight` (a figure eight of two
+    /// 0.75 m circles), or `X,Y;X,Y;…` (m; the start, 0,0, is put first).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let help = "waypoints are `square`, `eight`, or X,Y points in metres separated by `;` (from the start, x ahead, y to the left), e.g. 1,0;1,1;0,1";
+        let points = match text.trim() {
+            "square" => vec![(0.0, 0.0), (1.5, 0.0), (1.5, 1.5), (0.0, 1.5), (0.0, 0.0)],
+            "eight" => {
+                // Two circles through the start, left then right, 16 points each.
+                let r = 0.75;
+                let mut p = Vec::new();
+                for (side, n) in [(1.0, 16), (-1.0, 16)] {
+                    for k in 0..=n {
+                        let a = std::f64::consts::TAU * k as f64 / n as f64;
+                        p.push((r * a.sin(), side * r * (1.0 - a.cos())));
+                    }
+                }
+                p.dedup();
+                p
+            }
+            other => {
+                let mut p = vec![(0.0, 0.0)];
+                for entry in other.split(';').map(str::trim).filter(|e| !e.is_empty()) {
+                    let (x, y) = entry.split_once(',').ok_or_else(|| format!("`{entry}`: no `,`; {help}"))?;
+                    let num = |s: &str| {
+                        s.trim().parse::<f64>().ok().filter(|v| v.is_finite() && v.abs() <= 1000.0).ok_or_else(|| {
+                            format!("`{entry}`: `{}` is not a distance in metres (within ±1000); {help}", s.trim())
+                        })
+                    };
+                    p.push((num(x)?, num(y)?));
+                }
+                if p.len() < 2 {
+                    return Err(format!("no waypoints in `{other}`; {help}"));
+                }
+                p
+            }
+        };
+        Ok(Self { points })
+    }
+
+    /// The path's length (m).
+    pub fn length_m(&self) -> f64 {
+        self.points.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1)).sum()
+    }
+
+    /// The distance from (x, y) to the path (m): the nearest of its segments.
+    pub fn cross_track_m(&self, x: f64, y: f64) -> f64 {
+        self.points.windows(2).map(|w| segment_distance(w[0], w[1], (x, y)).0).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Guidance from (x, y) on segment `leg` (from point `leg` to `leg + 1`): the heading
+    /// to walk (rad) and the segment to follow next (moves on when the segment's end is
+    /// within [`REACHED_M`] or passed); `None` when the last point is reached.
+    pub fn guide(&self, leg: usize, x: f64, y: f64) -> Option<(f64, usize)> {
+        let mut leg = leg;
+        loop {
+            let (a, b) = (*self.points.get(leg)?, *self.points.get(leg + 1)?);
+            let (dist_end, along, len) = {
+                let (_, t, len) = segment_distance(a, b, (x, y));
+                ((b.0 - x).hypot(b.1 - y), t, len)
+            };
+            if dist_end < REACHED_M || along >= len {
+                leg += 1;
+                if leg + 1 >= self.points.len() {
+                    return None;
+                }
+                continue;
+            }
+            // Line of sight: aim at the point LOOKAHEAD_M further along the segment.
+            let u = ((b.0 - a.0) / len, (b.1 - a.1) / len);
+            let s = (along.max(0.0) + LOOKAHEAD_M).min(len);
+            let target = (a.0 + u.0 * s, a.1 + u.1 * s);
+            return Some(((target.1 - y).atan2(target.0 - x), leg));
+        }
+    }
+}
+
+/// Distance from `p` to the segment a–b, the position along it of p's foot (m from a,
+/// unclamped) and the segment's length.
+fn segment_distance(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> (f64, f64, f64) {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len = dx.hypot(dy).max(1e-9);
+    let t = ((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len;
+    let tc = t.clamp(0.0, len);
+    let (fx, fy) = (a.0 + dx / len * tc, a.1 + dy / len * tc);
+    ((p.0 - fx).hypot(p.1 - fy), t, len)
+}
+
+#[cfg(test)]
+mod waypoint_tests {
+    use super::*;
+
+    #[test]
+    fn the_square_is_six_metres_and_guidance_goes_round_it() {
+        let w = Waypoints::parse("square").unwrap();
+        assert!((w.length_m() - 6.0).abs() < 1e-12);
+        assert_eq!(w.cross_track_m(0.7, 0.1), 0.1f64.max(0.0));
+        // At the start, straight ahead; near the first corner, turning left to the second.
+        let (h, leg) = w.guide(0, 0.0, 0.0).unwrap();
+        assert!(h.abs() < 1e-12 && leg == 0);
+        let (h, leg) = w.guide(0, 1.45, 0.0).unwrap();
+        assert_eq!(leg, 1);
+        assert!((h - std::f64::consts::FRAC_PI_2).abs() < 0.2, "{h}");
+        assert_eq!(w.guide(3, 0.0, 0.05), None);
+        let e = Waypoints::parse("eight").unwrap();
+        assert!((e.length_m() - 2.0 * std::f64::consts::TAU * 0.75).abs() < 0.1);
+        assert!(Waypoints::parse("1,x").unwrap_err().contains("`x` is not a distance"));
+    }
+}
