@@ -65,6 +65,8 @@ fn report_writes_every_figure_and_the_markdown() {
             && md.contains("fig5_attitude_5deg.png")
             && md.contains("The policy walked: W = 0 (the open loop).")
     );
+    // The command grid: every speed × rate × slope, the policy beside the PID.
+    assert!(md.contains("## Steering") && md.contains("| 0.30 m/s | +30°/s | 11° |"), "{md}");
     // The policy's three headline walks as 3-D replay pages, linked from the report.
     for name in ["replay_policy_5deg.html", "replay_policy_11deg.html", "replay_policy_11deg_ramp.html"] {
         let walk = replay_data(&dir.path().join(name));

@@ -93,8 +93,9 @@ fn it_walks_a_square_on_hills() {
     let scenario = Scenario { terrain: TerrainKind::Hills, slope_rad: 0.0, heading_rad: 0.0, seed: 2 };
     let mut c = PolicyController { policy: policy::shipped().0 };
     let square = spotdog::steer::Waypoints::parse("square").unwrap();
-    let m =
-        eval::evaluate_waypoints(&setup.robot, &setup.sim, scenario, 45.0, &mut c, (&square, 0.2), false).unwrap().metrics;
+    let m = eval::evaluate_waypoints(&setup.robot, &setup.sim, scenario, 45.0, &mut c, (&square, 0.2), false)
+        .unwrap()
+        .metrics;
     let p = m.path.unwrap();
     assert_eq!((p.reached, p.waypoints), (4, 4));
     assert!(p.cross_track_max_m < 0.25, "cross-track error max {} m", p.cross_track_max_m);

@@ -6,13 +6,14 @@
 //! on hills; and the report of a whole sweep.
 //!
 //! In parts: [`figures`] (the paper's figures), [`claims_table`] (the claims beside the
-//! PID), [`beyond`] (every heading and hills), [`markdown`] (`report.md`) and [`sweep`]
-//! (a sweep folder).
+//! PID), [`beyond`] (every heading and hills), [`steering`] (the command grid),
+//! [`markdown`] (`report.md`) and [`sweep`] (a sweep folder).
 
 pub mod beyond;
 pub mod claims_table;
 pub mod figures;
 pub mod markdown;
+pub mod steering;
 pub mod sweep;
 
 use std::path::{Path, PathBuf};
@@ -134,7 +135,10 @@ fn report_files(r: &Request) -> Result<Report, ReportError> {
         files.extend(figures::reward_curve_in_report(dir, out)?);
     }
     let section = match r.beyond {
-        Some(w) => beyond::section(r.setup, &controllers, out, w, &mut files)?,
+        Some(w) => {
+            beyond::section(r.setup, &controllers, out, w, &mut files)?
+                + &steering::section(r.setup, &controllers[..2], w.grid_seed)?
+        }
         None => String::new(),
     };
     let rows = walks.rows();
