@@ -1,7 +1,6 @@
 //! The environment: reset on a terrain, step with a 12-D action every 20 ms, observe the
 //! 11-D state (paper eq. 15), reward (eq. 17) and termination.
 
-use crate::steer::{Command, Measured, Steering};
 use nalgebra::Vector3;
 
 use crate::config::{EstimatorKind, RobotConfig, SimConfig};
@@ -11,6 +10,7 @@ use crate::onboard::{Estimator, Sample, Targets};
 use crate::sim::sensors::{Imu, ImuReading};
 use crate::sim::terrain::{Terrain, TerrainKind};
 use crate::sim::{BodyState, Euler, World};
+use crate::steer::{Command, Measured, Steering};
 
 pub use crate::obs::{OBS_DIM, OBS_NAMES};
 pub use crate::onboard::{SETTLE_S, observation_of};
@@ -310,14 +310,15 @@ impl Env {
     /// substeps) and returns the observation, reward and termination.
     pub fn step(&mut self, action: &[f64; ACTION_DIM]) -> Step {
         let mut termination = None;
-        let measured =
-            Measured { speed_mps: self.estimator.forward_speed_mps(), yaw_rad: self.observed_attitude().yaw_rad };
-        let map = match &mut self.steering {
-            Some(s) => {
-                let m = measured;
-                self.map.with_step_lengths(s.update(&m, self.sim.control_dt_s()))
-            }
-            None => self.map,
+        // Steered: the strides from the command and what the robot measured so far.
+        let measured = self.steering.is_some().then(|| Measured {
+            speed_mps: self.estimator.forward_speed_mps(),
+            yaw_rad: self.observed_attitude().yaw_rad,
+        });
+        let dt_s = self.sim.control_dt_s();
+        let map = match (&mut self.steering, measured) {
+            (Some(s), Some(m)) => self.map.with_step_lengths(s.update(&m, dt_s)),
+            _ => self.map,
         };
         match map.map(action) {
             Ok(params) => self.gait.set_params(params),
