@@ -4,12 +4,15 @@
 //!
 //! Per side the stride is L = u · duty / f for a side speed u (a foot in stance moves its
 //! step length in duty / f seconds), with u = v ∓ ω · track / 2 on the left and the right.
-//! The speed v and the yaw rate ω the sides are set for are the commands plus the
-//! integral of their errors (the speed from leg odometry, the yaw rate from the estimated
-//! yaw), so slope, slip and the policy's own stride corrections are trimmed out. Heading
-//! hold commands ω = heading_kp · (heading − estimated yaw), within the yaw-rate limit.
-//! The policy's step-length outputs then shape the stride around these nominal lengths
-//! ([`crate::gait::ActionMap::with_step_lengths`]).
+//! The speed v is the command divided by the walked speed per stride speed (measured;
+//! optionally trimmed by the integral of the leg-odometry speed error, off by default: the
+//! odometry reads low). The commanded yaw rate is integrated into a reference heading,
+//! and ω is the command plus a PI on the estimated yaw's lag behind that reference, so
+//! slope, slip and the policy's own stride corrections are trimmed out. Heading hold turns
+//! the reference towards the held heading at heading_kp per radian still to go, within the
+//! yaw-rate limit. The policy's step-length outputs shape the stride around these nominal
+//! lengths ([`crate::gait::ActionMap::with_step_lengths`]), and a policy reads its yaw
+//! against the reference ([`Steering::reference_yaw`]).
 
 use serde::{Deserialize, Serialize};
 
