@@ -114,7 +114,7 @@ pub struct DriveSummary {
     pub paused_s: f64,
     /// Time spent computing steps (s): the share of one core the live simulation needs.
     pub busy_s: f64,
-    /// Control steps that ran more than [`MAX_LAG_S`] behind the clock.
+    /// Control steps that ran more than `MAX_LAG_S` (0.25 s) behind the clock.
     pub late_steps: u64,
     /// Why it ended.
     pub ended_by: Ending,
