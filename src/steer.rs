@@ -5,8 +5,8 @@
 //! Per side the stride is L = u · duty / f for a side speed u (a foot in stance moves its
 //! step length in duty / f seconds), with u = v ∓ ω · track / 2 on the left and the right.
 //! The speed v is the command divided by the walked speed per stride speed (measured;
-//! optionally trimmed by the integral of the leg-odometry speed error, off by default: the
-//! odometry reads low). The commanded yaw rate is integrated into a reference heading,
+//! optionally trimmed by the integral of the leg-odometry speed error, off by default: it
+//! made the tracking worse). The commanded yaw rate is integrated into a reference heading,
 //! and ω is the command plus a PI on the estimated yaw's lag behind that reference, so
 //! slope, slip and the policy's own stride corrections are trimmed out. Heading hold turns
 //! the reference towards the held heading at heading_kp per radian still to go, within the
