@@ -161,19 +161,40 @@ pub struct Tracking {
     pub turned_deg: f64,
 }
 
-/// The figure of a steered walk: commanded against actual speed and yaw rate (each
-/// averaged over a gait cycle), and the path from above.
-pub fn tracking_panels(trace: &[StepInfo], waypoints: Option<&crate::steer::Waypoints>) -> Vec<crate::plot::Panel> {
+/// The figure of a steered walk (control steps of `dt_s`, gait cycles of `cycle_s`):
+/// commanded against actual speed and yaw rate (each averaged over a gait cycle), and
+/// the path from above, with the waypoints of a waypoint walk.
+/// Control steps on each side of a sample that make one gait cycle of `cycle_s`.
+fn half_cycle_steps(cycle_s: f64, dt_s: f64) -> usize {
+    ((0.5 * cycle_s / dt_s).round() as usize).max(1)
+}
+
+/// The forward speed (m/s, along the trunk's x axis at step `k`) and the yaw rate (rad/s)
+/// averaged over the `half` steps on each side of step `k`: the trot swings both within a
+/// step. Needs `half ≤ k < trace.len() − half`.
+fn cycle_average(trace: &[StepInfo], k: usize, half: usize, dt_s: f64) -> (f64, f64) {
+    let (a, s, b) = (&trace[k - half], &trace[k], &trace[k + half]);
+    let span_s = (2 * half) as f64 * dt_s;
+    let forward = s.body.rotation * nalgebra::Vector3::x();
+    let v = (b.body.position_m - a.body.position_m).dot(&forward) / span_s;
+    let w = crate::sim::wrap_angle(b.true_euler.yaw_rad - a.true_euler.yaw_rad) / span_s;
+    (v, w)
+}
+
+pub fn tracking_panels(
+    trace: &[StepInfo],
+    cycle_s: f64,
+    dt_s: f64,
+    waypoints: Option<&crate::steer::Waypoints>,
+) -> Vec<crate::plot::Panel> {
     use crate::plot::{Panel, Series};
-    let dt_s = trace.get(1).map_or(0.02, |s| s.time_s - trace[0].time_s).max(1e-6);
-    let half = ((1.0 / 6.0) / dt_s).round().max(1.0) as usize;
+    let half = half_cycle_steps(cycle_s, dt_s);
     let (mut v, mut w, mut vc, mut wc) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for k in half..trace.len().saturating_sub(half) {
-        let (a, s, b) = (&trace[k - half], &trace[k], &trace[k + half]);
-        let span = b.time_s - a.time_s;
-        let forward = s.body.rotation * nalgebra::Vector3::x();
-        v.push((s.time_s, (b.body.position_m - a.body.position_m).dot(&forward) / span));
-        w.push((s.time_s, crate::sim::wrap_angle(b.true_euler.yaw_rad - a.true_euler.yaw_rad).to_degrees() / span));
+        let s = &trace[k];
+        let (speed, rate) = cycle_average(trace, k, half, dt_s);
+        v.push((s.time_s, speed));
+        w.push((s.time_s, rate.to_degrees()));
         if let Some(c) = s.commanded {
             vc.push((s.time_s, c.speed_mps));
             wc.push((s.time_s, c.yaw_rate_rad_s.to_degrees()));
@@ -223,8 +244,7 @@ pub fn tracking(trace: &[StepInfo], changes: &[f64], cycle_s: f64, dt_s: f64) ->
     if trace.iter().all(|s| s.commanded.is_none()) {
         return None;
     }
-    let half = ((0.5 * cycle_s / dt_s).round() as usize).max(1);
-    let window_s = 2 * half;
+    let half = half_cycle_steps(cycle_s, dt_s);
     let (mut v2, mut nv, mut w2, mut nw, mut h2, mut nh, mut hmax) = (0.0, 0, 0.0, 0, 0.0, 0, 0.0_f64);
     for k in half..trace.len().saturating_sub(half) {
         let s = &trace[k];
@@ -234,9 +254,7 @@ pub fn tracking(trace: &[StepInfo], changes: &[f64], cycle_s: f64, dt_s: f64) ->
         if !settled {
             continue;
         }
-        let (a, b) = (&trace[k - half], &trace[k + half]);
-        let forward = s.body.rotation * nalgebra::Vector3::x();
-        let v = (b.body.position_m - a.body.position_m).dot(&forward) / (window_s as f64 * dt_s);
+        let (v, w) = cycle_average(trace, k, half, dt_s);
         v2 += (v - c.speed_mps).powi(2);
         nv += 1;
         match c.heading_rad {
@@ -247,7 +265,6 @@ pub fn tracking(trace: &[StepInfo], changes: &[f64], cycle_s: f64, dt_s: f64) ->
                 hmax = hmax.max(e.abs());
             }
             None => {
-                let w = crate::sim::wrap_angle(b.true_euler.yaw_rad - a.true_euler.yaw_rad) / (window_s as f64 * dt_s);
                 w2 += (w - c.yaw_rate_rad_s).to_degrees().powi(2);
                 nw += 1;
             }
@@ -393,10 +410,7 @@ pub fn evaluate(
     controller: &mut dyn Controller,
     keep_trace: bool,
 ) -> Result<Outcome, KinematicsError> {
-    let mut sim = sim.clone();
-    sim.episode.steps = episode_steps(&sim, seconds);
-    let started = Instant::now();
-    let mut env = Env::new(robot, &sim, scenario)?;
+    let (sim, started, mut env) = walk_env(robot, sim, scenario, seconds)?;
     let name = controller.name().to_string();
     let mut step = |env: &mut Env, obs: &[f64; OBS_DIM]| env.step(&controller.act(obs));
     let how = Walk { sim: &sim, scenario, seconds, name: &name, started, keep_trace };
@@ -415,10 +429,7 @@ pub fn evaluate_steered(
     schedule: &crate::steer::Schedule,
     keep_trace: bool,
 ) -> Result<Outcome, KinematicsError> {
-    let mut sim = sim.clone();
-    sim.episode.steps = episode_steps(&sim, seconds);
-    let started = Instant::now();
-    let mut env = Env::new(robot, &sim, scenario)?;
+    let (sim, started, mut env) = walk_env(robot, sim, scenario, seconds)?;
     let first = schedule.at(0.0).unwrap_or(crate::steer::Command::Velocity { speed_mps: 0.0, yaw_rate_rad_s: 0.0 });
     env.set_steering(Some(crate::steer::Steering::new(&robot.steer, &robot.gait, first)));
     let dt_s = sim.control_dt_s();
@@ -453,10 +464,7 @@ pub fn evaluate_waypoints(
     keep_trace: bool,
 ) -> Result<Outcome, KinematicsError> {
     use crate::steer::{Command, Steering};
-    let mut sim = sim.clone();
-    sim.episode.steps = episode_steps(&sim, seconds);
-    let started = Instant::now();
-    let mut env = Env::new(robot, &sim, scenario)?;
+    let (sim, started, mut env) = walk_env(robot, sim, scenario, seconds)?;
     let start = env.world().body_state().position_m;
     env.set_steering(Some(Steering::new(&robot.steer, &robot.gait, Command::Heading { speed_mps, heading_rad: 0.0 })));
     let dt_s = sim.control_dt_s();
@@ -507,6 +515,20 @@ pub fn evaluate_waypoints(
         out.trace.clear();
     }
     Ok(out)
+}
+
+/// The world of a walk of `seconds` (its episode that long) and when it started.
+fn walk_env(
+    robot: &RobotConfig,
+    sim: &SimConfig,
+    scenario: Scenario,
+    seconds: f64,
+) -> Result<(SimConfig, Instant, Env), KinematicsError> {
+    let mut sim = sim.clone();
+    sim.episode.steps = episode_steps(&sim, seconds);
+    let started = Instant::now();
+    let env = Env::new(robot, &sim, scenario)?;
+    Ok((sim, started, env))
 }
 
 fn episode_steps(sim: &SimConfig, seconds: f64) -> usize {

@@ -157,7 +157,12 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
         if let Some(path) = &args.figure {
             spotdog::plot::figure(
                 &path.with_extension(""),
-                &eval::tracking_panels(&outcome.trace, args.waypoints.as_ref()),
+                &eval::tracking_panels(
+                    &outcome.trace,
+                    1.0 / setup.robot.gait.frequency_hz,
+                    setup.sim.control_dt_s(),
+                    args.waypoints.as_ref(),
+                ),
             )?;
         }
         if let Some(path) = &args.replay {
