@@ -316,11 +316,21 @@ fn mean_sd(xs: &[f64]) -> (f64, f64) {
     (mean, var.sqrt())
 }
 
-/// (mean, sd, worst) of `xs`, where `worst` picks the worse of two values.
+/// (mean, sd, worst) of `xs`, where `worst` picks the worse of two values. An infinite
+/// value (a deviation of a walk that did not complete) is left out of the mean and said
+/// apart, so that one run's failure does not read as `inf ± NaN`.
 fn spread(xs: &[f64], worst: fn(f64, f64) -> f64) -> String {
-    let (m, sd) = mean_sd(xs);
-    let w = xs.iter().copied().reduce(worst).unwrap_or(f64::NAN);
-    format!("{m:.2} ± {sd:.2} ({w:.2})")
+    let finite: Vec<f64> = xs.iter().copied().filter(|x| x.is_finite()).collect();
+    let failed = xs.len() - finite.len();
+    if finite.is_empty() && failed > 0 {
+        return "– (a walk did not complete in every run)".to_string();
+    }
+    let (m, sd) = mean_sd(&finite);
+    let w = finite.iter().copied().reduce(worst).unwrap_or(f64::NAN);
+    match failed {
+        0 => format!("{m:.2} ± {sd:.2} ({w:.2})"),
+        n => format!("{m:.2} ± {sd:.2} ({w:.2}) over {} runs; a walk did not complete in {n}", finite.len()),
+    }
 }
 
 /// The largest deviation of the fine grid in each band of [`claims::STEADY`] (deg;
@@ -545,5 +555,15 @@ mod tests {
         assert!(err.contains("is not one"), "{err}");
         assert!(parse_set("ars.step_size").is_err());
         assert!(parse_set("ars.step_size=0.1,").is_err());
+    }
+
+    #[test]
+    fn a_walk_that_did_not_complete_is_said_apart_from_the_spread() {
+        assert_eq!(spread(&[3.0, 5.0], f64::max), "4.00 ± 1.41 (5.00)");
+        assert_eq!(
+            spread(&[3.0, f64::INFINITY, 5.0], f64::max),
+            "4.00 ± 1.41 (5.00) over 2 runs; a walk did not complete in 1"
+        );
+        assert_eq!(spread(&[f64::INFINITY], f64::max), "– (a walk did not complete in every run)");
     }
 }
