@@ -303,7 +303,8 @@ pub struct EvalArgs {
     pub policy: Option<PathBuf>,
     /// Walk with an exported controller instead: PROGRAM is the example program built
     /// from `spotdog export` (`make` in the export folder), driven over its line protocol
-    /// at the physics rate.
+    /// at the physics rate; --speed, --turn-rate, --heading-hold and --commands steer it
+    /// through the same protocol.
     #[arg(long, value_name = "PROGRAM", conflicts_with_all = ["controller", "policy", "grid"])]
     pub onboard: Option<PathBuf>,
     /// PID gains for `--controller pid` (default: the built-in configs/pid.toml).
@@ -326,18 +327,18 @@ pub struct EvalArgs {
     pub animate: Option<PathBuf>,
     /// Steer the walk: this forward speed (m/s, from the robot file's [steer] min to max;
     /// default with --turn-rate or --heading-hold: the gait's own speed).
-    #[arg(long, value_name = "M/S", allow_negative_numbers = true, value_parser = parse_speed, conflicts_with_all = ["commands", "onboard", "grid"])]
+    #[arg(long, value_name = "M/S", allow_negative_numbers = true, value_parser = parse_speed, conflicts_with_all = ["commands", "grid"])]
     pub speed: Option<f64>,
     /// Steer the walk: this yaw rate (deg/s, left +).
-    #[arg(long, value_name = "DEG/S", allow_negative_numbers = true, value_parser = parse_rate, conflicts_with_all = ["commands", "heading_hold", "onboard", "grid"])]
+    #[arg(long, value_name = "DEG/S", allow_negative_numbers = true, value_parser = parse_rate, conflicts_with_all = ["commands", "heading_hold", "grid"])]
     pub turn_rate: Option<f64>,
     /// Steer the walk: turn to this heading and hold it (deg from the start direction,
     /// left +), with the estimated yaw.
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = parse_heading, conflicts_with_all = ["commands", "onboard", "grid"])]
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = parse_heading, conflicts_with_all = ["commands", "grid"])]
     pub heading_hold: Option<f64>,
     /// Steer the walk by a schedule: TIME:SPEED,RATE entries separated by `;` (s, m/s,
     /// deg/s; RATE as hDEG holds a heading), e.g. "0:0.25,0;3:0.15,30;6:0,h90".
-    #[arg(long, value_name = "SCHEDULE", value_parser = parse_schedule, conflicts_with_all = ["onboard", "grid"])]
+    #[arg(long, value_name = "SCHEDULE", value_parser = parse_schedule, conflicts_with_all = ["grid"])]
     pub commands: Option<spotdog::steer::Schedule>,
     /// Walk a path: `square` (1.5 m sides), `eight` (two 0.75 m circles) or X,Y points
     /// (m, from the start; x ahead, y left) separated by `;`, at --speed (default the
@@ -465,7 +466,7 @@ impl EvalArgs {
             return None;
         }
         // The gait's own speed: a stance foot moves a step length in duty / f seconds.
-        let own = gait.step_length_m.nominal * gait.frequency_hz / gait.duty_factor;
+        let own = gait.own_speed_mps();
         let speed_mps = self.speed.unwrap_or(own);
         let command = match self.heading_hold {
             Some(h) => Command::Heading { speed_mps, heading_rad: h.to_radians() },

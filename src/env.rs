@@ -243,7 +243,11 @@ impl Env {
 
     /// The current observation.
     pub fn observation(&self) -> [f64; OBS_DIM] {
-        observation_of(&self.history, self.observed_slope())
+        observation_of(
+            &self.history,
+            self.observed_slope(),
+            crate::onboard::command_of(self.steering.as_ref(), &self.robot_cfg.gait),
+        )
     }
 
     /// What [`Env::recording`] kept so far; it keeps nothing more after this.

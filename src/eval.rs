@@ -538,18 +538,22 @@ fn episode_steps(sim: &SimConfig, seconds: f64) -> usize {
 /// Walks an on-board controller ([`crate::onboard`]), ticked at the physics rate, for
 /// `seconds` on `scenario` and measures it as [`evaluate`] does; `name` labels it. The
 /// controller sees the first sample and the settling ticks too, as on the robot (the
-/// robot stands during them whatever it answers).
+/// robot stands during them whatever it answers). With a `schedule` the controller steers
+/// itself by its commands, each sent before the control period it starts, and the
+/// tracking is measured from what the controller says it commanded, as
+/// [`evaluate_steered`] does.
 pub fn evaluate_onboard(
     robot: &RobotConfig,
     sim: &SimConfig,
     scenario: Scenario,
     seconds: f64,
-    name: &str,
-    controller: &mut dyn ServoController,
+    (name, controller): (&str, &mut dyn ServoController),
+    schedule: Option<&crate::steer::Schedule>,
     keep_trace: bool,
 ) -> Result<Outcome, OnboardError> {
     let mut sim = sim.clone();
     sim.episode.steps = episode_steps(&sim, seconds);
+    let dt_s = sim.control_dt_s();
     let started = Instant::now();
     let mut env = Env::recording(robot, &sim, scenario)?;
     let settle = env.take_recording();
@@ -558,22 +562,52 @@ pub fn evaluate_onboard(
         message: "the environment kept no first sample".into(),
     })?;
     let mut next = controller.start(&first)?;
+    // The command of control period k goes out before the tick that starts it: the last
+    // settling tick for the first, the last tick of period k - 1 for the others.
+    let mut sent = schedule.and_then(|s| s.at(0.0));
+    if sent.is_some() {
+        controller.set_command(sent)?;
+    }
     for (_, sample) in &settle.ticks {
         next = controller.tick(sample)?;
     }
     env.set_next_targets(next);
     let mut failure = None;
     let mut step = |env: &mut Env, _: &[f64; OBS_DIM]| {
-        env.step_ticked(&mut |sample| match controller.tick(sample) {
-            Ok(t) => Some(t),
-            Err(e) => {
+        let commanded = controller.commanded();
+        if let Some(c) = schedule.and_then(|s| s.at((env.control_steps() + 1) as f64 * dt_s))
+            && sent != Some(c)
+        {
+            sent = Some(c);
+            if let Err(e) = controller.set_command(sent) {
                 failure.get_or_insert(e);
-                None
             }
-        })
+        }
+        let mut step = env.step_ticked(&mut |sample| {
+            if failure.is_some() {
+                return None;
+            }
+            match controller.tick(sample) {
+                Ok(t) => Some(t),
+                Err(e) => {
+                    failure.get_or_insert(e);
+                    None
+                }
+            }
+        });
+        if schedule.is_some() {
+            step.info.commanded = commanded;
+        }
+        step
     };
-    let how = Walk { sim: &sim, scenario, seconds, name, started, keep_trace };
-    let outcome = walk(&mut env, &how, &mut step);
+    let how = Walk { sim: &sim, scenario, seconds, name, started, keep_trace: keep_trace || schedule.is_some() };
+    let mut outcome = walk(&mut env, &how, &mut step);
+    if let Some(s) = schedule {
+        outcome.metrics.tracking = tracking(&outcome.trace, &s.changes(), 1.0 / robot.gait.frequency_hz, dt_s);
+        if !keep_trace {
+            outcome.trace.clear();
+        }
+    }
     match failure {
         Some(e) => Err(e),
         None => Ok(outcome),

@@ -64,6 +64,14 @@ pub struct GaitConfig {
     pub start_ramp_s: f64,
 }
 
+impl GaitConfig {
+    /// The gait's own speed (m/s): a foot in stance moves its nominal step length in
+    /// duty / frequency seconds.
+    pub fn own_speed_mps(&self) -> f64 {
+        self.step_length_m.nominal * self.frequency_hz / self.duty_factor
+    }
+}
+
 /// Leaves a zero soft start out of a resolved config (runs from before it keep their hash).
 fn is_zero(v: &f64) -> bool {
     *v == 0.0

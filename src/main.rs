@@ -105,8 +105,8 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
                 &setup.sim,
                 scenario,
                 args.seconds,
-                &name,
-                &mut controller,
+                (&name, &mut controller),
+                schedule.as_ref(),
                 keep_trace,
             )?
         }

@@ -1,13 +1,16 @@
-//! The observation the policy sees: the paper's 11 components (eq. 15) and, for the
-//! `cross-slope` layout, four more that are zero on the fall line (the controller puts
-//! them together: [`crate::onboard::observation_of`]).
+//! The observation the policy sees: the paper's 11 components (eq. 15), for the
+//! `cross-slope` layout four more that are zero on the fall line, and for the `command`
+//! layout two more that carry a steering command and are zero without one (the
+//! controller puts them together: [`crate::onboard::observation_of`]).
 //!
 //! The environment always computes all [`OBS_DIM`] components; a policy reads the first
 //! [`ObsLayout::dim`] of them. The paper's components come first, so a `paper` policy sees
 //! exactly what it always saw.
 
 /// Number of observation components the environment computes (the largest layout).
-pub const OBS_DIM: usize = 15;
+pub const OBS_DIM: usize = 17;
+/// Number of components of the `cross-slope` layout.
+pub const CROSS_SLOPE_DIM: usize = 15;
 
 /// Number of the paper's components (eq. 15): attitude at t−2, t−1, t and the slope.
 /// Only these are normalised by the V2-t state normaliser.
@@ -30,13 +33,21 @@ pub const OBS_NAMES: [&str; OBS_DIM] = [
     "cross_slope_t",
     "cross_slope_x_yaw_t",
     "cross_slope_x_roll_t",
+    "command_speed_t",
+    "command_yaw_rate_t",
 ];
 
 /// How each observation component changes when the world is mirrored left for right (y
-/// to −y): roll, yaw and everything signed across the robot change sign, pitch and the
-/// even cross-slope magnitude do not.
+/// to −y): roll, yaw, the yaw rate and everything signed across the robot change sign,
+/// pitch, the speed and the even cross-slope magnitude do not.
 pub const OBS_MIRROR_SIGN: [f64; OBS_DIM] =
-    [-1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 1.0, -1.0, -1.0];
+    [-1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0];
+
+/// Scale of `command_speed_t`: (commanded speed − the gait's own speed) / this (m/s).
+pub const COMMAND_SPEED_SCALE_MPS: f64 = 0.1;
+/// Scale of `command_yaw_rate_t`: the commanded yaw rate / this (rad/s; 0.5 rad/s is
+/// 28.6°/s).
+pub const COMMAND_YAW_RATE_SCALE_RAD_S: f64 = 0.5;
 
 /// Dead band of the cross-slope components (rad, 1.43°): a slope roll estimate within it
 /// reads as none. Walking straight up 5° or 11° the estimate stays under 0.5°, so there
@@ -70,17 +81,25 @@ pub enum ObsLayout {
     /// where the slope roll estimate stays inside the dead band. W is 12×15.
     #[serde(rename = "cross-slope")]
     CrossSlope,
+    /// The cross-slope layout's 15 and the steering command of the last control period:
+    /// `command_speed_t` = (commanded speed − the gait's own speed) / 0.1 m/s and
+    /// `command_yaw_rate_t` = commanded yaw rate / 0.5 rad/s, both zero when the walk is
+    /// not steered (so an unsteered walk reads as one commanded at the gait's own speed,
+    /// straight on). W is 12×17.
+    #[serde(rename = "command")]
+    Command,
 }
 
 impl ObsLayout {
     /// Every layout.
-    pub const ALL: [ObsLayout; 2] = [ObsLayout::Paper, ObsLayout::CrossSlope];
+    pub const ALL: [ObsLayout; 3] = [ObsLayout::Paper, ObsLayout::CrossSlope, ObsLayout::Command];
 
     /// The name in configs (`ars.observation`) and in messages.
     pub fn key(self) -> &'static str {
         match self {
             ObsLayout::Paper => "paper",
             ObsLayout::CrossSlope => "cross-slope",
+            ObsLayout::Command => "command",
         }
     }
 
@@ -93,7 +112,8 @@ impl ObsLayout {
     pub fn dim(self) -> usize {
         match self {
             ObsLayout::Paper => PAPER_DIM,
-            ObsLayout::CrossSlope => OBS_DIM,
+            ObsLayout::CrossSlope => CROSS_SLOPE_DIM,
+            ObsLayout::Command => OBS_DIM,
         }
     }
 
@@ -108,8 +128,17 @@ impl ObsLayout {
     }
 }
 
+/// The two command components from a commanded speed (m/s) and yaw rate (rad/s), with
+/// the gait's own speed `own_speed_mps`; `None` (not steered): zero.
+pub fn command(commanded: Option<(f64, f64)>, own_speed_mps: f64) -> [f64; OBS_DIM - CROSS_SLOPE_DIM] {
+    match commanded {
+        Some((speed, rate)) => [(speed - own_speed_mps) / COMMAND_SPEED_SCALE_MPS, rate / COMMAND_YAW_RATE_SCALE_RAD_S],
+        None => [0.0; OBS_DIM - CROSS_SLOPE_DIM],
+    }
+}
+
 /// The four cross-slope components from the slope roll and the attitude at t (rad).
-pub fn cross_slope(slope_roll_rad: f64, roll_rad: f64, yaw_rad: f64) -> [f64; OBS_DIM - PAPER_DIM] {
+pub fn cross_slope(slope_roll_rad: f64, roll_rad: f64, yaw_rad: f64) -> [f64; CROSS_SLOPE_DIM - PAPER_DIM] {
     let across = (slope_roll_rad.abs() - CROSS_SLOPE_DEADBAND_RAD).max(0.0) / CROSS_SLOPE_SCALE_RAD;
     let signed = if slope_roll_rad < 0.0 { -across } else { across };
     [signed, across, across * (yaw_rad / CROSS_YAW_SCALE_RAD), across * (roll_rad / CROSS_ROLL_SCALE_RAD)]

@@ -8,7 +8,9 @@
 //!
 //! [`Env`](crate::env::Env) runs the same [`Estimator`] after each physics step; [`Onboard`]
 //! is the whole loop in one object with the [`crate::export`]ed C library's interface,
-//! and is what that library is proven against. [`ServoController`] is that interface, so
+//! and is what that library is proven against. Both take steering commands (a speed and
+//! a yaw rate, or a heading to hold: [`crate::steer`]) and then steer as a steered
+//! [`Env`](crate::env::Env) does, step for step. [`ServoController`] is that interface, so
 //! an evaluation can drive the simulated robot with either ([`crate::eval::evaluate_onboard`]),
 //! or with an exported program over its line protocol ([`ExternalProgram`]).
 
@@ -27,6 +29,7 @@ use crate::policy::LinearPolicy;
 use crate::sim::Euler;
 use crate::sim::robot::hip_a_in_body;
 use crate::sim::sensors::ImuReading;
+use crate::steer::{Command as SteerCommand, Commanded, Measured, Steering};
 
 /// Settling time before the first control step: the robot stands while the filters
 /// converge (s).
@@ -144,6 +147,13 @@ pub trait ServoController {
     fn start(&mut self, first: &Sample) -> Result<Targets, OnboardError>;
     /// The targets for the next tick, from the sample read after the last one.
     fn tick(&mut self, sample: &Sample) -> Result<Targets, OnboardError>;
+    /// Steers from the next control period on by `command` (clipped to the robot's
+    /// `[steer]` limits), or stops steering (`None`: the gait's own strides again). The
+    /// steering's state carries over from one command to the next, as
+    /// [`Steering::set_command`]; [`ServoController::start`] ends steering.
+    fn set_command(&mut self, command: Option<SteerCommand>) -> Result<(), OnboardError>;
+    /// What the steering asked for at the last control period (`None` when not steered).
+    fn commanded(&self) -> Option<Commanded>;
 }
 
 /// The whole on-board controller: estimator, policy, trot generator and IK, ticked at
@@ -165,6 +175,7 @@ pub struct Onboard {
     targets: Targets,
     history: [Euler; 3],
     ticks: usize,
+    steering: Option<Steering>,
 }
 
 impl Onboard {
@@ -194,6 +205,7 @@ impl Onboard {
             targets: [stand; LEGS],
             history: [Euler::default(); 3],
             ticks: 0,
+            steering: None,
         })
     }
 
@@ -204,7 +216,11 @@ impl Onboard {
 
     /// The observation the policy sees now (paper eq. 15).
     pub fn observation(&self) -> [f64; OBS_DIM] {
-        observation_of(&self.history, self.estimator.as_ref().map_or((0.0, 0.0), Estimator::slope))
+        observation_of(
+            &self.history,
+            self.estimator.as_ref().map_or((0.0, 0.0), Estimator::slope),
+            command_of(self.steering.as_ref(), &self.robot.gait),
+        )
     }
 
     /// The standing pose's servo angles (rad).
@@ -241,11 +257,20 @@ impl ServoController for Onboard {
         }
         let walked = self.ticks - settle;
         if walked.is_multiple_of(self.sim.substeps_per_control()) {
-            let phi = estimator.attitude();
+            let measured = Measured { speed_mps: estimator.forward_speed_mps(), yaw_rad: estimator.attitude().yaw_rad };
+            let mut phi = estimator.attitude();
+            // Steered, the policy reads its yaw against the heading it should have now.
+            if let Some(reference) = self.steering.as_ref().and_then(Steering::reference_yaw) {
+                phi.yaw_rad = crate::sim::wrap_angle(phi.yaw_rad - reference);
+            }
             self.history = if walked == 0 { [phi; 3] } else { [self.history[1], self.history[2], phi] };
             let action = self.policy.act(&self.observation());
+            let map = match &mut self.steering {
+                Some(s) => self.map.with_step_lengths(s.update(&measured, self.sim.control_dt_s())),
+                None => self.map,
+            };
             // A NaN action (only from a broken policy) keeps the last parameters.
-            if let Ok(params) = self.map.map(&action) {
+            if let Ok(params) = map.map(&action) {
                 self.gait.set_params(params);
             }
         }
@@ -255,15 +280,42 @@ impl ServoController for Onboard {
         }
         Ok(self.targets)
     }
+
+    fn set_command(&mut self, command: Option<SteerCommand>) -> Result<(), OnboardError> {
+        if let Some(c) = command {
+            let arg = match c {
+                SteerCommand::Velocity { yaw_rate_rad_s, .. } => yaw_rate_rad_s,
+                SteerCommand::Heading { heading_rad, .. } => heading_rad,
+            };
+            if !(c.speed_mps().is_finite() && arg.is_finite()) {
+                return Err(OnboardError::Program {
+                    program: "the on-board controller".into(),
+                    message: format!("a steering command needs finite numbers, not {c:?}"),
+                });
+            }
+        }
+        match (command, &mut self.steering) {
+            (None, _) => self.steering = None,
+            (Some(c), Some(s)) => s.set_command(c),
+            (Some(c), None) => self.steering = Some(Steering::new(&self.robot.steer, &self.robot.gait, c)),
+        }
+        Ok(())
+    }
+
+    fn commanded(&self) -> Option<Commanded> {
+        self.steering.as_ref().map(Steering::commanded)
+    }
 }
 
-/// The observation from the attitude at t−2, t−1, t and the slope (roll, pitch; rad), in
-/// the order of [`crate::obs::OBS_NAMES`]: the paper's 11 components, then the
-/// cross-slope ones ([`crate::obs::cross_slope`]).
-pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64)) -> [f64; OBS_DIM] {
+/// The observation from the attitude at t−2, t−1, t, the slope (roll, pitch; rad) and the
+/// command components, in the order of [`crate::obs::OBS_NAMES`]: the paper's 11
+/// components, the cross-slope ones ([`crate::obs::cross_slope`]), then the command ones
+/// ([`crate::obs::command`]).
+pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64), command: [f64; 2]) -> [f64; OBS_DIM] {
     let [a, b, c] = history;
     let (sr, sp) = slope_rad;
     let [across_signed, across, across_yaw, across_roll] = cross_slope(sr, c.roll_rad, c.yaw_rad);
+    let [command_speed, command_yaw_rate] = command;
     [
         a.roll_rad,
         a.pitch_rad,
@@ -280,13 +332,27 @@ pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64)) -> [f64; OBS_
         across,
         across_yaw,
         across_roll,
+        command_speed,
+        command_yaw_rate,
     ]
+}
+
+/// The command components a policy reads while `steering` steers (zero before its first
+/// control period, and without steering): what it commanded in its last control period.
+pub fn command_of(steering: Option<&Steering>, gait: &crate::gait::GaitConfig) -> [f64; 2] {
+    let commanded = steering
+        .filter(|s| s.reference_yaw().is_some())
+        .map(|s| (s.commanded().speed_mps, s.commanded().yaw_rate_rad_s));
+    crate::obs::command(commanded, gait.own_speed_mps())
 }
 
 /// Number of fields of a sample line: gyro (3), accelerometer (3), encoders (8), contacts (4).
 pub const SAMPLE_FIELDS: usize = 18;
 /// Number of fields of a command line: servo angles (8, rad), pulse widths (8, µs).
 pub const COMMAND_FIELDS: usize = 16;
+/// Number of fields of a command line while the controller steers: the 16, then the
+/// commanded forward speed (m/s) and yaw rate (rad/s) of the last control period.
+pub const STEERED_COMMAND_FIELDS: usize = 18;
 
 /// A sample as one line of the exported example program's protocol: gyro x y z (rad/s),
 /// accelerometer x y z (m/s²), the eight encoder angles FL θ1, FL θ2, FR θ1, … RR θ2 (rad)
@@ -305,23 +371,46 @@ pub fn sample_line(s: &Sample) -> String {
     out
 }
 
-/// Parses a command line of the protocol: eight servo angles (rad) then eight pulse widths
-/// (µs). Returns the angles and the pulse widths.
-pub fn parse_command_line(line: &str) -> Result<(Targets, [f64; 8]), String> {
+/// A steering command as one line of the protocol (answered by no line): `v SPEED RATE`
+/// (m/s, rad/s), `h SPEED HEADING` (m/s, rad from the start direction, left +) or `o`
+/// (steering off), numbers written so that `strtod` reads back the same bits.
+pub fn steer_line(command: Option<SteerCommand>) -> String {
+    match command {
+        Some(SteerCommand::Velocity { speed_mps, yaw_rate_rad_s }) => format!("v {speed_mps:e} {yaw_rate_rad_s:e}"),
+        Some(SteerCommand::Heading { speed_mps, heading_rad }) => format!("h {speed_mps:e} {heading_rad:e}"),
+        None => "o".to_string(),
+    }
+}
+
+/// One answer of the protocol.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CommandLine {
+    /// The servo targets (rad).
+    pub targets: Targets,
+    /// The pulse widths (µs), in the exported servo order.
+    pub pulses_us: [f64; 8],
+    /// While steered: the commanded forward speed (m/s) and yaw rate (rad/s).
+    pub commanded: Option<(f64, f64)>,
+}
+
+/// Parses a command line of the protocol: eight servo angles (rad), eight pulse widths
+/// (µs) and, while steered, the commanded speed (m/s) and yaw rate (rad/s).
+pub fn parse_command_line(line: &str) -> Result<CommandLine, String> {
     let fields: Vec<&str> = line.split_whitespace().collect();
-    if fields.len() != COMMAND_FIELDS {
+    if fields.len() != COMMAND_FIELDS && fields.len() != STEERED_COMMAND_FIELDS {
         return Err(format!(
-            "a command line has {COMMAND_FIELDS} numbers (8 servo angles, 8 pulse widths), this one {}: {line:?}",
+            "a command line has {COMMAND_FIELDS} numbers (8 servo angles, 8 pulse widths; {STEERED_COMMAND_FIELDS} while steered: then the commanded speed and yaw rate), this one {}: {line:?}",
             fields.len()
         ));
     }
-    let mut v = [0.0; COMMAND_FIELDS];
+    let mut v = [0.0; STEERED_COMMAND_FIELDS];
     for (x, f) in v.iter_mut().zip(&fields) {
         *x = f.parse::<f64>().map_err(|_| format!("{f:?} is not a number in the command line {line:?}"))?;
     }
     let targets = std::array::from_fn(|i| JointAngles { theta1_rad: v[2 * i], theta2_rad: v[2 * i + 1] });
-    let pulses = std::array::from_fn(|i| v[8 + i]);
-    Ok((targets, pulses))
+    let pulses_us = std::array::from_fn(|i| v[8 + i]);
+    let commanded = (fields.len() == STEERED_COMMAND_FIELDS).then_some((v[16], v[17]));
+    Ok(CommandLine { targets, pulses_us, commanded })
 }
 
 /// An exported controller's example program run as a child process: one sample line in,
@@ -333,6 +422,9 @@ pub struct ExternalProgram {
     stdout: BufReader<ChildStdout>,
     line: String,
     lines: usize,
+    /// The last steering command sent, and what the last answer said was commanded.
+    sent: Option<SteerCommand>,
+    commanded: Option<(f64, f64)>,
 }
 
 impl ExternalProgram {
@@ -359,6 +451,8 @@ impl ExternalProgram {
             stdout: BufReader::new(stdout),
             line: String::new(),
             lines: 0,
+            sent: None,
+            commanded: None,
         })
     }
 
@@ -377,18 +471,38 @@ impl ExternalProgram {
         if n == 0 {
             return Err(fail(format!("it exited without answering sample line {}", self.lines)));
         }
-        let (targets, _) = parse_command_line(self.line.trim())
+        let answer = parse_command_line(self.line.trim())
             .map_err(|m| fail(format!("answer to sample line {}: {m}", self.lines)))?;
-        Ok(targets)
+        self.commanded = answer.commanded;
+        Ok(answer.targets)
     }
 }
 
 impl ServoController for ExternalProgram {
     fn start(&mut self, first: &Sample) -> Result<Targets, OnboardError> {
+        // spotdog_init ends steering.
+        self.sent = None;
         self.exchange(first)
     }
     fn tick(&mut self, sample: &Sample) -> Result<Targets, OnboardError> {
         self.exchange(sample)
+    }
+
+    fn set_command(&mut self, command: Option<SteerCommand>) -> Result<(), OnboardError> {
+        let program = self.program.display().to_string();
+        writeln!(self.stdin, "{}", steer_line(command)).and_then(|()| self.stdin.flush()).map_err(|e| {
+            OnboardError::Program { program, message: format!("cannot write a steering command: {e} (did it exit?)") }
+        })?;
+        self.sent = command;
+        Ok(())
+    }
+
+    fn commanded(&self) -> Option<Commanded> {
+        self.commanded.map(|(speed_mps, yaw_rate_rad_s)| Commanded {
+            speed_mps,
+            yaw_rate_rad_s,
+            heading_rad: self.sent.and_then(|c| c.heading_rad()),
+        })
     }
 }
 

@@ -122,28 +122,42 @@ impl LinearPolicy {
     }
 
     /// The cell `(row, column)` of W that parameter `k` of [`Self::flat`] is: the 12×11
-    /// block of the paper's components row-major, then (`cross-slope`) the 12×4 block of
-    /// the others row-major. So the paper's block is perturbed by the same draws whatever
-    /// the layout.
+    /// block of the paper's components row-major, then (`cross-slope`, `command`) the
+    /// 12×4 block of the cross-slope ones row-major, then (`command`) the 12×2 block of
+    /// the command ones. So each block is perturbed by the same draws whatever the layout
+    /// adds after it.
     pub fn param_cell(&self, k: usize) -> (usize, usize) {
-        let paper = ACTION_DIM * PAPER_DIM;
-        if k < paper {
-            (k / PAPER_DIM, k % PAPER_DIM)
-        } else {
-            let extra = self.layout.dim() - PAPER_DIM;
-            ((k - paper) / extra, PAPER_DIM + (k - paper) % extra)
+        let mut start = 0;
+        for (from, to) in self.blocks() {
+            let n = ACTION_DIM * (to - from);
+            if k < start + n {
+                let j = k - start;
+                return (j / (to - from), from + j % (to - from));
+            }
+            start += n;
         }
+        (ACTION_DIM, 0) // past the end: no cell
     }
 
     /// The parameter of [`Self::flat`] that is cell `(row, column)` of W (the inverse of
     /// [`Self::param_cell`]).
     pub fn param_index(&self, row: usize, column: usize) -> usize {
-        if column < PAPER_DIM {
-            row * PAPER_DIM + column
-        } else {
-            let extra = self.layout.dim() - PAPER_DIM;
-            ACTION_DIM * PAPER_DIM + row * extra + (column - PAPER_DIM)
+        let mut start = 0;
+        for (from, to) in self.blocks() {
+            if column < to {
+                return start + row * (to - from) + (column - from);
+            }
+            start += ACTION_DIM * (to - from);
         }
+        start
+    }
+
+    /// The layout's column blocks (first column, one past the last), in parameter order.
+    fn blocks(&self) -> impl Iterator<Item = (usize, usize)> + use<> {
+        let dim = self.layout.dim();
+        [(0, PAPER_DIM), (PAPER_DIM, crate::obs::CROSS_SLOPE_DIM), (crate::obs::CROSS_SLOPE_DIM, OBS_DIM)]
+            .into_iter()
+            .filter(move |&(from, _)| from < dim)
     }
 
     /// For every parameter of [`Self::flat`], the parameter it must equal (times the sign)

@@ -227,6 +227,29 @@ fn bad_training_configs_are_refused_by_name() {
 }
 
 #[test]
+fn steered_stages_need_a_valid_commands_section() {
+    // The paper run's first stage: `iterations = 40`.
+    let steer = |t: &str| t.replacen("iterations = 40\n", "iterations = 40\ncommands = true\n", 1);
+    refused_run_file(steer, &["stage[0].commands", "[commands]"]);
+    let section = |share: &'static str, speed: &'static str| {
+        move |t: &str| {
+            format!(
+                "{}\n[commands]\nshare = {share}\nspeed_mps = {speed}\nyaw_rate_deg_s = [-30.0, 30.0]\nchange_s = [1.5, 3.5]\nw_speed = 100.0\nw_yaw_rate = 30.0\n",
+                steer(t)
+            )
+        }
+    };
+    refused_run_file(section("1.5", "[0.05, 0.3]"), &["commands.share", "1.5"]);
+    refused_run_file(section("0.5", "[0.3, 0.05]"), &["commands.speed_mps", "low <= high"]);
+    let ok = run_file_with(section("0.5", "[0.05, 0.3]")).unwrap();
+    assert!(ok.stage[0].commands && ok.commands.is_some());
+    // Without the key a stage is not steered, and the key is left out of written configs.
+    let plain = run_file_with(|t| t.to_string()).unwrap();
+    assert!(!plain.stage[0].commands);
+    assert!(!toml::to_string(&plain).unwrap().contains("commands"));
+}
+
+#[test]
 fn cutting_the_curriculum_keeps_a_valid_resolved_config() {
     let mut setup = Setup::builtin();
     let mut t = setup.settings();

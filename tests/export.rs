@@ -15,9 +15,10 @@ use spotdog::env::{Env, Recording, Scenario};
 use spotdog::eval::PolicyController;
 use spotdog::eval::{self, Metrics};
 use spotdog::export;
-use spotdog::onboard::{self, ContactSource, ExternalProgram, Onboard, ServoController, Targets};
+use spotdog::onboard::{self, CommandLine, ContactSource, ExternalProgram, Onboard, Sample, ServoController, Targets};
 use spotdog::policy::{self, LinearPolicy, Provenance};
 use spotdog::sim::terrain::TerrainKind;
+use spotdog::steer::{Command as SteerCommand, Schedule, Steering};
 
 /// Exports `policy` into `dir` and builds its example program with `defines`.
 fn build(setup: &Setup, policy: &LinearPolicy, prov: &Provenance, dir: &Path, defines: &[&str], name: &str) -> PathBuf {
@@ -58,9 +59,20 @@ fn scenarios() -> Vec<Scenario> {
 
 /// A 10 s episode of `policy` in the simulator, every tick's sensor sample and targets kept.
 fn record(setup: &Setup, policy: &LinearPolicy, sc: Scenario) -> Recording {
+    record_steered(setup, policy, sc, None)
+}
+
+/// The same, steered by `schedule` as `spotdog eval --commands` steers a walk.
+fn record_steered(setup: &Setup, policy: &LinearPolicy, sc: Scenario, schedule: Option<&Schedule>) -> Recording {
     let mut env = Env::recording(&setup.robot, &setup.sim, sc).unwrap();
+    if let Some(s) = schedule {
+        env.set_steering(Some(Steering::new(&setup.robot.steer, &setup.robot.gait, s.at(0.0).unwrap())));
+    }
     let mut obs = env.observation();
-    for _ in 0..500 {
+    for k in 0..500 {
+        if let Some(c) = schedule.and_then(|s| s.at(k as f64 * setup.sim.control_dt_s())) {
+            env.set_command(c);
+        }
         let step = env.step(&policy.act(&obs));
         obs = step.obs;
         if step.done {
@@ -68,6 +80,93 @@ fn record(setup: &Setup, policy: &LinearPolicy, sc: Scenario) -> Recording {
         }
     }
     env.take_recording()
+}
+
+/// One line of the example program's input.
+enum Input<'a> {
+    Sample(&'a Sample),
+    Steer(Option<SteerCommand>),
+}
+
+/// A recording's samples as a controller's input: the first, then one per tick; steered
+/// by `schedule`, each control period's command goes in before the tick that starts it
+/// (the last settling tick for the first period, then every SUBSTEPS-th tick).
+fn inputs<'a>(setup: &Setup, rec: &'a Recording, schedule: Option<&Schedule>) -> Vec<Input<'a>> {
+    let settle = (onboard::SETTLE_S / setup.sim.dt_s()).round() as usize;
+    let sub = setup.sim.substeps_per_control();
+    let mut out = vec![Input::Sample(rec.first.as_ref().unwrap())];
+    let mut sent = schedule.and_then(|s| s.at(0.0));
+    if sent.is_some() {
+        out.push(Input::Steer(sent));
+    }
+    for (i, (_, sample)) in rec.ticks.iter().enumerate() {
+        if let Some(s) = schedule
+            && i + 1 >= settle
+            && (i + 1 - settle).is_multiple_of(sub)
+        {
+            let k = (i + 1 - settle) / sub;
+            let c = s.at(k as f64 * setup.sim.control_dt_s());
+            if c != sent {
+                sent = c;
+                out.push(Input::Steer(c));
+            }
+        }
+        out.push(Input::Sample(sample));
+    }
+    out
+}
+
+/// The Rust controller's answers (targets, pulse widths, what it commanded) to `inputs`:
+/// one per sample.
+fn rust_answers(setup: &Setup, policy: &LinearPolicy, inputs: &[Input], contacts: ContactSource) -> Vec<CommandLine> {
+    let mut c = Onboard::new(&setup.robot, &setup.sim, policy, contacts).unwrap();
+    let stand = c.stand();
+    let mut out = Vec::new();
+    for (k, input) in inputs.iter().enumerate() {
+        let targets = match input {
+            Input::Sample(s) if k == 0 => c.start(s).unwrap(),
+            Input::Sample(s) => c.tick(s).unwrap(),
+            Input::Steer(command) => {
+                c.set_command(*command).unwrap();
+                continue;
+            }
+        };
+        out.push(CommandLine {
+            targets,
+            pulses_us: export::pulse_widths(setup, stand, &targets),
+            commanded: c.commanded().map(|m| (m.speed_mps, m.yaw_rate_rad_s)),
+        });
+    }
+    out
+}
+
+/// The inputs as the example program's input lines.
+fn input_text(inputs: &[Input]) -> String {
+    let mut text = String::new();
+    for input in inputs {
+        text += &match input {
+            Input::Sample(s) => onboard::sample_line(s),
+            Input::Steer(c) => onboard::steer_line(*c),
+        };
+        text.push('\n');
+    }
+    text
+}
+
+/// The exported program's answers to the same inputs, through its line protocol.
+fn c_answers(exe: &Path, inputs: &[Input]) -> Vec<CommandLine> {
+    let text = input_text(inputs);
+    let mut child = Command::new(exe).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let writer = std::thread::spawn(move || std::io::Write::write_all(&mut stdin, text.as_bytes()).unwrap());
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    assert!(out.status.success());
+    String::from_utf8(out.stdout).unwrap().lines().map(|l| onboard::parse_command_line(l).unwrap()).collect()
+}
+
+fn pair(c: &CommandLine) -> (Targets, [f64; 8]) {
+    (c.targets, c.pulses_us)
 }
 
 /// The Rust controller's commands (targets and pulse widths) for a recording's samples:
@@ -78,30 +177,12 @@ fn rust_commands(
     rec: &Recording,
     contacts: ContactSource,
 ) -> Vec<(Targets, [f64; 8])> {
-    let mut c = Onboard::new(&setup.robot, &setup.sim, policy, contacts).unwrap();
-    let stand = c.stand();
-    let with_pulses = |t: Targets| (t, export::pulse_widths(setup, stand, &t));
-    let mut out = vec![with_pulses(c.start(rec.first.as_ref().unwrap()).unwrap())];
-    for (_, sample) in &rec.ticks {
-        out.push(with_pulses(c.tick(sample).unwrap()));
-    }
-    out
+    rust_answers(setup, policy, &inputs(setup, rec, None), contacts).iter().map(pair).collect()
 }
 
 /// The exported program's commands for the same samples, through its line protocol.
-fn c_commands(exe: &Path, rec: &Recording) -> Vec<(Targets, [f64; 8])> {
-    let mut input = onboard::sample_line(rec.first.as_ref().unwrap()) + "\n";
-    for (_, s) in &rec.ticks {
-        input += &onboard::sample_line(s);
-        input.push('\n');
-    }
-    let mut child = Command::new(exe).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let writer = std::thread::spawn(move || std::io::Write::write_all(&mut stdin, input.as_bytes()).unwrap());
-    let out = child.wait_with_output().unwrap();
-    writer.join().unwrap();
-    assert!(out.status.success());
-    String::from_utf8(out.stdout).unwrap().lines().map(|l| onboard::parse_command_line(l).unwrap()).collect()
+fn c_commands(setup: &Setup, exe: &Path, rec: &Recording) -> Vec<(Targets, [f64; 8])> {
+    c_answers(exe, &inputs(setup, rec, None)).iter().map(pair).collect()
 }
 
 fn angles(t: &Targets) -> [f64; 8] {
@@ -146,7 +227,7 @@ fn exported_double_gives_the_same_servo_targets_to_the_bit() {
         let rec = record(&setup, &policy, sc);
         for (exe, contacts) in [(&exe, ContactSource::Switches), (&exe_gait, ContactSource::GaitPhase)] {
             let rust = rust_commands(&setup, &policy, &rec, contacts);
-            let c = c_commands(exe, &rec);
+            let c = c_commands(&setup, exe, &rec);
             assert_eq!(rust.len(), c.len());
             for (k, (r, c)) in rust.iter().zip(&c).enumerate() {
                 ticks += 1;
@@ -191,7 +272,7 @@ fn assert_same_commands(setup: &Setup, policy: &LinearPolicy, exe: &Path, scenar
     for &sc in scenarios {
         let rec = record(setup, policy, sc);
         let rust = rust_commands(setup, policy, &rec, ContactSource::Switches);
-        let c = c_commands(exe, &rec);
+        let c = c_commands(setup, exe, &rec);
         assert_eq!(rust.len(), c.len());
         for (k, (r, c)) in rust.iter().zip(&c).enumerate() {
             assert!(same_bits(r, c), "{sc:?}, tick {k}");
@@ -226,10 +307,16 @@ fn exported_float_stays_within_a_milliradian() {
     let dir = tempfile::tempdir().unwrap();
     let exe = build(&setup, &policy, &prov, dir.path(), &["-DSPOTDOG_FLOAT"], "float");
     let (mut worst, mut worst_us): (f64, f64) = (0.0, 0.0);
-    for sc in scenarios() {
-        let rec = record(&setup, &policy, sc);
-        let rust = rust_commands(&setup, &policy, &rec, ContactSource::Switches);
-        let c = c_commands(&exe, &rec);
+    let schedule = Schedule::parse(SCHEDULE).unwrap();
+    let walks = scenarios()
+        .into_iter()
+        .map(|sc| (sc, None))
+        .chain(steered_scenarios().into_iter().map(|sc| (sc, Some(&schedule))));
+    for (sc, steer) in walks {
+        let rec = record_steered(&setup, &policy, sc, steer);
+        let input = inputs(&setup, &rec, steer);
+        let rust: Vec<_> = rust_answers(&setup, &policy, &input, ContactSource::Switches).iter().map(pair).collect();
+        let c: Vec<_> = c_answers(&exe, &input).iter().map(pair).collect();
         for (r, c) in rust.iter().zip(&c) {
             // As angles: π − ε and −π + ε are the same crank direction (θ1 stands at
             // −3.05 rad and crosses ±π within a stride).
@@ -295,18 +382,187 @@ fn closed_loop_with_the_exported_program_walks_as_the_policy() {
             .metrics;
     let mut onboard = Onboard::new(&setup.robot, &setup.sim, &policy, ContactSource::Switches).unwrap();
     let rust_onboard =
-        eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, "onboard", &mut onboard, false).unwrap();
+        eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, ("onboard", &mut onboard), None, false).unwrap();
     same_walk(&rust, &rust_onboard.metrics);
     let mut program = ExternalProgram::spawn(&exe).unwrap();
-    let c = eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, "c", &mut program, false).unwrap().metrics;
+    let c =
+        eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, ("c", &mut program), None, false).unwrap().metrics;
     same_walk(&rust, &c);
     assert!(c.completed() && c.distance_m > 2.0, "{c:?}");
     // In float the walk is another sample of the same gait: within the noise of seeds.
     let mut program = ExternalProgram::spawn(&exe_float).unwrap();
-    let f = eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, "c", &mut program, false).unwrap().metrics;
+    let f =
+        eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, ("c", &mut program), None, false).unwrap().metrics;
     assert!(f.completed(), "{f:?}");
     assert!((f.distance_m - rust.distance_m).abs() < 0.1 * rust.distance_m, "{} vs {}", f.distance_m, rust.distance_m);
     assert!((f.largest_dev_deg() - rust.largest_dev_deg()).abs() < 1.0, "{f:?} against {rust:?}");
+}
+
+/// Speed and yaw-rate commands, a turn in place, heading hold and walking backwards, in 10 s.
+const SCHEDULE: &str = "0:0.2,0;2:0.1,30;4:0,-30;6:0.3,h45;8:-0.05,0";
+
+fn steered_scenarios() -> Vec<Scenario> {
+    vec![
+        scenario(TerrainKind::Plane, 0.0, 0.0, 11),
+        scenario(TerrainKind::Plane, 11.0, 90.0, 12),
+        scenario(TerrainKind::Plane, -5.0, 30.0, 13),
+        scenario(TerrainKind::Hills, 0.0, 0.0, 14),
+    ]
+}
+
+#[test]
+fn the_rust_controller_steers_as_the_simulator_steered() {
+    let (setup, policy, _) = shipped();
+    let schedule = Schedule::parse(SCHEDULE).unwrap();
+    for sc in steered_scenarios() {
+        let rec = record_steered(&setup, &policy, sc, Some(&schedule));
+        let answers = rust_answers(&setup, &policy, &inputs(&setup, &rec, Some(&schedule)), ContactSource::Switches);
+        assert_eq!(answers.len(), rec.ticks.len() + 1);
+        for (k, (targets, _)) in rec.ticks.iter().enumerate() {
+            assert_eq!(angles(targets), angles(&answers[k].targets), "{sc:?}, tick {k}");
+        }
+        // Steered from the first control period on, and it says what it commanded.
+        let settle = (onboard::SETTLE_S / setup.sim.dt_s()).round() as usize;
+        assert!(answers[settle..].iter().all(|a| a.commanded.is_some()));
+        let turning = answers.iter().filter_map(|a| a.commanded).filter(|c| c.1 > 0.5).count();
+        assert!(turning > 400, "{turning} ticks turning left");
+    }
+}
+
+#[test]
+fn exported_double_steers_to_the_bit() {
+    let (setup, policy, prov) = shipped();
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
+    let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
+    assert!(params.contains("#define SPOTDOG_STEER_MAX_YAW_RATE_RAD_S"), "{params}");
+    let schedule = Schedule::parse(SCHEDULE).unwrap();
+    let (mut ticks, mut exact, mut steered) = (0, 0, 0);
+    for sc in steered_scenarios() {
+        let rec = record_steered(&setup, &policy, sc, Some(&schedule));
+        let input = inputs(&setup, &rec, Some(&schedule));
+        let rust = rust_answers(&setup, &policy, &input, ContactSource::Switches);
+        let c = c_answers(&exe, &input);
+        assert_eq!(rust.len(), c.len());
+        for (k, (r, c)) in rust.iter().zip(&c).enumerate() {
+            ticks += 1;
+            steered += usize::from(c.commanded.is_some());
+            let commanded_same = match (r.commanded, c.commanded) {
+                (Some(a), Some(b)) => a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits(),
+                (a, b) => a == b,
+            };
+            if same_bits(&pair(r), &pair(c)) && commanded_same {
+                exact += 1;
+            } else {
+                panic!("{sc:?}, tick {k}: Rust {r:?}, C {c:?}");
+            }
+        }
+    }
+    eprintln!("double, steered: {exact} of {ticks} commands bit-identical ({steered} of them steered)");
+    assert_eq!(exact, ticks);
+    assert!(steered > 4 * 2400, "{steered} steered ticks");
+}
+
+#[test]
+fn exported_double_steers_a_policy_that_reads_the_command_to_the_bit() {
+    // The shipped policy with made-up weights on the two command components.
+    let (setup, shipped, prov) = shipped();
+    let mut policy = shipped.clone();
+    policy.layout = spotdog::obs::ObsLayout::Command;
+    for (a, row) in policy.w.iter_mut().enumerate() {
+        row[15] = 0.04 * ((a * 5 % 7) as f64 - 3.0) / 3.0;
+        row[16] = -0.03 * ((a * 3 % 5) as f64 - 2.0) / 2.0;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
+    let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
+    assert!(params.contains("#define SPOTDOG_OBS_DIM 17"), "{params}");
+    let schedule = Schedule::parse(SCHEDULE).unwrap();
+    let mut compared = 0;
+    for sc in steered_scenarios().into_iter().take(2) {
+        let rec = record_steered(&setup, &policy, sc, Some(&schedule));
+        let input = inputs(&setup, &rec, Some(&schedule));
+        let rust = rust_answers(&setup, &policy, &input, ContactSource::Switches);
+        // The Rust controller is the simulator's, the C is the Rust controller.
+        for (k, (targets, _)) in rec.ticks.iter().enumerate() {
+            assert_eq!(angles(targets), angles(&rust[k].targets), "{sc:?}, tick {k}");
+        }
+        let c = c_answers(&exe, &input);
+        assert_eq!(rust.len(), c.len());
+        for (k, (r, c)) in rust.iter().zip(&c).enumerate() {
+            assert!(same_bits(&pair(r), &pair(c)), "{sc:?}, tick {k}: Rust {r:?}, C {c:?}");
+        }
+        compared += c.len();
+        // The command columns do act: the same walk without them goes otherwise.
+        let plain = rust_answers(&setup, &shipped, &input, ContactSource::Switches);
+        assert!(plain.iter().zip(&rust).any(|(a, b)| angles(&a.targets) != angles(&b.targets)));
+    }
+    assert!(compared > 2 * 2500, "{compared}");
+}
+
+#[test]
+fn eval_onboard_steers_the_exported_program_as_the_steered_policy() {
+    let (setup, policy, prov) = shipped();
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
+    let schedule = Schedule::parse(SCHEDULE).unwrap();
+    let sc = scenario(TerrainKind::Plane, 5.0, 45.0, 21);
+    let mut controller = PolicyController { policy: policy.clone() };
+    let rust = eval::evaluate_steered(&setup.robot, &setup.sim, sc, 10.0, &mut controller, &schedule, false).unwrap();
+    let tracking = rust.metrics.tracking.clone().unwrap();
+    let mut onboard = Onboard::new(&setup.robot, &setup.sim, &policy, ContactSource::Switches).unwrap();
+    let o =
+        eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, ("onboard", &mut onboard), Some(&schedule), false)
+            .unwrap();
+    same_walk(&rust.metrics, &o.metrics);
+    let mut program = ExternalProgram::spawn(&exe).unwrap();
+    let c = eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 10.0, ("c", &mut program), Some(&schedule), false)
+        .unwrap();
+    same_walk(&rust.metrics, &c.metrics);
+    assert_eq!(c.metrics.tracking, Some(tracking.clone()));
+    // It did turn: left at 30°/s for 2 s, then right in place, then to 45° and held.
+    assert!(tracking.turned_deg.abs() < 90.0 && tracking.samples > 100, "{tracking:?}");
+    assert!(tracking.yaw_rate_rms_err_deg_s < 10.0, "{tracking:?}");
+    // And the CLI: `eval --onboard` with a schedule prints the tracking.
+    let exe_arg = exe.display().to_string();
+    let (ok, stdout, stderr) = cli(&[
+        "eval",
+        "--slope",
+        "5",
+        "--heading",
+        "45",
+        "--seed",
+        "21",
+        "--commands",
+        SCHEDULE,
+        "--onboard",
+        &exe_arg,
+        "--json",
+    ]);
+    assert!(ok, "{stderr}");
+    let json: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let rms = json["tracking"]["yaw_rate_rms_err_deg_s"].as_f64().unwrap();
+    assert_eq!(rms.to_bits(), tracking.yaw_rate_rms_err_deg_s.to_bits(), "{json}");
+}
+
+#[test]
+fn the_example_program_refuses_a_bad_steering_line() {
+    let (setup, policy, prov) = shipped();
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
+    let rec = record(&setup, &policy, scenario(TerrainKind::Plane, 0.0, 0.0, 1));
+    let first = onboard::sample_line(rec.first.as_ref().unwrap());
+    for (bad, why) in [("v 0.2", "a steering line is"), ("h nan 0", "finite numbers"), ("v x 1", "a steering line is")]
+    {
+        let mut child =
+            Command::new(&exe).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+        let text = format!("{first}\n{bad}\n{}\n", onboard::sample_line(&rec.ticks[0].1));
+        std::io::Write::write_all(child.stdin.as_mut().unwrap(), text.as_bytes()).unwrap();
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("line 2") && err.contains(why), "{bad}: {err}");
+    }
 }
 
 #[test]
@@ -317,8 +573,9 @@ fn a_program_that_fails_ends_the_walk_with_its_name() {
     assert!(err.contains("/nonexistent/spotdog_example") && err.contains("spotdog export"), "{err}");
     // `true` exits at once without answering.
     let mut program = ExternalProgram::spawn(Path::new("true")).unwrap();
-    let err =
-        eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 1.0, "true", &mut program, false).unwrap_err().to_string();
+    let err = eval::evaluate_onboard(&setup.robot, &setup.sim, sc, 1.0, ("true", &mut program), None, false)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("true") && err.contains("sample line 1"), "{err}");
 }
 
@@ -507,13 +764,8 @@ fn build_for_chip(dir: &Path, chip: &Chip) -> (PathBuf, u64) {
 /// Runs `elf` on `board` under QEMU on the recording's samples; returns its commands and
 /// (ticks, SysTick counts in all, the largest, the calibration loop's counts, the bytes of
 /// the controller's state).
-fn run_on_chip(dir: &Path, elf: &Path, board: &str, rec: &Recording) -> (Vec<(Targets, [f64; 8])>, [u64; 5]) {
-    let mut input = onboard::sample_line(rec.first.as_ref().unwrap()) + "\n";
-    for (_, s) in &rec.ticks {
-        input += &onboard::sample_line(s);
-        input.push('\n');
-    }
-    std::fs::write(dir.join("samples.txt"), input).unwrap();
+fn run_on_chip(dir: &Path, elf: &Path, board: &str, inputs: &[Input]) -> (Vec<CommandLine>, [u64; 5]) {
+    std::fs::write(dir.join("samples.txt"), input_text(inputs)).unwrap();
     let out = Command::new("qemu-system-arm")
         .current_dir(dir)
         .args(["-M", board, "-nographic", "-semihosting", "-icount", "shift=0", "-kernel"])
@@ -553,11 +805,18 @@ fn the_export_runs_on_cortex_m7_and_m4f_under_qemu() {
         let (elf, code_bytes) = build_for_chip(dir.path(), chip);
         let (mut ticks, mut exact, mut worst_rad, mut worst_us) = (0usize, 0usize, 0.0f64, 0.0f64);
         let (mut steps, mut counts, mut worst_counts, mut state_bytes) = (0u64, 0u64, 0u64, 0u64);
-        for sc in scenarios() {
-            let rec = record(&setup, &policy, sc);
-            let rust = rust_commands(&setup, &policy, &rec, ContactSource::Switches);
+        // The recorded walks, and two steered by the schedule.
+        let schedule = Schedule::parse(SCHEDULE).unwrap();
+        let walks = scenarios()
+            .into_iter()
+            .map(|sc| (sc, None))
+            .chain(steered_scenarios().into_iter().take(2).map(|sc| (sc, Some(&schedule))));
+        for (sc, steer) in walks {
+            let rec = record_steered(&setup, &policy, sc, steer);
+            let input = inputs(&setup, &rec, steer);
+            let rust = rust_answers(&setup, &policy, &input, ContactSource::Switches);
             let (chip_commands, [n, total, worst, calibration, state]) =
-                run_on_chip(dir.path(), &elf, chip.board, &rec);
+                run_on_chip(dir.path(), &elf, chip.board, &input);
             state_bytes = state;
             assert_eq!(rust.len(), chip_commands.len(), "{}", chip.name);
             let scale = 600_000.0 / calibration as f64;
@@ -565,11 +824,12 @@ fn the_export_runs_on_cortex_m7_and_m4f_under_qemu() {
             (steps, counts, worst_counts) = (steps + n, counts + total, worst_counts.max(worst));
             for (r, c) in rust.iter().zip(&chip_commands) {
                 ticks += 1;
-                exact += usize::from(same_bits(r, c));
-                for (a, b) in angles(&r.0).iter().zip(angles(&c.0)) {
+                exact += usize::from(same_bits(&pair(r), &pair(c)));
+                assert_eq!(r.commanded.is_some(), c.commanded.is_some(), "{}: steered", chip.name);
+                for (a, b) in angles(&r.targets).iter().zip(angles(&c.targets)) {
                     worst_rad = worst_rad.max(spotdog::sim::wrap_angle(a - b).abs());
                 }
-                for (a, b) in r.1.iter().zip(&c.1) {
+                for (a, b) in r.pulses_us.iter().zip(&c.pulses_us) {
                     worst_us = worst_us.max((a - b).abs());
                 }
             }
@@ -582,7 +842,7 @@ fn the_export_runs_on_cortex_m7_and_m4f_under_qemu() {
             chip.name,
             worst_counts as f64 * INSTRUCTIONS_PER_COUNT
         );
-        assert!(ticks > 6 * 2500, "{ticks}");
+        assert!(ticks > 8 * 2500, "{ticks}");
         // Within today's float bound in both builds; the double build differs from the
         // host only where newlib's libm rounds a last bit otherwise than glibc's.
         assert!(worst_rad < 1e-3, "{}: {worst_rad} rad", chip.name);

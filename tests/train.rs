@@ -204,6 +204,37 @@ fn a_cross_slope_run_trains_the_paper_block_as_a_paper_run_until_a_stage_adds_th
 }
 
 #[test]
+fn a_command_run_trains_as_the_cross_slope_run_until_a_stage_steers_and_names_the_command() {
+    // The smoke run as a cross-slope run, and as a command run whose second stage steers
+    // its rollouts and trains the command columns: the first stage, which names the other
+    // columns only, is the cross-slope run's to the bit.
+    let names = |l: spotdog::obs::ObsLayout| l.names().iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let mut cross = smoke();
+    cross.ars.observation = spotdog::obs::ObsLayout::CrossSlope;
+    cross.stage[0].train_observations = names(spotdog::obs::ObsLayout::CrossSlope);
+    let mut command = cross.clone();
+    command.ars.observation = spotdog::obs::ObsLayout::Command;
+    command.stage[1].commands = true;
+    command.stage[1].train_observations = ["yaw_t", "command_speed_t", "command_yaw_rate_t"].map(String::from).to_vec();
+    command.commands = Some(spotdog::config::CommandsConfig { change_s: [0.5, 1.0], ..Default::default() });
+    let (dx, dc) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    train_in(&cross, dx.path(), 2, None);
+    let summary = train_in(&command, dc.path(), 2, None);
+    let first = cross.stage[0].iterations;
+    let name = format!("history/iteration_{first:04}.toml");
+    let (x, _) = policy::load(&dx.path().join(&name)).unwrap();
+    let (c, _) = policy::load(&dc.path().join(&name)).unwrap();
+    assert_eq!(c.layout, spotdog::obs::ObsLayout::Command);
+    assert_eq!(c.flat()[..180], x.flat()[..], "the cross-slope layout's blocks after stage 1");
+    assert!(c.flat()[180..].iter().all(|v| *v == 0.0), "the command columns wait for stage 2");
+    // The steered stage trains the command columns (and nothing it does not name).
+    let (end, _) = policy::load(&dc.path().join("policy_latest.toml")).unwrap();
+    assert!(end.w.iter().any(|r| r[15] != 0.0 || r[16] != 0.0), "{:?}", end.w);
+    assert!(end.w.iter().zip(&c.w).all(|(a, b)| a[..8] == b[..8] && a[9..15] == b[9..15]));
+    assert!(summary.log.len() > first);
+}
+
+#[test]
 fn a_finished_run_extended_by_more_iterations_equals_a_longer_run() {
     let setup = smoke();
     let (short, long) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
@@ -250,6 +281,30 @@ fn choosing() -> Setup {
     setup.choose =
         Some(spotdog::config::ChooseConfig { seeds: "5".into(), grid_seed: 5, hills_seeds: "5".into(), every: 1 });
     setup
+}
+
+#[test]
+fn a_stage_that_starts_from_the_chosen_policy_takes_the_last_judging_stages_choice() {
+    // A fourth stage after the one judged on every heading, training the paper block
+    // only: it starts from the third stage's choice (whose cross-slope block it keeps),
+    // not from the second's, whose fall-line judgement could tie with it.
+    let mut setup = choosing();
+    let mut fourth = setup.stage[1].clone();
+    fourth.name = "fourth".into();
+    fourth.choose = spotdog::config::Judge::None;
+    fourth.start = spotdog::config::Start::Chosen;
+    fourth.train_observations = spotdog::obs::ObsLayout::Paper.names().iter().map(|s| s.to_string()).collect();
+    setup.stage.push(fourth);
+    let dir = tempfile::tempdir().unwrap();
+    let summary = train_in(&setup, dir.path(), 2, None);
+    let (chosen, _) = summary.chosen.expect("the run chose");
+    assert!([4, 5].contains(&chosen), "{chosen}");
+    let cross = |i: usize| {
+        let (p, _) = policy::load(&dir.path().join(format!("history/iteration_{i:04}.toml"))).unwrap();
+        p.flat()[132..].to_vec()
+    };
+    assert!(cross(chosen).iter().any(|v| *v != 0.0));
+    assert_eq!(cross(7), cross(chosen), "the fourth stage starts from the third's choice");
 }
 
 #[test]

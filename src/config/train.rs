@@ -107,14 +107,76 @@ pub struct StageConfig {
     #[serde(default, skip_serializing_if = "Judge::is_none")]
     pub choose: Judge,
     /// Where this stage starts: `previous` (the default, left out of written configs: the
-    /// policy the stage before ended with) or `chosen` (the best policy the earlier stages
-    /// judged: their held-out walks choose where they stop).
+    /// policy the stage before ended with) or `chosen` (the best policy the last judging
+    /// stage before it judged: its held-out walks choose where it stops).
     #[serde(default, skip_serializing_if = "Start::is_previous")]
     pub start: Start,
     /// The ARS step size α of this stage (absent: `ars.step_size`). A smaller step late
     /// in a run lets the policy settle instead of hopping between iterations.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step_size: Option<f64>,
+    /// Steer a share of this stage's rollouts by speed and yaw-rate commands
+    /// (`[commands]`); false (the default) is left out of written configs.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub commands: bool,
+}
+
+/// Steered training rollouts (`[commands]`): in the stages with `commands = true`, a share
+/// of the directions walk steered ([`crate::steer`]) by a forward speed and a yaw rate
+/// drawn per direction (both signs share it) and drawn again once within the rollout, and
+/// their return counts how the walk followed the command instead of how far it went
+/// straight on: Gaussian kernels of the speed and yaw-rate errors over the last gait
+/// cycle, and the yaw kernel on the yaw's lag behind the commanded heading.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommandsConfig {
+    /// Share of a stage's directions that are steered (0–1).
+    pub share: f64,
+    /// The commanded forward speed's range (m/s).
+    pub speed_mps: [f64; 2],
+    /// The commanded yaw rate's range (deg/s, left +).
+    pub yaw_rate_deg_s: [f64; 2],
+    /// When the command is drawn again (s into the rollout, uniform in this range).
+    pub change_s: [f64; 2],
+    /// Kernel weight of the speed error (1/(m/s)²): exp(−w e²) per control step.
+    pub w_speed: f64,
+    /// Kernel weight of the yaw-rate error (1/(rad/s)²).
+    pub w_yaw_rate: f64,
+}
+
+impl Default for CommandsConfig {
+    /// Every direction steered over the steering's usual range, changed once between
+    /// 1.5 and 3.5 s; 0.05 m/s off keeps 0.78 of the speed kernel, 5°/s off 0.80 of the
+    /// yaw-rate one.
+    fn default() -> Self {
+        Self {
+            share: 1.0,
+            speed_mps: [0.05, 0.3],
+            yaw_rate_deg_s: [-30.0, 30.0],
+            change_s: [1.5, 3.5],
+            w_speed: 100.0,
+            w_yaw_rate: 30.0,
+        }
+    }
+}
+
+impl CommandsConfig {
+    fn validate(&self, check: &mut Checker) {
+        check.within("commands.share", self.share, 0.0, 1.0);
+        for (key, [lo, hi], min, max) in [
+            ("commands.speed_mps", self.speed_mps, -1.0, 1.0),
+            ("commands.yaw_rate_deg_s", self.yaw_rate_deg_s, -180.0, 180.0),
+            ("commands.change_s", self.change_s, 0.0, 1e4),
+        ] {
+            check.within(key, lo, min, max);
+            check.within(key, hi, min, max);
+            if lo > hi {
+                check.fail(key, format!("[{lo}, {hi}]"), "must be [low, high] with low <= high");
+            }
+        }
+        check.within("commands.w_speed", self.w_speed, 0.0, 1e6);
+        check.within("commands.w_yaw_rate", self.w_yaw_rate, 0.0, 1e6);
+    }
 }
 
 /// How a stage's policies are judged for the run's own choice of the policy to ship.
@@ -146,7 +208,7 @@ pub enum Start {
     #[default]
     #[serde(rename = "previous")]
     Previous,
-    /// The best of the policies the earlier stages judged.
+    /// The best of the policies the last judging stage before it judged.
     #[serde(rename = "chosen")]
     Chosen,
 }
@@ -159,8 +221,8 @@ impl Start {
 
 /// The run's own choice of the policy to ship (`[choose]`): the stages that set `choose`
 /// have their policies judged on held-out walks every `every` iterations (and at their
-/// last), a stage with `start = "chosen"` continues from the best of the earlier stages'
-/// judged policies, and the best of the last judged stage's is written as
+/// last), a stage with `start = "chosen"` continues from the best of the last judging
+/// stage's before it, and the best of the last judged stage's is written as
 /// `policy_selected.toml` when the run ends (with every judgement in `choose.csv`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -331,6 +393,9 @@ pub struct TrainSettings {
     /// The rollouts' extra cost of attitude excursions (none when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shaping: Option<ShapingConfig>,
+    /// Steered rollouts in the stages that ask for them (none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commands: Option<CommandsConfig>,
 }
 
 impl TrainSettings {
@@ -343,7 +408,7 @@ impl TrainSettings {
         stage: &[StageConfig],
         randomize: &Option<RandomizeConfig>,
         choose: &Option<ChooseConfig>,
-        shaping: &Option<ShapingConfig>,
+        (shaping, commands): (&Option<ShapingConfig>, &Option<CommandsConfig>),
     ) -> Self {
         Self {
             seed,
@@ -353,6 +418,7 @@ impl TrainSettings {
             randomize: randomize.clone(),
             choose: choose.clone(),
             shaping: shaping.clone(),
+            commands: commands.clone(),
         }
     }
 
@@ -511,6 +577,18 @@ impl Validate for TrainSettings {
         if let Some(s) = &self.shaping {
             s.validate(check);
         }
+        if let Some(c) = &self.commands {
+            c.validate(check);
+        }
+        for (i, s) in self.stage.iter().enumerate() {
+            if s.commands && self.commands.is_none() {
+                check.fail(
+                    &format!("stage[{i}].commands"),
+                    "true",
+                    "needs a [commands] section (the commands' ranges and the tracking kernels)",
+                );
+            }
+        }
         self.validate_choices(check);
     }
 }
@@ -541,6 +619,9 @@ pub struct TrainFile {
     /// The rollouts' extra cost of attitude excursions (`[shaping]`; none when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shaping: Option<ShapingConfig>,
+    /// Steered rollouts (`[commands]`; none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commands: Option<CommandsConfig>,
 }
 
 impl Validate for TrainFile {
@@ -558,7 +639,7 @@ impl TrainFile {
             &self.stage,
             &self.randomize,
             &self.choose,
-            &self.shaping,
+            (&self.shaping, &self.commands),
         )
     }
 }
@@ -584,6 +665,9 @@ pub struct Setup {
     /// The rollouts' extra cost of attitude excursions (none when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shaping: Option<ShapingConfig>,
+    /// Steered rollouts (none when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commands: Option<CommandsConfig>,
     /// The robot.
     pub robot: RobotConfig,
     /// The simulation settings.
@@ -625,6 +709,7 @@ impl Setup {
             randomize: t.randomize,
             choose: t.choose,
             shaping: t.shaping,
+            commands: t.commands,
             robot,
             sim,
             extended_from: Vec::new(),
@@ -640,7 +725,7 @@ impl Setup {
             &self.stage,
             &self.randomize,
             &self.choose,
-            &self.shaping,
+            (&self.shaping, &self.commands),
         )
     }
 
@@ -653,6 +738,7 @@ impl Setup {
         self.randomize = t.randomize;
         self.choose = t.choose;
         self.shaping = t.shaping;
+        self.commands = t.commands;
     }
 
     /// Loads a run file and the robot and sim files it names (relative to it).

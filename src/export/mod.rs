@@ -147,6 +147,7 @@ pub fn params_header(
     timing_section(&mut p, &setup.sim, &onboard)?;
     leg_section(&mut p, &setup.robot, &leg, stand)?;
     gait_section(&mut p, &setup.robot)?;
+    steer_section(&mut p, &setup.robot, &setup.sim)?;
     policy_section(&mut p, policy)?;
     calibration_section(&mut p, setup, stand)?;
     p.text.push_str("\n#endif\n");
@@ -224,6 +225,59 @@ fn gait_section(p: &mut Params, robot: &RobotConfig) -> Result<(), ExportError> 
     let ranges: Vec<Vec<f64>> =
         [g.step_length_m, g.x_shift_m, g.z_shift_m].iter().map(|r| vec![r.min, r.nominal, r.max]).collect();
     p.rows("SPOTDOG_ACTION_RANGES", &ranges, "step length, x shift, z shift (m): min, nominal, max")?;
+    Ok(())
+}
+
+/// The steering's limits and gains ([`crate::steer`]), and what they give per control
+/// period, computed here as the Rust steering computes them.
+fn steer_section(p: &mut Params, robot: &RobotConfig, sim: &SimConfig) -> Result<(), ExportError> {
+    p.text.push_str("\n/* steering: speed and yaw-rate commands, heading hold */\n");
+    let c = &robot.steer;
+    let dt = sim.control_dt_s();
+    p.scalar("SPOTDOG_CONTROL_DT_S", dt, "control period: the policy and the steering run at this period")?;
+    p.scalar("SPOTDOG_STEER_MIN_SPEED_MPS", c.min_speed_mps, "slowest commanded speed (negative: backwards)")?;
+    p.scalar("SPOTDOG_STEER_MAX_SPEED_MPS", c.max_speed_mps, "fastest commanded speed")?;
+    p.scalar(
+        "SPOTDOG_STEER_MAX_YAW_RATE_RAD_S",
+        c.max_yaw_rate_deg_s.to_radians(),
+        &format!("largest commanded yaw rate either way ({} deg/s)", c.max_yaw_rate_deg_s),
+    )?;
+    p.scalar("SPOTDOG_STEER_TRACK_M", c.track_m, "effective track of skid steering")?;
+    p.scalar("SPOTDOG_STEER_SPEED_KI", c.speed_ki, "integral gain on the leg-odometry speed error (1/s)")?;
+    p.scalar(
+        "SPOTDOG_STEER_SPEED_FILTER_K",
+        (dt / c.filter_s.max(dt)).min(1.0),
+        &format!("low-pass gain per control period on the measured speed (time constant {} s)", c.filter_s),
+    )?;
+    p.scalar(
+        "SPOTDOG_STEER_SPEED_SPAN_MPS",
+        0.5 * (c.max_speed_mps - c.min_speed_mps),
+        "anti-windup: the speed integral trims at most this",
+    )?;
+    p.scalar("SPOTDOG_STEER_STRIDE_SPEED_RATIO", c.stride_speed_ratio, "walked speed per stride speed")?;
+    p.scalar(
+        "SPOTDOG_STEER_STRIDE_PER_MPS_S",
+        robot.gait.duty_factor / robot.gait.frequency_hz,
+        "step length per side speed: duty / frequency (s)",
+    )?;
+    p.scalar("SPOTDOG_STEER_HEADING_ERR_KP", c.heading_err_kp, "yaw rate per rad of lag behind the reference (1/s)")?;
+    p.scalar("SPOTDOG_STEER_HEADING_ERR_KI", c.heading_err_ki, "integral gain on that lag (1/s^2)")?;
+    p.scalar("SPOTDOG_STEER_HEADING_KP", c.heading_kp, "heading hold: yaw rate per rad still to go (1/s)")?;
+    p.scalar(
+        "SPOTDOG_OWN_SPEED_MPS",
+        robot.gait.own_speed_mps(),
+        "the gait's own speed: nominal step * frequency / duty",
+    )?;
+    p.scalar(
+        "SPOTDOG_COMMAND_SPEED_SCALE_MPS",
+        crate::obs::COMMAND_SPEED_SCALE_MPS,
+        "command_speed_t = (commanded speed - own speed) / this",
+    )?;
+    p.scalar(
+        "SPOTDOG_COMMAND_YAW_RATE_SCALE_RAD_S",
+        crate::obs::COMMAND_YAW_RATE_SCALE_RAD_S,
+        "command_yaw_rate_t = commanded yaw rate / this",
+    )?;
     Ok(())
 }
 

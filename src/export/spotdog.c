@@ -24,6 +24,7 @@ typedef spotdog_real real;
 #define K(x) ((real)(x))
 #define PI K(0x1.921fb54442d18p+1)
 #define FRAC_PI_2 K(0x1.921fb54442d18p+0)
+#define TAU K(0x1.921fb54442d18p+2)
 
 /* ---- the numbers of this robot and policy (spotdog_params.h) ---- */
 
@@ -395,11 +396,90 @@ static void policy_update(spotdog_state *s) {
         for (i = 0; i < SPOTDOG_OBS_DIM; i++) act[a] += W[a][i] * x[i];
         if (isnan(act[a])) return; /* a broken policy: keep the last parameters */
     }
-    /* raw -1 -> min, 0 -> nominal, +1 -> max, clipped beyond */
+    /* raw -1 -> min, 0 -> nominal, +1 -> max, clipped beyond; steered, the step lengths
+       centre on the steering's instead of the nominal, within +-max */
     for (a = 0; a < SPOTDOG_ACTION_DIM; a++) {
         const real *r = RANGES[a / SPOTDOG_LEGS];
         real u = clamp(act[a], K(-1.0), K(1.0));
-        s->target[a] = u >= K(0.0) ? r[1] + u * (r[2] - r[1]) : r[1] + u * (r[1] - r[0]);
+        if (s->steer_mode != 0 && a < SPOTDOG_LEGS) {
+            real off = u >= K(0.0) ? u * (r[2] - r[1]) : u * (r[1] - r[0]);
+            s->target[a] = clamp(s->step_nominal_m[a] + off, -r[2], r[2]);
+        } else {
+            s->target[a] = u >= K(0.0) ? r[1] + u * (r[2] - r[1]) : r[1] + u * (r[1] - r[0]);
+        }
+    }
+}
+
+/* ---- steering ---- */
+
+/* The steering's wrap into [-pi, pi): a - 2 pi floor((a + pi) / 2 pi). */
+static real steer_wrap(real a) { return a - TAU * M(floor)((a + PI) / TAU); }
+
+static void steer_reset(spotdog_state *s) {
+    int i;
+    s->steer_mode = 0;
+    s->steer_speed_mps = s->steer_arg = K(0.0);
+    s->have_reference = 0;
+    s->reference_yaw_rad = K(0.0);
+    s->speed_filt_mps = s->speed_int_mps = s->heading_int_rad_s = K(0.0);
+    s->commanded_speed_mps = s->commanded_yaw_rate_rad_s = K(0.0);
+    for (i = 0; i < SPOTDOG_LEGS; i++) s->step_nominal_m[i] = K(0.0);
+    s->command_obs[0] = s->command_obs[1] = K(0.0);
+}
+
+/* The command components of the observation: what the steering commanded in its last
+ * control period, zero before its first and without steering. */
+static void command_observation(spotdog_state *s) {
+    if (s->steer_mode != 0 && s->have_reference) {
+        s->command_obs[0] = (s->commanded_speed_mps - K(SPOTDOG_OWN_SPEED_MPS)) / K(SPOTDOG_COMMAND_SPEED_SCALE_MPS);
+        s->command_obs[1] = s->commanded_yaw_rate_rad_s / K(SPOTDOG_COMMAND_YAW_RATE_SCALE_RAD_S);
+    } else {
+        s->command_obs[0] = s->command_obs[1] = K(0.0);
+    }
+}
+
+static int steer_set(spotdog_state *s, int mode, real speed_mps, real arg) {
+    const real w_max = K(SPOTDOG_STEER_MAX_YAW_RATE_RAD_S);
+    if (!(isfinite(speed_mps) && isfinite(arg))) return 0;
+    if (s->steer_mode == 0) steer_reset(s); /* a new steering: no reference yet */
+    s->steer_mode = mode;
+    s->steer_speed_mps = clamp(speed_mps, K(SPOTDOG_STEER_MIN_SPEED_MPS), K(SPOTDOG_STEER_MAX_SPEED_MPS));
+    s->steer_arg = mode == 1 ? clamp(arg, -w_max, w_max) : arg;
+    return 1;
+}
+
+/* One control period: each leg's nominal step length from the command, the estimated yaw
+ * and (with leg odometry) the estimated forward speed. */
+static void steer_update(spotdog_state *s, real yaw) {
+    const real dt = K(SPOTDOG_CONTROL_DT_S), w_max = K(SPOTDOG_STEER_MAX_YAW_RATE_RAD_S);
+    const real max_step = RANGES[0][2];
+    real reference = s->have_reference ? s->reference_yaw_rad : yaw;
+    real speed = s->steer_speed_mps, rate, lag, u_v, u_w;
+    int i;
+    if (s->steer_mode == 2) {
+        rate = clamp(K(SPOTDOG_STEER_HEADING_KP) * steer_wrap(s->steer_arg - reference), -w_max, w_max);
+    } else {
+        rate = s->steer_arg;
+    }
+    reference = steer_wrap(reference + rate * dt);
+    s->reference_yaw_rad = reference;
+    s->have_reference = 1;
+    s->commanded_speed_mps = speed;
+    s->commanded_yaw_rate_rad_s = rate;
+#if SPOTDOG_LEG_ODOMETRY
+    {
+        const real span = K(SPOTDOG_STEER_SPEED_SPAN_MPS);
+        s->speed_filt_mps += K(SPOTDOG_STEER_SPEED_FILTER_K) * (s->velocity[0] - s->speed_filt_mps);
+        s->speed_int_mps = clamp(s->speed_int_mps + K(SPOTDOG_STEER_SPEED_KI) * (speed - s->speed_filt_mps) * dt, -span, span);
+    }
+#endif
+    lag = steer_wrap(reference - yaw);
+    s->heading_int_rad_s = clamp(s->heading_int_rad_s + K(SPOTDOG_STEER_HEADING_ERR_KI) * lag * dt, -w_max, w_max);
+    u_v = (speed + s->speed_int_mps) / K(SPOTDOG_STEER_STRIDE_SPEED_RATIO);
+    u_w = rate + K(SPOTDOG_STEER_HEADING_ERR_KP) * lag + s->heading_int_rad_s;
+    for (i = 0; i < SPOTDOG_LEGS; i++) {
+        real side = (i == 1 || i == 3) ? K(1.0) : K(-1.0); /* FR and RR: the right side */
+        s->step_nominal_m[i] = clamp((u_v + side * K(0.5) * K(SPOTDOG_STEER_TRACK_M) * u_w) * K(SPOTDOG_STEER_STRIDE_PER_MPS_S), -max_step, max_step);
     }
 }
 
@@ -459,6 +539,7 @@ void spotdog_init(spotdog_state *s, const spotdog_sample *first, spotdog_command
         for (k = 0; k < 3; k++) s->prev_feet[i][k] = K(0.0);
     }
     gait_reset(s);
+    steer_reset(s);
     s->ticks = 0;
     stand(s);
     command(s, out);
@@ -479,9 +560,12 @@ void spotdog_step(spotdog_state *s, const spotdog_sample *in, spotdog_command *o
     if (s->ticks >= SPOTDOG_SETTLE_TICKS) {
         unsigned long walked = s->ticks - SPOTDOG_SETTLE_TICKS;
         if (walked % SPOTDOG_SUBSTEPS == 0) {
-            real rpy[3];
+            real rpy[3], yaw;
             int k;
             spotdog_attitude(s, rpy);
+            yaw = rpy[2];
+            /* steered, the policy reads its yaw against the heading it should have now */
+            if (s->steer_mode != 0 && s->have_reference) rpy[2] = wrap_angle(yaw - s->reference_yaw_rad);
             for (k = 0; k < 3; k++) {
                 if (walked == 0) {
                     s->history[0][k] = s->history[1][k] = rpy[k];
@@ -491,6 +575,8 @@ void spotdog_step(spotdog_state *s, const spotdog_sample *in, spotdog_command *o
                 }
                 s->history[2][k] = rpy[k];
             }
+            command_observation(s); /* before this period's update, as the policy saw it */
+            if (s->steer_mode != 0) steer_update(s, yaw);
             policy_update(s);
         }
         gait_advance(s, dt);
@@ -527,6 +613,10 @@ void spotdog_observation(const spotdog_state *s, spotdog_real obs[SPOTDOG_OBS_DI
         obs[14] = across * (s->history[2][0] / K(SPOTDOG_CROSS_ROLL_SCALE_RAD));
     }
 #endif
+#if SPOTDOG_OBS_DIM > 15
+    obs[15] = s->command_obs[0];
+    obs[16] = s->command_obs[1];
+#endif
 }
 
 void spotdog_attitude(const spotdog_state *s, spotdog_real rpy[3]) {
@@ -537,4 +627,20 @@ void spotdog_attitude(const spotdog_state *s, spotdog_real rpy[3]) {
 void spotdog_slope(const spotdog_state *s, spotdog_real roll_pitch[2]) {
     roll_pitch[0] = s->slope_roll_rad;
     roll_pitch[1] = s->slope_pitch_rad;
+}
+
+int spotdog_command_velocity(spotdog_state *s, spotdog_real speed_mps, spotdog_real yaw_rate_rad_s) {
+    return steer_set(s, 1, speed_mps, yaw_rate_rad_s);
+}
+
+int spotdog_command_heading(spotdog_state *s, spotdog_real speed_mps, spotdog_real heading_rad) {
+    return steer_set(s, 2, speed_mps, heading_rad);
+}
+
+void spotdog_command_off(spotdog_state *s) { steer_reset(s); }
+
+int spotdog_commanded(const spotdog_state *s, spotdog_real *speed_mps, spotdog_real *yaw_rate_rad_s) {
+    *speed_mps = s->commanded_speed_mps;
+    *yaw_rate_rad_s = s->commanded_yaw_rate_rad_s;
+    return s->steer_mode != 0;
 }

@@ -32,9 +32,13 @@ pub(super) fn judged_in(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
     its.into_iter().map(|i| (i, judge)).collect()
 }
 
-/// The policies every stage before `si` has judged.
+/// The policies the last stage before `si` that judges has judged: a stage that starts
+/// from the chosen policy continues from that stage's choice, the one the run would ship
+/// had it ended there. (Not from the best of every earlier stage: a policy judged on the
+/// fall line alone would tie with a later one that kept the fall line and passed the walks
+/// across, and a tie goes to the earlier.)
 pub(super) fn judged_before(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
-    (0..si).flat_map(|s| judged_in(setup, s)).collect()
+    (0..si).rev().map(|s| judged_in(setup, s)).find(|j| !j.is_empty()).unwrap_or_default()
 }
 
 /// The best of the candidates (iterations of the run's `history/`, each with how it is

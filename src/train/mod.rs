@@ -33,6 +33,9 @@ const SALT_RAMP: u64 = 7;
 const SALT_TERRAIN: u64 = 8;
 /// The hobby-servo effects', in the order of [`crate::config::HOBBY_RANGES`].
 const SALT_HOBBY: [u64; 5] = [9, 10, 11, 12, 13];
+/// A steered rollout's: whether it is steered, its first speed and yaw rate, when the
+/// command changes, the second speed and yaw rate.
+const SALT_STEER: [u64; 6] = [14, 15, 16, 17, 18, 19];
 
 /// A training run that could not go on.
 #[derive(Debug, thiserror::Error)]
@@ -141,13 +144,17 @@ fn evaluate_policy(setup: &Setup, policy: &LinearPolicy, cluster: &Cluster) -> R
 fn rollout(
     setup: &Setup,
     policy: &LinearPolicy,
-    robot: &RobotConfig,
-    mut sim: SimConfig,
+    (robot, mut sim): (&RobotConfig, SimConfig),
     scenario: Scenario,
+    plan: Option<SteerPlan>,
     states: Option<&mut Vec<[f64; PAPER_DIM]>>,
 ) -> Result<(f64, u64), TrainError> {
     sim.episode.steps = setup.ars.episode_steps;
     let mut env = Env::new(robot, &sim, scenario)?;
+    let mut tracker = plan.map(|p| {
+        env.set_steering(Some(crate::steer::Steering::new(&robot.steer, &robot.gait, p.first)));
+        Tracker::new(p, &env, robot, &sim)
+    });
     let mut obs = env.observation();
     let mut total = 0.0;
     let mut seen = states;
@@ -156,8 +163,16 @@ fn rollout(
         if let Some(s) = seen.as_deref_mut() {
             s.push(std::array::from_fn(|i| obs[i]));
         }
+        if let Some(t) = &tracker
+            && env.control_steps() == t.plan.change_step
+        {
+            env.set_command(t.plan.second);
+        }
         let step = env.step(&policy.act(&obs));
-        total += step.reward;
+        total += match (&mut tracker, setup.commands.as_ref()) {
+            (Some(t), Some(c)) => t.reward(&step.info, env.control_steps(), &sim, c),
+            _ => step.reward,
+        };
         // The claims' deviations are taken after the first second, and so is this cost.
         if let Some(s) = setup.shaping.as_ref().filter(|_| step.info.time_s > eval::WARMUP_S) {
             total -= s.cost(limit_deg, step.info.roll_dev_rad, step.info.pitch_dev_rad);
@@ -168,6 +183,97 @@ fn rollout(
         }
     }
     Ok((total, env.control_steps() as u64))
+}
+
+/// The commands of a steered rollout: the first, and from `change_step` on the second.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SteerPlan {
+    first: crate::steer::Command,
+    second: crate::steer::Command,
+    change_step: usize,
+}
+
+/// The commands of direction `k` at iteration `it` (both signs share them): `None` when the
+/// stage does not steer or the draw leaves this direction unsteered.
+fn direction_commands(setup: &Setup, it: usize, k: usize) -> Option<SteerPlan> {
+    let stage = &setup.stage[stage_of(&setup.stage, it)];
+    let c = setup.commands.as_ref().filter(|_| stage.commands)?;
+    let draw = |salt: u64, range: [f64; 2]| keyed_uniform(setup.seed, it, k, salt, range);
+    if draw(SALT_STEER[0], [0.0, 1.0]) >= c.share {
+        return None;
+    }
+    let command = |a: u64, b: u64| crate::steer::Command::Velocity {
+        speed_mps: draw(a, c.speed_mps),
+        yaw_rate_rad_s: draw(b, c.yaw_rate_deg_s).to_radians(),
+    };
+    Some(SteerPlan {
+        first: command(SALT_STEER[1], SALT_STEER[2]),
+        second: command(SALT_STEER[4], SALT_STEER[5]),
+        change_step: (draw(SALT_STEER[3], c.change_s) * setup.sim.physics.control_hz).round() as usize,
+    })
+}
+
+/// A value uniform in `[lo, hi)` keyed on (seed, iteration, direction, salt).
+fn keyed_uniform(seed: u64, it: usize, k: usize, salt: u64, [lo, hi]: [f64; 2]) -> f64 {
+    // 53 random bits → [0, 1).
+    let u = (ars::keyed_u64(seed, it as u64, k as u64, salt) >> 11) as f64 / (1u64 << 53) as f64;
+    lo + u * (hi - lo)
+}
+
+/// A steered rollout's reward: how the walk followed its commands, measured over the last
+/// gait cycle (the trot swings speed and yaw within a cycle), with the sim's attitude and
+/// height kernels, and the yaw kernel on the true yaw's lag behind the commanded heading.
+struct Tracker {
+    plan: SteerPlan,
+    /// Trunk position (world x, y; m) and true yaw (rad, unwrapped) after each step, the
+    /// start first.
+    past: Vec<(f64, f64, f64)>,
+    /// The commanded heading, integrated from the true yaw at the start (rad, unwrapped).
+    heading_rad: f64,
+    /// Steps in a gait cycle.
+    cycle_steps: usize,
+}
+
+impl Tracker {
+    fn new(plan: SteerPlan, env: &Env, robot: &RobotConfig, sim: &SimConfig) -> Self {
+        let b = env.world().body_state();
+        let yaw = b.euler().yaw_rad;
+        let cycle_steps = ((1.0 / robot.gait.frequency_hz) / sim.control_dt_s()).round().max(1.0) as usize;
+        Self { plan, past: vec![(b.position_m.x, b.position_m.y, yaw)], heading_rad: yaw, cycle_steps }
+    }
+
+    fn reward(
+        &mut self,
+        info: &crate::env::StepInfo,
+        step: usize,
+        sim: &SimConfig,
+        c: &crate::config::CommandsConfig,
+    ) -> f64 {
+        use crate::steer::Command;
+        let dt = sim.control_dt_s();
+        let command = if step > self.plan.change_step { self.plan.second } else { self.plan.first };
+        let Command::Velocity { speed_mps, yaw_rate_rad_s } = command else { return 0.0 };
+        self.heading_rad += yaw_rate_rad_s * dt;
+        let last = self.past.last().map_or(0.0, |p| p.2);
+        let yaw = last + crate::sim::wrap_angle(info.true_euler.yaw_rad - last);
+        let p = info.body.position_m;
+        self.past.push((p.x, p.y, yaw));
+        let n = self.cycle_steps.min(self.past.len() - 1);
+        let (x0, y0, yaw0) = self.past[self.past.len() - 1 - n];
+        let span_s = n as f64 * dt;
+        let mid = 0.5 * (yaw0 + yaw);
+        let speed = ((p.x - x0) * mid.cos() + (p.y - y0) * mid.sin()) / span_s;
+        let rate = (yaw - yaw0) / span_s;
+        let r = &sim.reward;
+        let g = |w: f64, e: f64| (-w * e * e).exp();
+        let reward = g(r.w_roll, info.roll_dev_rad)
+            + g(r.w_pitch, info.pitch_dev_rad)
+            + g(r.w_yaw, crate::sim::wrap_angle(yaw - self.heading_rad))
+            + g(r.w_height, info.height_err_m)
+            + g(c.w_speed, speed - speed_mps)
+            + g(c.w_yaw_rate, rate - yaw_rate_rad_s);
+        if reward.is_finite() { reward } else { 0.0 }
+    }
 }
 
 /// Which observation components a stage trains (`None`: all).
@@ -195,12 +301,7 @@ fn direction_scenario(setup: &Setup, it: usize, k: usize) -> Scenario {
 fn direction_world(setup: &Setup, it: usize, k: usize) -> (RobotConfig, SimConfig) {
     let (mut robot, mut sim) = (setup.robot.clone(), setup.sim.clone());
     if let Some(r) = &setup.randomize {
-        let (s, i, k) = (setup.seed, it as u64, k as u64);
-        let draw = |salt: u64, [lo, hi]: [f64; 2]| {
-            // 53 random bits → [0, 1).
-            let u = (ars::keyed_u64(s, i, k, salt) >> 11) as f64 / (1u64 << 53) as f64;
-            lo + u * (hi - lo)
-        };
+        let draw = |salt: u64, range: [f64; 2]| keyed_uniform(setup.seed, it, k, salt, range);
         sim.terrain.friction = draw(SALT_FRICTION, r.friction);
         robot.body.mass_kg *= draw(SALT_MASS, r.body_mass_scale);
         robot.servo.max_torque_nm *= draw(SALT_TORQUE, r.servo_torque_scale);
@@ -557,7 +658,7 @@ pub fn run_on(
         let si = stage_of(&setup.stage, it);
         let stage = &setup.stage[si];
         if stage.start == Start::Chosen && it == stage_start(setup, si) {
-            // The earlier stages' held-out walks choose where they stop.
+            // The last judging stage's held-out walks choose where it stops.
             let chosen = choose_on(setup, dir, &judged_before(setup, si), cluster)?;
             st.policy = chosen.1;
         }
@@ -658,7 +759,9 @@ fn explore(
         let mut states = p.normalizer.is_some().then(Vec::new);
         let (robot, sim) = direction_world(setup, it, k);
         let scenario = direction_scenario(setup, it, k);
-        let (ret, steps) = rollout(setup, &p, &robot, sim, scenario, states.as_mut()).map_err(|e| e.to_string())?;
+        let plan = direction_commands(setup, it, k);
+        let (ret, steps) =
+            rollout(setup, &p, (&robot, sim), scenario, plan, states.as_mut()).map_err(|e| e.to_string())?;
         Ok((ret, (steps, states.unwrap_or_default())))
     })
     .map_err(TrainError::Walk)?;
@@ -776,6 +879,60 @@ pub struct TrainSummaryView {
 mod tests {
     use super::*;
     use crate::config::RandomizeConfig;
+    use crate::steer::Command;
+
+    fn steering_setup() -> Setup {
+        let mut setup = Setup::builtin();
+        setup.commands = Some(crate::config::CommandsConfig { share: 0.5, ..Default::default() });
+        setup.stage[2].commands = true;
+        setup
+    }
+
+    #[test]
+    fn a_steering_stage_draws_commands_for_its_share_of_the_directions() {
+        let setup = steering_setup();
+        let first_of = |s: usize| setup.stage[..s].iter().map(|st| st.iterations).sum::<usize>();
+        // The stages without commands are not steered.
+        assert!((0..16).all(|k| direction_commands(&setup, first_of(1), k).is_none()));
+        let it = first_of(2);
+        let plans: Vec<SteerPlan> = (0..400).filter_map(|k| direction_commands(&setup, it, k)).collect();
+        assert!((160..240).contains(&plans.len()), "{} of 400 steered", plans.len());
+        for p in &plans {
+            for c in [p.first, p.second] {
+                let Command::Velocity { speed_mps, yaw_rate_rad_s } = c else { panic!("{c:?}") };
+                assert!((0.05..0.3).contains(&speed_mps) && yaw_rate_rad_s.abs() <= 30f64.to_radians(), "{c:?}");
+            }
+            assert!((75..=175).contains(&p.change_step), "{p:?}");
+        }
+        // Both signs of a direction share its plan: the same key, the same draw.
+        assert_eq!(direction_commands(&setup, it, 3), direction_commands(&setup, it, 3));
+    }
+
+    #[test]
+    fn a_steered_rollout_is_paid_for_following_its_command() {
+        let setup = steering_setup();
+        let left = Command::Velocity { speed_mps: 0.2, yaw_rate_rad_s: 20f64.to_radians() };
+        let right = Command::Velocity { speed_mps: 0.2, yaw_rate_rad_s: -20f64.to_radians() };
+        let slow = Command::Velocity { speed_mps: 0.05, yaw_rate_rad_s: 20f64.to_radians() };
+        let plan = |c| SteerPlan { first: c, second: c, change_step: usize::MAX };
+        let sc = Scenario { terrain: TerrainKind::Plane, slope_rad: 0.0, heading_rad: 0.0, seed: 1 };
+        let mut env = Env::new(&setup.robot, &setup.sim, sc).unwrap();
+        env.set_steering(Some(crate::steer::Steering::new(&setup.robot.steer, &setup.robot.gait, left)));
+        let commands = setup.commands.as_ref().unwrap();
+        let mut trackers: Vec<Tracker> =
+            [left, right, slow].map(|c| Tracker::new(plan(c), &env, &setup.robot, &setup.sim)).into();
+        let mut returns = [0.0; 3];
+        for _ in 0..250 {
+            let step = env.step(&[0.0; crate::gait::ACTION_DIM]);
+            for (t, r) in trackers.iter_mut().zip(&mut returns) {
+                *r += t.reward(&step.info, env.control_steps(), &setup.sim, commands);
+            }
+        }
+        // The walk turned left at 0.2 m/s: the command it followed pays most.
+        let [followed, mirrored, slower] = returns;
+        assert!(followed > mirrored + 100.0 && followed > slower + 50.0, "{returns:?}");
+        assert!(followed / 250.0 > 4.0, "{returns:?}");
+    }
 
     #[test]
     fn rollouts_draw_their_robot_and_ground_from_the_randomize_ranges() {

@@ -1,6 +1,6 @@
 /* The exported controller on a simulated chip (QEMU, an MPS2 board, semihosting): reads
- * the sample lines of samples.txt, writes the command lines to commands.txt (the example
- * program's line protocol), and reports to stderr the SysTick counts each tick took. Run
+ * the sample (and steering) lines of samples.txt, writes the command lines to commands.txt
+ * (the example program's line protocol), and reports to stderr the SysTick counts each tick took. Run
  * with -icount shift=0 (one instruction per virtual nanosecond), the counts give the
  * instructions per tick; a calibration loop of known length checks the scale. */
 #include <stdint.h>
@@ -16,6 +16,7 @@ static uint32_t elapsed(uint32_t from) { return (from - SYST_CVR) & 0xFFFFFFu; }
 
 int main(void) {
     static spotdog_state state;
+    static char buf[4096];
     spotdog_sample sample;
     spotdog_command cmd;
     unsigned long line = 1, ticks = 0;
@@ -35,14 +36,18 @@ int main(void) {
     for (n = 0; n < 100000u; n++) {
     }
     calib = elapsed(t);
-    if (!read_sample(in, &sample, line)) return 2;
+    if (!read_line(in, buf, sizeof buf)) return 2;
+    parse_sample(buf, &sample, line);
     spotdog_init(&state, &sample, &cmd);
-    write_command(&cmd);
-    while (read_sample(in, &sample, ++line)) {
+    write_command(&state, &cmd);
+    while (read_line(in, buf, sizeof buf)) {
+        ++line;
+        if (steer(&state, buf, line)) continue;
+        parse_sample(buf, &sample, line);
         t = SYST_CVR;
         spotdog_step(&state, &sample, &cmd);
         d = elapsed(t);
-        write_command(&cmd);
+        write_command(&state, &cmd);
         total += d;
         if (d > worst) worst = d;
         ticks++;
