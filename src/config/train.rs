@@ -142,6 +142,19 @@ pub struct CommandsConfig {
     pub w_speed: f64,
     /// Kernel weight of the yaw-rate error (1/(rad/s)²).
     pub w_yaw_rate: f64,
+    /// Share of the `[shaping]` attitude cost a steered rollout pays (0–1; absent: 1, left
+    /// out of written configs). Turning on a slope rocks the trunk, and the whole cost
+    /// teaches the policy to turn less.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub shaping_share: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
 }
 
 impl Default for CommandsConfig {
@@ -156,6 +169,7 @@ impl Default for CommandsConfig {
             change_s: [1.5, 3.5],
             w_speed: 100.0,
             w_yaw_rate: 30.0,
+            shaping_share: 1.0,
         }
     }
 }
@@ -176,6 +190,7 @@ impl CommandsConfig {
         }
         check.within("commands.w_speed", self.w_speed, 0.0, 1e6);
         check.within("commands.w_yaw_rate", self.w_yaw_rate, 0.0, 1e6);
+        check.within("commands.shaping_share", self.shaping_share, 0.0, 1.0);
     }
 }
 

@@ -173,9 +173,14 @@ fn rollout(
             (Some(t), Some(c)) => t.reward(&step.info, env.control_steps(), &sim, c),
             _ => step.reward,
         };
-        // The claims' deviations are taken after the first second, and so is this cost.
+        // The claims' deviations are taken after the first second, and so is this cost
+        // (a steered rollout pays its `[commands] shaping_share` of it).
         if let Some(s) = setup.shaping.as_ref().filter(|_| step.info.time_s > eval::WARMUP_S) {
-            total -= s.cost(limit_deg, step.info.roll_dev_rad, step.info.pitch_dev_rad);
+            let cost = s.cost(limit_deg, step.info.roll_dev_rad, step.info.pitch_dev_rad);
+            total -= match (&tracker, setup.commands.as_ref()) {
+                (Some(_), Some(c)) => c.shaping_share * cost,
+                _ => cost,
+            };
         }
         obs = step.obs;
         if step.done {
@@ -906,6 +911,23 @@ mod tests {
         }
         // Both signs of a direction share its plan: the same key, the same draw.
         assert_eq!(direction_commands(&setup, it, 3), direction_commands(&setup, it, 3));
+    }
+
+    #[test]
+    fn a_steered_rollout_pays_its_share_of_the_attitude_cost() {
+        let turn = Command::Velocity { speed_mps: 0.15, yaw_rate_rad_s: 30f64.to_radians() };
+        let plan = SteerPlan { first: turn, second: turn, change_step: usize::MAX };
+        let sc = Scenario { terrain: TerrainKind::Plane, slope_rad: 11f64.to_radians(), heading_rad: 1.0, seed: 1 };
+        let (policy, _) = crate::policy::shipped();
+        let ret = |share: f64| {
+            let mut setup = steering_setup();
+            setup.commands.as_mut().unwrap().shaping_share = share;
+            rollout(&setup, &policy, (&setup.robot, setup.sim.clone()), sc, Some(plan), None).unwrap().0
+        };
+        let (all, half, none) = (ret(1.0), ret(0.5), ret(0.0));
+        // Turning across 11° rocks the trunk past the cost's threshold.
+        assert!(none - all > 100.0, "{none} {all}");
+        assert!((half - 0.5 * (all + none)).abs() < 1e-6 * none.abs(), "{all} {half} {none}");
     }
 
     #[test]
