@@ -143,8 +143,8 @@ pub struct CommandsConfig {
     /// Kernel weight of the yaw-rate error (1/(rad/s)²).
     pub w_yaw_rate: f64,
     /// Share of the `[shaping]` attitude cost a steered rollout pays (0–1; absent: 1, left
-    /// out of written configs). Turning on a slope rocks the trunk, and the whole cost
-    /// teaches the policy to turn less.
+    /// out of written configs). Turning on a slope rocks the trunk past the cost's
+    /// threshold, so the whole cost can outweigh the tracking kernels.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub shaping_share: f64,
 }
