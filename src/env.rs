@@ -350,11 +350,7 @@ impl Env {
             t => t,
         };
         self.control_steps += 1;
-        let mut phi = self.observed_attitude();
-        // A steered walk's policy reads its yaw against the heading it should have now.
-        if let Some(reference) = self.steering.as_ref().and_then(Steering::reference_yaw) {
-            phi.yaw_rad = crate::sim::wrap_angle(phi.yaw_rad - reference);
-        }
+        let phi = crate::onboard::policy_attitude(self.observed_attitude(), self.steering.as_ref());
         self.history = [self.history[1], self.history[2], phi];
         let info = self.measure(action);
         let reward = self.reward(&info);

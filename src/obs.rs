@@ -1,14 +1,15 @@
 //! The observation the policy sees: the paper's 11 components (eq. 15), for the
 //! `cross-slope` layout four more that are zero on the fall line, and for the `command`
-//! layout two more that carry a steering command and are zero without one (the
-//! controller puts them together: [`crate::onboard::observation_of`]).
+//! layout four more that carry a steering command (two of them its yaw rate times the
+//! slope across) and are zero without one (the controller puts them together:
+//! [`crate::onboard::observation_of`]).
 //!
 //! The environment always computes all [`OBS_DIM`] components; a policy reads the first
 //! [`ObsLayout::dim`] of them. The paper's components come first, so a `paper` policy sees
 //! exactly what it always saw.
 
 /// Number of observation components the environment computes (the largest layout).
-pub const OBS_DIM: usize = 17;
+pub const OBS_DIM: usize = 19;
 /// Number of components of the `cross-slope` layout.
 pub const CROSS_SLOPE_DIM: usize = 15;
 
@@ -35,13 +36,16 @@ pub const OBS_NAMES: [&str; OBS_DIM] = [
     "cross_slope_x_roll_t",
     "command_speed_t",
     "command_yaw_rate_t",
+    "command_yaw_rate_x_cross_slope_t",
+    "command_yaw_rate_x_cross_slope_roll_t",
 ];
 
 /// How each observation component changes when the world is mirrored left for right (y
 /// to −y): roll, yaw, the yaw rate and everything signed across the robot change sign,
-/// pitch, the speed and the even cross-slope magnitude do not.
+/// pitch, the speed, the even cross-slope magnitude and the yaw rate times the signed slope
+/// roll do not.
 pub const OBS_MIRROR_SIGN: [f64; OBS_DIM] =
-    [-1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0];
+    [-1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0];
 
 /// Scale of `command_speed_t`: (commanded speed − the gait's own speed) / this (m/s).
 pub const COMMAND_SPEED_SCALE_MPS: f64 = 0.1;
@@ -85,7 +89,10 @@ pub enum ObsLayout {
     /// `command_speed_t` = (commanded speed − the gait's own speed) / 0.1 m/s and
     /// `command_yaw_rate_t` = commanded yaw rate / 0.5 rad/s, both zero when the walk is
     /// not steered (so an unsteered walk reads as one commanded at the gait's own speed,
-    /// straight on). W is 12×17.
+    /// straight on), and `command_yaw_rate_t` times `cross_slope_t` and times
+    /// `cross_slope_roll_t`: with them a turn can depend on how much of the slope runs
+    /// across and on which side is uphill (a linear policy cannot multiply; on a traverse
+    /// the turn's inner legs are the uphill or the downhill ones). W is 12×19.
     #[serde(rename = "command")]
     Command,
 }
@@ -130,11 +137,18 @@ impl ObsLayout {
 
 /// The two command components from a commanded speed (m/s) and yaw rate (rad/s), with
 /// the gait's own speed `own_speed_mps`; `None` (not steered): zero.
-pub fn command(commanded: Option<(f64, f64)>, own_speed_mps: f64) -> [f64; OBS_DIM - CROSS_SLOPE_DIM] {
+pub fn command(commanded: Option<(f64, f64)>, own_speed_mps: f64) -> [f64; 2] {
     match commanded {
         Some((speed, rate)) => [(speed - own_speed_mps) / COMMAND_SPEED_SCALE_MPS, rate / COMMAND_YAW_RATE_SCALE_RAD_S],
-        None => [0.0; OBS_DIM - CROSS_SLOPE_DIM],
+        None => [0.0; 2],
     }
+}
+
+/// The command layout's last two components from the command components and the
+/// cross-slope ones: `command_yaw_rate_t` × `cross_slope_t` and × `cross_slope_roll_t`
+/// (zero unsteered and on the fall line).
+pub fn command_x_slope(command: [f64; 2], cross: &[f64; CROSS_SLOPE_DIM - PAPER_DIM]) -> [f64; 2] {
+    [command[1] * cross[1], command[1] * cross[0]]
 }
 
 /// The four cross-slope components from the slope roll and the attitude at t (rad).
@@ -157,6 +171,34 @@ mod tests {
         }
         assert_eq!(ObsLayout::Paper.dim(), 11);
         assert_eq!(ObsLayout::from_names(&["roll_t".to_string()]), None);
+    }
+
+    #[test]
+    fn the_mirror_signs_are_how_each_component_changes_when_left_and_right_swap() {
+        use crate::sim::Euler;
+        let e = |r: f64, p: f64, y: f64| Euler { roll_rad: r, pitch_rad: p, yaw_rad: y };
+        let history = [e(0.01, -0.02, 0.03), e(0.04, 0.05, -0.06), e(0.07, -0.08, 0.09)];
+        let mirrored = history.map(|h| e(-h.roll_rad, h.pitch_rad, -h.yaw_rad));
+        let command = command(Some((0.2, 0.4)), 0.34);
+        let obs = crate::onboard::observation_of(&history, (0.15, -0.1), command);
+        let back = crate::onboard::observation_of(&mirrored, (-0.15, -0.1), [command[0], -command[1]]);
+        for i in 0..OBS_DIM {
+            assert_ne!(obs[i], 0.0, "{} reads zero here: the test would not see its sign", OBS_NAMES[i]);
+            assert_eq!(back[i], OBS_MIRROR_SIGN[i] * obs[i], "{}", OBS_NAMES[i]);
+        }
+    }
+
+    #[test]
+    fn the_turn_times_the_slope_reads_zero_unsteered_and_on_the_fall_line() {
+        let turning = command(Some((0.15, 0.5)), 0.34);
+        assert_eq!(command_x_slope(command(None, 0.34), &cross_slope(0.15, 0.0, 0.0)), [0.0, 0.0]);
+        assert_eq!(command_x_slope(turning, &cross_slope(0.01, 0.0, 0.0)), [0.0, 0.0]);
+        // Turning left (+) with the uphill side on the left (slope roll +): both +; with it
+        // on the right, the signed one turns negative.
+        let [a, b] = command_x_slope(turning, &cross_slope(0.085, 0.0, 0.0));
+        assert!(a > 1.9 && (a - b).abs() < 1e-12, "{a} {b}");
+        let [c, d] = command_x_slope(turning, &cross_slope(-0.085, 0.0, 0.0));
+        assert!((c - a).abs() < 1e-12 && (d + b).abs() < 1e-12, "{c} {d}");
     }
 
     #[test]

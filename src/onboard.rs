@@ -257,12 +257,9 @@ impl ServoController for Onboard {
         }
         let walked = self.ticks - settle;
         if walked.is_multiple_of(self.sim.substeps_per_control()) {
-            let measured = Measured { speed_mps: estimator.forward_speed_mps(), yaw_rad: estimator.attitude().yaw_rad };
-            let mut phi = estimator.attitude();
-            // Steered, the policy reads its yaw against the heading it should have now.
-            if let Some(reference) = self.steering.as_ref().and_then(Steering::reference_yaw) {
-                phi.yaw_rad = crate::sim::wrap_angle(phi.yaw_rad - reference);
-            }
+            let attitude = estimator.attitude();
+            let measured = Measured { speed_mps: estimator.forward_speed_mps(), yaw_rad: attitude.yaw_rad };
+            let phi = policy_attitude(attitude, self.steering.as_ref());
             self.history = if walked == 0 { [phi; 3] } else { [self.history[1], self.history[2], phi] };
             let action = self.policy.act(&self.observation());
             let map = match &mut self.steering {
@@ -310,12 +307,14 @@ impl ServoController for Onboard {
 /// The observation from the attitude at t−2, t−1, t, the slope (roll, pitch; rad) and the
 /// command components, in the order of [`crate::obs::OBS_NAMES`]: the paper's 11
 /// components, the cross-slope ones ([`crate::obs::cross_slope`]), then the command ones
-/// ([`crate::obs::command`]).
+/// ([`crate::obs::command`], [`crate::obs::command_x_slope`]).
 pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64), command: [f64; 2]) -> [f64; OBS_DIM] {
     let [a, b, c] = history;
     let (sr, sp) = slope_rad;
-    let [across_signed, across, across_yaw, across_roll] = cross_slope(sr, c.roll_rad, c.yaw_rad);
+    let cross = cross_slope(sr, c.roll_rad, c.yaw_rad);
+    let [across_signed, across, across_yaw, across_roll] = cross;
     let [command_speed, command_yaw_rate] = command;
+    let [turn_across, turn_uphill] = crate::obs::command_x_slope(command, &cross);
     [
         a.roll_rad,
         a.pitch_rad,
@@ -334,7 +333,18 @@ pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64), command: [f64
         across_roll,
         command_speed,
         command_yaw_rate,
+        turn_across,
+        turn_uphill,
     ]
+}
+
+/// The attitude a policy reads: `attitude`, with its yaw against the heading the robot
+/// should have now ([`Steering::reference_yaw`]) while `steering` steers.
+pub fn policy_attitude(attitude: Euler, steering: Option<&Steering>) -> Euler {
+    match steering.and_then(Steering::reference_yaw) {
+        Some(reference) => Euler { yaw_rad: crate::sim::wrap_angle(attitude.yaw_rad - reference), ..attitude },
+        None => attitude,
+    }
 }
 
 /// The command components a policy reads while `steering` steers (zero before its first

@@ -616,6 +616,9 @@ void spotdog_observation(const spotdog_state *s, spotdog_real obs[SPOTDOG_OBS_DI
 #if SPOTDOG_OBS_DIM > 15
     obs[15] = s->command_obs[0];
     obs[16] = s->command_obs[1];
+    /* the yaw rate times the slope across, and times its signed roll */
+    obs[17] = obs[16] * obs[12];
+    obs[18] = obs[16] * obs[11];
 #endif
 }
 
