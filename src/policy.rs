@@ -178,6 +178,26 @@ impl LinearPolicy {
         (0..self.num_params()).map(|k| self.param_cell(k)).map(|(r, c)| self.w[r][c]).collect()
     }
 
+    /// The policy as a walk that is not steered sees it: the command columns, which read
+    /// zero there, cleared, and so is the normaliser's total count once every component
+    /// keeps its own ([`Normalizer::push_only`]: then the total does not enter the
+    /// transform); `None` when a command weight is not finite (∞ · 0 is no zero). Two
+    /// policies with the same `unsteered()` walk every unsteered walk alike, to the bit.
+    pub fn unsteered(&self) -> Option<Self> {
+        let command = crate::obs::CROSS_SLOPE_DIM..OBS_DIM;
+        if self.w.iter().any(|row| row[command.clone()].iter().any(|v| !v.is_finite())) {
+            return None;
+        }
+        let mut p = self.clone();
+        for row in &mut p.w {
+            row[command.clone()].fill(0.0);
+        }
+        if let Some(n) = p.normalizer.as_mut().filter(|n| n.counts.len() == n.mean.len()) {
+            n.count = 0;
+        }
+        Some(p)
+    }
+
     /// W from a flat vector in the order of [`Self::flat`].
     pub fn set_flat(&mut self, theta: &[f64]) {
         for (k, v) in theta.iter().enumerate().take(self.num_params()) {

@@ -89,8 +89,9 @@ pub fn train_summary(s: &TrainSummary) -> Vec<String> {
         s.run_dir.display()
     ));
     if let Some((iteration, j)) = &s.chosen {
+        let carried = s.carried_to.map_or_else(String::new, |to| format!(", trained on to iteration {to}"));
         lines.push(format!(
-            "chosen to ship on held-out walks: iteration {iteration} ({}) -> {}; every judgement in {}",
+            "chosen to ship on held-out walks: iteration {iteration} ({}){carried} -> {}; every judgement in {}",
             judgement(j),
             dir.selected().display(),
             dir.choose_csv().display()

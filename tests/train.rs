@@ -235,6 +235,47 @@ fn a_command_run_trains_as_the_cross_slope_run_until_a_stage_steers_and_names_th
 }
 
 #[test]
+fn a_stage_that_trains_only_the_command_columns_logs_the_evaluation_its_policies_walk() {
+    // Its updates leave every unsteered walk as it was, so the run keeps the evaluation
+    // instead of walking it again: what it logs is what its last policy walks.
+    let mut setup = smoke();
+    setup.ars.observation = spotdog::obs::ObsLayout::Command;
+    setup.stage[0].train_observations =
+        spotdog::obs::ObsLayout::CrossSlope.names().iter().map(|s| s.to_string()).collect();
+    setup.stage[1].commands = true;
+    setup.stage[1].train_observations =
+        ["command_speed_t", "command_yaw_rate_t", "command_yaw_rate_x_cross_slope_t"].map(String::from).to_vec();
+    setup.commands = Some(spotdog::config::CommandsConfig { change_s: [0.5, 1.0], ..Default::default() });
+    let dir = tempfile::tempdir().unwrap();
+    let summary = train_in(&setup, dir.path(), 2, None);
+    let (last, _) = policy::load(&dir.path().join("policy_latest.toml")).unwrap();
+    assert!(last.w.iter().any(|r| r[15] != 0.0), "the stage trained the command columns");
+    let seconds = setup.eval.episode_steps as f64 / setup.sim.physics.control_hz;
+    let walked: Vec<f64> = setup
+        .eval
+        .slopes_deg
+        .iter()
+        .map(|s| {
+            let scenario = spotdog::env::Scenario {
+                terrain: spotdog::sim::terrain::TerrainKind::Plane,
+                slope_rad: s.to_radians(),
+                heading_rad: setup.eval.heading_deg.to_radians(),
+                seed: setup.eval.seed,
+            };
+            let mut c = spotdog::eval::PolicyController { policy: last.clone() };
+            spotdog::eval::evaluate(&setup.robot, &setup.sim, scenario, seconds, &mut c, false)
+                .unwrap()
+                .metrics
+                .total_reward
+        })
+        .collect();
+    let row = summary.log.last().unwrap();
+    assert_eq!(row.eval_per_slope, walked);
+    let first = setup.stage[0].iterations;
+    assert!(summary.log[first + 1..].iter().all(|r| r.eval_per_slope == walked));
+}
+
+#[test]
 fn a_finished_run_extended_by_more_iterations_equals_a_longer_run() {
     let setup = smoke();
     let (short, long) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
@@ -299,12 +340,14 @@ fn a_stage_that_starts_from_the_chosen_policy_takes_the_last_judging_stages_choi
     let summary = train_in(&setup, dir.path(), 2, None);
     let (chosen, _) = summary.chosen.expect("the run chose");
     assert!([4, 5].contains(&chosen), "{chosen}");
-    let cross = |i: usize| {
-        let (p, _) = policy::load(&dir.path().join(format!("history/iteration_{i:04}.toml"))).unwrap();
-        p.flat()[132..].to_vec()
-    };
-    assert!(cross(chosen).iter().any(|v| *v != 0.0));
-    assert_eq!(cross(7), cross(chosen), "the fourth stage starts from the third's choice");
+    let flat = |i: usize| policy::load(&RunDir::new(dir.path()).history(i)).unwrap().0.flat();
+    assert!(flat(chosen)[132..].iter().any(|v| *v != 0.0));
+    assert_eq!(flat(7)[132..], flat(chosen)[132..], "the fourth stage starts from the third's choice");
+    assert_ne!(flat(7)[..132], flat(chosen)[..132], "and trains the paper block");
+    // It carries the choice on, so the run ships where it ended: the last iteration.
+    assert_eq!(summary.carried_to, Some(7));
+    let (shipped, prov) = policy::load(&RunDir::new(dir.path()).selected()).unwrap();
+    assert_eq!((shipped.flat(), prov.iteration), (flat(7), 7));
 }
 
 #[test]
@@ -316,6 +359,7 @@ fn a_run_that_chooses_writes_the_policy_it_ships_and_every_judgement() {
     // is one of stage 3's, byte for byte its history file but for the provenance.
     let (iteration, judgement) = summary.chosen.clone().expect("the run chose");
     assert!([4, 5].contains(&iteration), "{iteration}");
+    assert_eq!(summary.carried_to, None, "no stage after the last judging one: the choice ships");
     assert!(judgement.beyond.is_some(), "stage 3 walks beyond the fall line");
     let csv = read(dir.path(), "choose.csv");
     // Every stage's judgements stay: stage 2's on the fall line, stage 3's on every heading.

@@ -87,8 +87,12 @@ pub struct TrainSummary {
     /// True when stopped early (Ctrl-C) after a consistent checkpoint.
     pub interrupted: bool,
     /// The run's own choice (`[choose]`), when it made one at the end: the iteration
-    /// written as `policy_selected.toml` and its judgement.
+    /// chosen and its judgement.
     pub chosen: Option<(usize, Judgement)>,
+    /// The iteration written as `policy_selected.toml` when it is not the chosen one: the
+    /// stages after the last judging stage started from its choice and trained on, so the
+    /// run ships where they ended ([`shipped_after`]).
+    pub carried_to: Option<usize>,
 }
 
 /// What the log keeps of one evaluation walk.
@@ -654,6 +658,7 @@ pub fn run_on(
     };
     let mut interrupted = false;
     let mut trained = false;
+    let mut last_eval: Option<(Option<LinearPolicy>, Vec<EvalWalk>)> = None;
     while st.iteration < total {
         if cluster.share(root.then(|| stop.load(Ordering::SeqCst))) {
             interrupted = true;
@@ -674,8 +679,15 @@ pub fn run_on(
         // Normalise: the states the rollouts saw join the running statistics (V2-t).
         normalise(&mut st.policy, &rollouts, trained.as_ref(), setup.ars.mirror);
         st.iteration += 1;
-        // Evaluate without noise, log, checkpoint.
-        let eval = evaluate_policy(setup, &st.policy, cluster)?;
+        // Evaluate without noise, log, checkpoint. The evaluation walks are not steered, so
+        // when the update moved only the command columns (a stage that trains only those)
+        // they would walk as the last ones did, to the bit: those are kept.
+        let seen = st.policy.unsteered();
+        let eval = match &last_eval {
+            Some((before, eval)) if seen.is_some() && seen == *before => eval.clone(),
+            _ => evaluate_policy(setup, &st.policy, cluster)?,
+        };
+        last_eval = Some((seen, eval.clone()));
         let steps = rollouts.iter().map(|((sp, _), (sm, _))| sp + sm).sum();
         st.record(&stage.name, Some(&stats), steps, &eval, st.elapsed_before_s + started.elapsed().as_secs_f64());
         if root {
@@ -684,21 +696,39 @@ pub fn run_on(
     }
     // The run's own choice of the policy to ship, once it is complete (again after more
     // training, or when the file is missing).
-    let mut chosen = None;
+    let (mut chosen, mut carried_to) = (None, None);
     let last_judged = (0..setup.stage.len()).rev().find(|&i| setup.stage[i].choose != Judge::None);
     if let Some(si) = last_judged.filter(|_| !interrupted && st.iteration >= total) {
         let selected = RunDir::new(dir).selected();
         if trained || !cluster.share(root.then(|| selected.exists())) {
             let (iteration, policy, judgement) = choose_on(setup, dir, &judged_in(setup, si), cluster)?;
+            let carried = shipped_after(setup, si);
+            let (shipped_at, shipped) = if carried { (st.iteration, &st.policy) } else { (iteration, &policy) };
             if root {
-                let eval = st.log.iter().find(|r| r.iteration == iteration).map(|r| r.eval_mean);
-                let text = policy::to_toml(&policy, &provenance(setup, iteration, eval));
+                let eval = st.log.iter().find(|r| r.iteration == shipped_at).map(|r| r.eval_mean);
+                let text = policy::to_toml(shipped, &provenance(setup, shipped_at, eval));
                 write_atomic(&selected, text.as_bytes())?;
             }
             chosen = Some((iteration, judgement));
+            carried_to = carried.then_some(shipped_at);
         }
     }
-    Ok(TrainSummary { run_dir: dir.to_path_buf(), log: st.log, best_iteration: st.best_iteration, interrupted, chosen })
+    Ok(TrainSummary {
+        run_dir: dir.to_path_buf(),
+        log: st.log,
+        best_iteration: st.best_iteration,
+        interrupted,
+        chosen,
+        carried_to,
+    })
+}
+
+/// True when the stages after the last judging stage `si` carry its choice on (the first
+/// of them starts from it, `start = "chosen"`): the run then ships its last iteration,
+/// the choice trained further (e.g. the steering columns of a `command` run, which read
+/// zero on the judged walks). Otherwise it ships the choice itself.
+pub(crate) fn shipped_after(setup: &Setup, si: usize) -> bool {
+    setup.stage.get(si + 1).is_some_and(|s| s.start == Start::Chosen)
 }
 
 /// What one rollout brings back besides its return: its control steps and (V2-t) the
