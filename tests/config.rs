@@ -223,7 +223,7 @@ fn bad_training_configs_are_refused_by_name() {
     assert!(run_file_with(|t| t.to_string()).is_ok());
     let on_disk = Setup::load(Path::new("configs/train.toml")).unwrap();
     assert_eq!(on_disk, Setup::builtin());
-    assert_eq!(on_disk.settings().total_iterations(), 80);
+    assert_eq!(on_disk.settings().total_iterations(), 95);
 }
 
 #[test]
@@ -262,7 +262,7 @@ fn cutting_the_curriculum_keeps_a_valid_resolved_config() {
     assert_eq!(Setup::load_resolved(&dir.path().join("config.toml")).unwrap(), setup);
     let mut longer = Setup::builtin().settings();
     longer.set_total_iterations(250);
-    assert_eq!(longer.stage.iter().map(|s| s.iterations).collect::<Vec<_>>(), [20, 30, 200]);
+    assert_eq!(longer.stage.iter().map(|s| s.iterations).collect::<Vec<_>>(), [20, 30, 30, 170]);
 }
 
 #[test]

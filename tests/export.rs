@@ -219,9 +219,9 @@ fn exported_double_gives_the_same_servo_targets_to_the_bit() {
     let dir = tempfile::tempdir().unwrap();
     let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
     let exe_gait = build(&setup, &policy, &prov, dir.path(), &["-DSPOTDOG_CONTACTS_FROM_GAIT=1"], "gait");
-    // The shipped policy reads the cross-slope observation: the C computes it too.
+    // The shipped policy reads the command observation: the C computes it too.
     let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
-    assert!(params.contains("#define SPOTDOG_OBS_DIM 15"), "{params}");
+    assert!(params.contains("#define SPOTDOG_OBS_DIM 19"), "{params}");
     let (mut ticks, mut exact) = (0, 0);
     for sc in scenarios() {
         let rec = record(&setup, &policy, sc);
@@ -465,18 +465,21 @@ fn exported_double_steers_to_the_bit() {
 
 #[test]
 fn exported_double_steers_a_policy_that_reads_the_command_to_the_bit() {
-    // The shipped policy with made-up weights on the two command components.
+    // The shipped policy (which reads the command components already) with made-up
+    // weights on them.
     let (setup, shipped, prov) = shipped();
     let mut policy = shipped.clone();
     policy.layout = spotdog::obs::ObsLayout::Command;
     for (a, row) in policy.w.iter_mut().enumerate() {
         row[15] = 0.04 * ((a * 5 % 7) as f64 - 3.0) / 3.0;
         row[16] = -0.03 * ((a * 3 % 5) as f64 - 2.0) / 2.0;
+        row[17] = 0.02 * ((a * 7 % 3) as f64 - 1.0);
+        row[18] = -0.02 * ((a * 2 % 5) as f64 - 2.0) / 2.0;
     }
     let dir = tempfile::tempdir().unwrap();
     let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
     let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
-    assert!(params.contains("#define SPOTDOG_OBS_DIM 17"), "{params}");
+    assert!(params.contains("#define SPOTDOG_OBS_DIM 19"), "{params}");
     let schedule = Schedule::parse(SCHEDULE).unwrap();
     let mut compared = 0;
     for sc in steered_scenarios().into_iter().take(2) {

@@ -72,9 +72,10 @@ fn the_shipped_policy_treats_left_and_right_alike_and_its_cross_slope_columns_le
     // The default run searches only mirror-symmetric policies (`ars.mirror`), and its
     // third stage trains only the cross-slope columns, whose components stay exactly zero
     // near the fall line: up the fall line the shipped policy walks as its paper block
-    // alone, to the bit.
+    // alone, to the bit. (Its fourth stage's command columns read zero on any walk that is
+    // not steered: the next test.)
     let (shipped, _) = policy::shipped();
-    assert_eq!(shipped.layout, spotdog::obs::ObsLayout::CrossSlope);
+    assert_eq!(shipped.layout, spotdog::obs::ObsLayout::Command);
     let theta = shipped.flat();
     for (k, (partner, sign)) in shipped.mirror_pairs().into_iter().enumerate() {
         assert_eq!(theta[k], sign * theta[partner], "parameter {k} and its mirror image {partner}");
@@ -98,6 +99,41 @@ fn the_shipped_policy_treats_left_and_right_alike_and_its_cross_slope_columns_le
         };
         assert_eq!(walk(&shipped), walk(&paper_block), "{slope_deg}° seed {seed}");
     }
+}
+
+#[test]
+fn the_shipped_policys_command_columns_are_trained_and_leave_unsteered_walks_alone() {
+    // The default run's last stage trains only the four command columns, which read zero
+    // unless the walk is steered: every unsteered walk is the across stage's choice's, to
+    // the bit, and a steered one is not.
+    let (shipped, _) = policy::shipped();
+    let theta = shipped.flat();
+    assert!(theta[180..].iter().any(|v| *v != 0.0), "the command columns are trained");
+    let mut choice = shipped.clone();
+    let mut zeroed = theta.clone();
+    zeroed[180..].iter_mut().for_each(|v| *v = 0.0);
+    choice.set_flat(&zeroed);
+    assert_eq!(shipped.unsteered(), choice.unsteered());
+    let (robot, sim) = (RobotConfig::default_robot(), SimConfig::default_sim());
+    let walk = |p: &policy::LinearPolicy, terrain, heading_deg: f64, steer: bool| {
+        let scenario =
+            Scenario { terrain, slope_rad: 11f64.to_radians(), heading_rad: heading_deg.to_radians(), seed: 2 };
+        let c = &mut PolicyController { policy: p.clone() };
+        let schedule = spotdog::steer::Schedule::parse("0:0.15,30").unwrap();
+        let mut m = if steer {
+            eval::evaluate_steered(&robot, &sim, scenario, 6.0, c, &schedule, false)
+        } else {
+            eval::evaluate(&robot, &sim, scenario, 6.0, c, false)
+        }
+        .unwrap()
+        .metrics;
+        (m.realtime_factor, m.physics_steps_per_s) = (0.0, 0.0);
+        m
+    };
+    for (terrain, heading_deg) in [(TerrainKind::Plane, 90.0), (TerrainKind::Hills, 0.0)] {
+        assert_eq!(walk(&shipped, terrain, heading_deg, false), walk(&choice, terrain, heading_deg, false));
+    }
+    assert_ne!(walk(&shipped, TerrainKind::Plane, 90.0, true), walk(&choice, TerrainKind::Plane, 90.0, true));
 }
 
 #[test]
