@@ -222,7 +222,9 @@ pub struct LogRow {
     pub eval_distance_m: f64,
     /// Evaluation walks that fell.
     pub eval_falls: usize,
-    /// Control steps simulated so far (rollouts and evaluations).
+    /// Control steps of the rollouts and evaluations so far (an evaluation kept from the
+    /// iteration before, as a stage that trains only the command columns keeps it, counts
+    /// as walked again, so a resumed run logs the same).
     pub env_steps: u64,
     /// Wall time so far (s).
     pub elapsed_s: f64,
