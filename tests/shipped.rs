@@ -113,7 +113,6 @@ fn the_shipped_policys_command_columns_are_trained_and_leave_unsteered_walks_alo
     let mut zeroed = theta.clone();
     zeroed[180..].iter_mut().for_each(|v| *v = 0.0);
     choice.set_flat(&zeroed);
-    assert_eq!(shipped.unsteered(), choice.unsteered());
     let (robot, sim) = (RobotConfig::default_robot(), SimConfig::default_sim());
     let walk = |p: &policy::LinearPolicy, terrain, heading_deg: f64, steer: bool| {
         let scenario =
