@@ -149,6 +149,11 @@ pub struct SlopeWalks {
     pub walks: usize,
     /// Walks completed within the limit.
     pub within: usize,
+    /// Of those, the walks past the choice's share of the limit ([`SlopeWalks::of_sharing`];
+    /// 0 at the limit itself): what a choice of policy counts as missed besides the walks
+    /// over the limit.
+    #[serde(default)]
+    pub near_limit: usize,
     /// Every walk completed.
     pub all_completed: bool,
     /// Largest roll deviation of any walk (deg).
@@ -173,6 +178,12 @@ pub struct SlopeWalks {
 impl SlopeWalks {
     /// Judges `walks` against `claim`.
     pub fn of(claim: AttitudeClaim, walks: &[Metrics]) -> Self {
+        Self::of_sharing(claim, walks, 1.0)
+    }
+
+    /// Judges `walks` against `claim`, counting in [`SlopeWalks::near_limit`] the walks
+    /// within the limit whose largest deviation passes `limit_share` of it.
+    pub fn of_sharing(claim: AttitudeClaim, walks: &[Metrics], limit_share: f64) -> Self {
         let n = walks.len().max(1) as f64;
         let mean = |f: &dyn Fn(&Metrics) -> f64| walks.iter().map(f).sum::<f64>() / n;
         let worst = |f: &dyn Fn(&Metrics) -> f64| walks.iter().map(f).fold(0.0, f64::max);
@@ -180,6 +191,13 @@ impl SlopeWalks {
             claim,
             walks: walks.len(),
             within: walks.iter().filter(|m| m.completed() && m.largest_dev_deg() <= claim.limit_deg).count(),
+            near_limit: walks
+                .iter()
+                .filter(|m| {
+                    let dev = m.largest_dev_deg();
+                    m.completed() && dev <= claim.limit_deg && dev > limit_share * claim.limit_deg
+                })
+                .count(),
             all_completed: walks.iter().all(Metrics::completed),
             worst_roll_deg: worst(&|m| m.max_roll_dev_deg),
             worst_pitch_deg: worst(&|m| m.max_pitch_dev_deg),
@@ -251,11 +269,12 @@ impl FallLine {
         self.slopes.iter().zip(&pid.slopes).all(|(a, b)| a.better_than(b))
     }
 
-    /// Walks over a limit, plus walks that drifted, plus every walk of the steepest slope
-    /// when it is too slow: what a choice of policy minimises first.
+    /// Walks over a limit (or past the choice's share of it), plus walks that drifted,
+    /// plus every walk of the steepest slope when it is too slow: what a choice of policy
+    /// minimises first.
     pub fn misses(&self) -> usize {
         let slow = if self.fast_enough() { 0 } else { self.slopes.last().map_or(0, |s| s.walks) };
-        self.slopes.iter().map(|s| s.walks - s.within + s.drifting).sum::<usize>() + slow
+        self.slopes.iter().map(|s| s.walks - s.within + s.near_limit + s.drifting).sum::<usize>() + slow
     }
 
     /// Mean over the claim slopes of the mean largest deviation as a share of the slope's
@@ -267,12 +286,17 @@ impl FallLine {
 
     /// The walks' judgement from cells of one controller (any order).
     pub fn of_cells(cells: &[&Cell]) -> Self {
+        Self::of_cells_sharing(cells, 1.0)
+    }
+
+    /// [`FallLine::of_cells`], with [`SlopeWalks::near_limit`] past `limit_share` of each limit.
+    pub fn of_cells_sharing(cells: &[&Cell], limit_share: f64) -> Self {
         let slopes = ATTITUDE
             .iter()
             .map(|c| {
                 let walks: Vec<Metrics> =
                     cells.iter().filter(|x| x.slope_deg == c.slope_deg).map(|x| x.metrics.clone()).collect();
-                SlopeWalks::of(*c, &walks)
+                SlopeWalks::of_sharing(*c, &walks, limit_share)
             })
             .collect();
         Self { slopes }
@@ -420,6 +444,9 @@ impl Beyond {
 pub struct Plan {
     /// Sensor seeds of the walks straight up the claim slopes.
     pub seeds: Vec<u64>,
+    /// The share of each limit past which a walk within it still counts as missed
+    /// ([`SlopeWalks::near_limit`]; 1 = none).
+    pub limit_share: f64,
     /// Walk the PID on the same seeds, to compare.
     pub pid: Option<PidConfig>,
     /// The walks beyond the paper, if any.
@@ -485,8 +512,8 @@ pub fn judge(setup: &Setup, policy: &LinearPolicy, plan: &Plan) -> Result<Judgem
     let grid = Grid::nominal(&controllers, &slopes, &[0.0], WALK_S, &plan.seeds, TerrainKind::Plane);
     let cells = grid::run(&setup.robot, &setup.sim, &grid)?;
     let of = |name: &str| -> Vec<&Cell> { cells.iter().filter(|c| c.controller == name).collect() };
-    let fall_line = FallLine::of_cells(&of(&controllers[0].0));
-    let pid = plan.pid.as_ref().map(|_| FallLine::of_cells(&of(&controllers[1].0)));
+    let fall_line = FallLine::of_cells_sharing(&of(&controllers[0].0), plan.limit_share);
+    let pid = plan.pid.as_ref().map(|_| FallLine::of_cells_sharing(&of(&controllers[1].0), plan.limit_share));
     let beyond = plan.beyond.as_ref().map(|w| beyond(setup, policy, w)).transpose()?;
     Ok(Judgement { policy: fall_line, pid, beyond })
 }
@@ -539,5 +566,63 @@ mod tests {
         assert_eq!(limit_at_deg(0.0), 2.0);
         assert_eq!(limit_at_deg(-11.0), 3.5);
         assert!((limit_at_deg(8.0) - 2.75).abs() < 1e-12);
+    }
+
+    fn walk(slope_deg: f64, largest_dev_deg: f64) -> Metrics {
+        Metrics {
+            terrain: "plane".into(),
+            slope_deg,
+            heading_deg: 0.0,
+            controller: "policy".into(),
+            seed: 1,
+            seconds: 10.0,
+            distance_m: 2.5,
+            speed_mps: 0.28,
+            lateral_drift_m: 0.05,
+            yaw_drift_deg: 0.0,
+            max_roll_dev_deg: largest_dev_deg,
+            max_pitch_dev_deg: 0.5 * largest_dev_deg,
+            rms_roll_dev_deg: 0.5,
+            rms_pitch_dev_deg: 0.5,
+            fell: false,
+            fall_time_s: None,
+            ending: crate::eval::Ending::Completed,
+            outcome: crate::eval::WalkOutcome::Completed,
+            metrics_from_s: 1.0,
+            max_loop_gap_mm: 0.0,
+            slope_roll_err_deg: 0.0,
+            slope_pitch_err_deg: 0.0,
+            slope_max_err_deg: 0.0,
+            total_reward: 2500.0,
+            control_steps: 500,
+            walked_s: 10.0,
+            realtime_factor: 1.0,
+            physics_steps_per_s: 1.0,
+            tracking: None,
+            path: None,
+        }
+    }
+
+    #[test]
+    fn a_choice_with_a_margin_counts_the_walks_close_to_a_limit_as_missed() {
+        // Up 5° (limit 2°): 1.7° is within 90% of it, 1.9° within the limit but not 90%,
+        // 2.1° over it; up 11° (limit 3.5°) every walk at 3.0°, within 90% (3.15°).
+        let five = [walk(5.0, 1.7), walk(5.0, 1.9), walk(5.0, 2.1)];
+        let eleven = [walk(11.0, 3.0), walk(11.0, 3.0), walk(11.0, 3.0)];
+        let at = |share: f64| FallLine {
+            slopes: vec![
+                SlopeWalks::of_sharing(ATTITUDE[0], &five, share),
+                SlopeWalks::of_sharing(ATTITUDE[1], &eleven, share),
+            ],
+        };
+        let (limit, margin) = (at(1.0), at(0.9));
+        assert_eq!((limit.slopes[0].within, limit.slopes[0].near_limit), (2, 0));
+        assert_eq!((margin.slopes[0].within, margin.slopes[0].near_limit), (2, 1));
+        assert_eq!(margin.slopes[1].near_limit, 0);
+        assert_eq!(limit.misses(), 1);
+        assert_eq!(margin.misses(), 2);
+        // The claims themselves do not move with the choice's margin.
+        assert_eq!(limit.limits_met(), margin.limits_met());
+        assert_eq!(SlopeWalks::of(ATTITUDE[0], &five), limit.slopes[0]);
     }
 }

@@ -210,6 +210,7 @@ pub fn judge_file(setup: &Setup, file: &Path, spec: &JudgeSpec) -> Result<Judgem
     let (policy, _) = policy::load(file).map_err(|e| e.to_string())?;
     let plan = claims::Plan {
         seeds: spec.claim_seeds.clone(),
+        limit_share: 1.0,
         pid: Some(spec.pid.clone()),
         beyond: spec.beyond.then(claims::BeyondWalks::default),
     };

@@ -317,6 +317,20 @@ fn choosing_without_its_settings_is_refused_by_name() {
         |t| format!("{}{}", judged(t), section.replace("every = 5", "every = 0")),
         &["choose.every", "at least 1"],
     );
+    refused_run_file(
+        |t| format!("{}{}", judged(t), section.replace("every = 5", "every = 5\nlimit_share = 1.2")),
+        &["choose.limit_share", "1.2", "(0, 1]"],
+    );
+    refused_run_file(
+        |t| {
+            format!(
+                "{}{}",
+                judged(t).replace("choose = \"fall-line\"", "choose = \"fall-line\"\nchoose_every = 0"),
+                section
+            )
+        },
+        &["stage[1].choose_every", "at least 1"],
+    );
     refused_run_file(|t| t.replace("init_std = 0.0", "init_std = 0.0\nmirror = 1"), &["mirror"]);
     let ok = run_file_with(|t| format!("{}{}", judged(t), section)).unwrap();
     assert_eq!(ok.choose.unwrap().seed_list(), (101..=110).collect::<Vec<u64>>());

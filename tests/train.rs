@@ -319,8 +319,13 @@ fn choosing() -> Setup {
     across.start = spotdog::config::Start::Chosen;
     across.choose = spotdog::config::Judge::AnyHeading;
     setup.stage.push(across);
-    setup.choose =
-        Some(spotdog::config::ChooseConfig { seeds: "5".into(), grid_seed: 5, hills_seeds: "5".into(), every: 1 });
+    setup.choose = Some(spotdog::config::ChooseConfig {
+        seeds: "5".into(),
+        grid_seed: 5,
+        hills_seeds: "5".into(),
+        every: 1,
+        limit_share: 1.0,
+    });
     setup
 }
 

@@ -106,6 +106,9 @@ pub struct StageConfig {
     /// straight up) or `any-heading` (those and the walks beyond the paper).
     #[serde(default, skip_serializing_if = "Judge::is_none")]
     pub choose: Judge,
+    /// Judge this stage's policies every this many iterations (absent: `[choose] every`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub choose_every: Option<usize>,
     /// Where this stage starts: `previous` (the default, left out of written configs: the
     /// policy the stage before ended with) or `chosen` (the best policy the last judging
     /// stage before it judged: its held-out walks choose where it stops).
@@ -251,6 +254,12 @@ pub struct ChooseConfig {
     pub hills_seeds: String,
     /// Judge every this many iterations of a stage (and its last).
     pub every: usize,
+    /// A walk straight up counts as missed when its largest deviation passes this share
+    /// of the claim limit (0–1; absent: 1, the limit itself). Under 1 the choice prefers
+    /// candidates with room under the limit, which hold it better on walks they were not
+    /// chosen on.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub limit_share: f64,
 }
 
 impl ChooseConfig {
@@ -272,6 +281,9 @@ impl ChooseConfig {
         }
         if self.every == 0 {
             check.fail("choose.every", self.every, "must be at least 1");
+        }
+        if !(self.limit_share > 0.0 && self.limit_share <= 1.0) {
+            check.fail("choose.limit_share", self.limit_share, "must be in (0, 1]");
         }
     }
 }
@@ -536,6 +548,9 @@ impl StageConfig {
         }
         if let Some(a) = self.step_size {
             check.positive(&format!("stage[{i}].step_size"), a);
+        }
+        if self.choose_every == Some(0) {
+            check.fail(&format!("stage[{i}].choose_every"), 0, "must be at least 1");
         }
         if self.terrains.is_empty() {
             check.fail(&format!("stage[{i}].terrains"), "[]", "needs at least one terrain (e.g. [\"plane\"])");

@@ -18,14 +18,15 @@ pub(super) fn stage_start(setup: &Setup, si: usize) -> usize {
 }
 
 /// The policies (by iteration: the policy after that many updates) stage `si` has judged:
-/// every `[choose] every` iterations into the stage, and its last.
+/// every `choose_every` (absent: `[choose] every`) iterations into the stage, and its last.
 pub(super) fn judged_in(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
     let (Some(c), judge) = (&setup.choose, setup.stage[si].choose) else { return Vec::new() };
     if judge == Judge::None {
         return Vec::new();
     }
     let (start, end) = (stage_start(setup, si), stage_start(setup, si) + setup.stage[si].iterations);
-    let mut its: Vec<usize> = (start + c.every..=end).step_by(c.every).collect();
+    let every = setup.stage[si].choose_every.unwrap_or(c.every);
+    let mut its: Vec<usize> = (start + every..=end).step_by(every).collect();
     if its.last() != Some(&end) {
         its.push(end);
     }
@@ -79,6 +80,7 @@ fn choose(
         let (policy, _) = policy::load(&run.history(iteration))?;
         let plan = claims::Plan {
             seeds: c.seed_list(),
+            limit_share: c.limit_share,
             pid: None,
             beyond: (judge == Judge::AnyHeading).then(|| claims::BeyondWalks {
                 fine_after_coarse: true,
@@ -160,4 +162,23 @@ fn choose_csv(judged: &[(usize, Judge, LinearPolicy, Judgement)]) -> String {
         );
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stage_judges_every_choose_every_iterations_when_it_sets_it() {
+        let mut setup = Setup::builtin();
+        // The default run: the steep stage (iterations 21-50) every 5th, the across
+        // stage (51-80) every 5th.
+        let its = |setup: &Setup, si| judged_in(setup, si).into_iter().map(|(i, _)| i).collect::<Vec<_>>();
+        assert_eq!(its(&setup, 1), vec![25, 30, 35, 40, 45, 50]);
+        setup.stage[1].choose_every = Some(2);
+        assert_eq!(its(&setup, 1), (22..=50).step_by(2).collect::<Vec<_>>());
+        assert_eq!(its(&setup, 2), vec![55, 60, 65, 70, 75, 80]);
+        setup.stage[1].choose_every = Some(7);
+        assert_eq!(its(&setup, 1), vec![27, 34, 41, 48, 50]);
+    }
 }
