@@ -12,6 +12,12 @@ use crate::obs::{OBS_DIM, ObsLayout, PAPER_DIM};
 /// The file format tag written into every policy file.
 pub const FORMAT: &str = "spotdog-policy-1";
 
+/// The columns of W (observation components) a robot standing still on a cross slope
+/// reads as the slope's roll: `roll_t-2`, `roll_t-1`, `roll_t` and `slope_roll_t`.
+const STEADY_CROSS_SLOPE_COLUMNS: [usize; 4] = [0, 3, 6, 9];
+/// The column of `cross_slope_roll_t`.
+const CROSS_SLOPE_ROLL_COLUMN: usize = PAPER_DIM;
+
 /// Running mean and variance of the paper's observation components (Welford), for V2-t.
 /// The `cross-slope` components are scaled by constants instead ([`crate::obs`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -204,6 +210,29 @@ impl LinearPolicy {
             let (r, c) = self.param_cell(k);
             self.w[r][c] = *v;
         }
+    }
+
+    /// Sets the `cross_slope_roll_t` column so that, past the cross-slope dead band, the
+    /// columns that read a steady cross slope (the roll at t−2, t−1 and t, which a robot
+    /// standing on the slope reads as the slope's roll, and the slope roll) together with
+    /// it answer one as they answer the dead band's edge: per action row, the column is
+    /// −[`crate::obs::CROSS_SLOPE_SCALE_RAD`] × Σ W / σ over those columns (σ the
+    /// normaliser's standard deviation; 1 without one). A policy learned on the fall line
+    /// then answers the roll relative to the slope across, as it answers the roll there,
+    /// instead of a cross slope of 11° as a roll of 11° off the slope. The column reads
+    /// zero inside the dead band, so every walk near the fall line is unchanged; the other
+    /// columns are left as they are, and a mirror-symmetric W stays exactly symmetric.
+    /// Returns false (and changes nothing) for a layout without the cross-slope components.
+    pub fn cancel_cross_slope(&mut self) -> bool {
+        if self.layout.dim() < crate::obs::CROSS_SLOPE_DIM {
+            return false;
+        }
+        let std = |i: usize| self.normalizer.as_ref().map_or(1.0, |n| n.std(i));
+        for a in 0..ACTION_DIM {
+            let per_rad: f64 = STEADY_CROSS_SLOPE_COLUMNS.iter().map(|&i| self.w[a][i] / std(i)).sum();
+            self.w[a][CROSS_SLOPE_ROLL_COLUMN] = -crate::obs::CROSS_SLOPE_SCALE_RAD * per_rad;
+        }
+        true
     }
 
     /// a = W · normalise(s), over the layout's components.
@@ -503,6 +532,75 @@ mod tests {
         let mut paper = LinearPolicy::zeros(true);
         paper.set_flat(&theta[..132]);
         assert!((0..ACTION_DIM).all(|r| paper.w[r][..PAPER_DIM] == p.w[r][..PAPER_DIM]));
+    }
+
+    #[test]
+    fn cancelling_the_cross_slope_makes_a_steady_traverse_act_as_the_dead_bands_edge() {
+        use crate::obs::{CROSS_SLOPE_DEADBAND_RAD, OBS_NAMES};
+        use crate::sim::Euler;
+        assert_eq!(
+            STEADY_CROSS_SLOPE_COLUMNS.map(|i| OBS_NAMES[i]),
+            ["roll_t-2", "roll_t-1", "roll_t", "slope_roll_t"]
+        );
+        assert_eq!(OBS_NAMES[CROSS_SLOPE_ROLL_COLUMN], "cross_slope_roll_t");
+        // A mirror-symmetric W over the command layout, the cross-slope columns zero (as
+        // a fall-line stage leaves them), and a normaliser that has seen some states.
+        let mut p = LinearPolicy::zeros_with(ObsLayout::Command, true);
+        let mut theta: Vec<f64> = (0..p.num_params()).map(|k| (k as f64 * 0.61).sin() * 0.2).collect();
+        for (k, (partner, sign)) in p.mirror_pairs().into_iter().enumerate() {
+            if partner < k {
+                theta[k] = sign * theta[partner];
+            } else if partner == k && sign < 0.0 {
+                theta[k] = 0.0;
+            }
+        }
+        p.set_flat(&theta);
+        for row in &mut p.w {
+            row[PAPER_DIM..crate::obs::CROSS_SLOPE_DIM].fill(0.0);
+        }
+        let n = p.normalizer.as_mut().unwrap();
+        for k in 0..50 {
+            n.push(&std::array::from_fn(|i| ((i * 7 + k * 3) as f64 * 0.9).sin() * 0.05 * (1 + i % 3) as f64));
+        }
+        let standing = |sr: f64| {
+            let e = Euler { roll_rad: sr, pitch_rad: 0.0, yaw_rad: 0.0 };
+            crate::onboard::observation_of(&[e, e, e], (sr, 0.0), [0.0, 0.0])
+        };
+        let before = p.clone();
+        assert!(p.cancel_cross_slope());
+        let edge = p.act(&standing(CROSS_SLOPE_DEADBAND_RAD));
+        for sr in [0.03, 0.1, 0.19, -0.05, -0.19] {
+            let a = p.act(&standing(sr));
+            let mirrored = p.act(&standing(-CROSS_SLOPE_DEADBAND_RAD));
+            let at_edge = if sr > 0.0 { edge } else { mirrored };
+            for r in 0..ACTION_DIM {
+                assert!(
+                    (a[r] - at_edge[r]).abs() < 1e-12,
+                    "slope roll {sr}: action {r} {} against {}",
+                    a[r],
+                    at_edge[r]
+                );
+            }
+            // Without the cancellation the same traverse moves the action.
+            let moved = before.act(&standing(sr));
+            assert!((0..ACTION_DIM).any(|r| (moved[r] - at_edge[r]).abs() > 1e-3), "slope roll {sr}");
+        }
+        // Inside the dead band (the fall line) the policy acts as before, to the bit; only
+        // the one column changed, and W is as symmetric as it was.
+        for sr in [0.0, 0.01, -0.024] {
+            assert_eq!(p.act(&standing(sr)), before.act(&standing(sr)));
+        }
+        for (r, (row, was)) in p.w.iter().zip(&before.w).enumerate() {
+            for c in (0..OBS_DIM).filter(|&c| c != CROSS_SLOPE_ROLL_COLUMN) {
+                assert_eq!(row[c].to_bits(), was[c].to_bits(), "w[{r}][{c}]");
+            }
+        }
+        let flat = p.flat();
+        for (k, (partner, sign)) in p.mirror_pairs().into_iter().enumerate() {
+            assert_eq!(flat[k], sign * flat[partner], "parameter {k}");
+        }
+        // The paper's layout has no such column.
+        assert!(!LinearPolicy::zeros(true).cancel_cross_slope());
     }
 
     #[test]

@@ -300,6 +300,20 @@ fn a_stage_naming_an_unknown_observation_is_refused() {
 }
 
 #[test]
+fn cancelling_the_cross_slope_needs_the_cross_slope_components() {
+    let cancel = |t: &str| {
+        t.replace("slopes_deg = [9.0, 10.0, 11.0]", "slopes_deg = [9.0, 10.0, 11.0]\ncancel_cross_slope = true")
+    };
+    refused_run_file(cancel, &["stage[1].cancel_cross_slope", "cross-slope"]);
+    let ok = run_file_with(|t| cancel(t).replace("init_std = 0.0", "init_std = 0.0\nobservation = \"cross-slope\""))
+        .unwrap();
+    assert!(ok.stage[1].cancel_cross_slope && !ok.stage[0].cancel_cross_slope);
+    // Left out, it is not written into the resolved config (every run keeps its hash).
+    assert!(!run_file_with(|t| t.to_string()).unwrap().to_toml().contains("cancel_cross_slope"));
+    assert!(ok.to_toml().contains("cancel_cross_slope = true"));
+}
+
+#[test]
 fn choosing_without_its_settings_is_refused_by_name() {
     let section = "\n[choose]\nseeds = \"101-110\"\ngrid_seed = 101\nhills_seeds = \"101-110\"\nevery = 5\n";
     let judged =

@@ -204,6 +204,35 @@ fn a_cross_slope_run_trains_the_paper_block_as_a_paper_run_until_a_stage_adds_th
 }
 
 #[test]
+fn a_stage_that_cancels_the_cross_slope_starts_from_its_start_with_that_column_set() {
+    // Stage 2 starts by cancelling the steady cross slope and trains the other three
+    // cross-slope columns: its cross_slope_roll_t column is the cancellation of stage 1's
+    // last policy, to the bit, the paper block is untouched and the fall line walks alike.
+    let mut setup = smoke();
+    setup.ars.algorithm = Algorithm::V2t;
+    setup.ars.observation = spotdog::obs::ObsLayout::CrossSlope;
+    setup.stage[0].train_observations = spotdog::obs::ObsLayout::Paper.names().iter().map(|s| s.to_string()).collect();
+    setup.stage[1].headings_deg = vec![90.0, 270.0];
+    setup.stage[1].cancel_cross_slope = true;
+    setup.stage[1].train_observations =
+        ["cross_slope_t", "cross_slope_x_yaw_t", "cross_slope_x_roll_t"].map(String::from).to_vec();
+    let dir = tempfile::tempdir().unwrap();
+    let summary = train_in(&setup, dir.path(), 2, None);
+    let first = setup.stage[0].iterations;
+    let load = |i: usize| policy::load(&dir.path().join(format!("history/iteration_{i:04}.toml"))).unwrap().0;
+    let (before, after) = (load(first), load(setup.stage[0].iterations + setup.stage[1].iterations));
+    let mut cancelled = before.clone();
+    assert!(cancelled.cancel_cross_slope());
+    let column = spotdog::env::OBS_NAMES.iter().position(|n| *n == "cross_slope_roll_t").unwrap();
+    assert!((0..12).any(|a| cancelled.w[a][column] != 0.0) && (0..12).all(|a| before.w[a][column] == 0.0));
+    for a in 0..12 {
+        assert_eq!(after.w[a][column].to_bits(), cancelled.w[a][column].to_bits(), "action {a}");
+        assert_eq!(after.w[a][..11], before.w[a][..11], "the paper block, action {a}");
+    }
+    assert!(summary.log[first + 1..].iter().all(|r| r.eval_mean == summary.log[first].eval_mean));
+}
+
+#[test]
 fn a_command_run_trains_as_the_cross_slope_run_until_a_stage_steers_and_names_the_command() {
     // The smoke run as a cross-slope run, and as a command run whose second stage steers
     // its rollouts and trains the command columns: the first stage, which names the other

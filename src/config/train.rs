@@ -122,6 +122,14 @@ pub struct StageConfig {
     /// (`[commands]`); false (the default) is left out of written configs.
     #[serde(default, skip_serializing_if = "is_false")]
     pub commands: bool,
+    /// Before its first iteration, set the policy's `cross_slope_roll_t` column so that,
+    /// past the dead band, a steady cross slope moves the action no more than the dead
+    /// band's edge does ([`crate::policy::LinearPolicy::cancel_cross_slope`]): the roll
+    /// and slope-roll columns, learned on the fall line, then answer the roll relative to
+    /// the slope across as they answer it there. False (the default) is left out of
+    /// written configs. Needs an observation with the cross-slope components.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub cancel_cross_slope: bool,
 }
 
 /// Steered training rollouts (`[commands]`): in the stages with `commands = true`, a share
@@ -548,6 +556,13 @@ impl StageConfig {
         }
         if let Some(a) = self.step_size {
             check.positive(&format!("stage[{i}].step_size"), a);
+        }
+        if self.cancel_cross_slope && observation.is_paper() {
+            check.fail(
+                &format!("stage[{i}].cancel_cross_slope"),
+                "true",
+                "needs the cross-slope components (ars.observation = \"cross-slope\" or \"command\")",
+            );
         }
         if self.choose_every == Some(0) {
             check.fail(&format!("stage[{i}].choose_every"), 0, "must be at least 1");

@@ -672,6 +672,9 @@ pub fn run_on(
             let chosen = choose_on(setup, dir, &judged_before(setup, si), cluster)?;
             st.policy = chosen.1;
         }
+        if stage.cancel_cross_slope && it == stage_start(setup, si) {
+            st.policy.cancel_cross_slope();
+        }
         trained = true;
         let trained = trained_components(stage);
         // Perturb, roll out θ ± νδ, update θ (Algorithm 1).
