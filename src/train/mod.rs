@@ -659,6 +659,10 @@ pub fn run_on(
     let mut interrupted = false;
     let mut trained = false;
     let mut last_eval: Option<(Option<LinearPolicy>, Vec<EvalWalk>)> = None;
+    // The last choice this process made, with its candidates: the choice the run ships
+    // when those are the last judging stage's (their checkpoints are written once, so the
+    // same walks would judge them alike again).
+    let mut made_choice: Option<(Vec<(usize, Judge)>, Choice)> = None;
     while st.iteration < total {
         if cluster.share(root.then(|| stop.load(Ordering::SeqCst))) {
             interrupted = true;
@@ -669,8 +673,10 @@ pub fn run_on(
         let stage = &setup.stage[si];
         if stage.start == Start::Chosen && it == stage_start(setup, si) {
             // The last judging stage's held-out walks choose where it stops.
-            let chosen = choose_on(setup, dir, &judged_before(setup, si), cluster)?;
-            st.policy = chosen.1;
+            let candidates = judged_before(setup, si);
+            let chosen = choose_on(setup, dir, &candidates, cluster)?;
+            st.policy = chosen.1.clone();
+            made_choice = Some((candidates, chosen));
         }
         if stage.cancel_cross_slope && it == stage_start(setup, si) {
             st.policy.cancel_cross_slope();
@@ -704,7 +710,11 @@ pub fn run_on(
     if let Some(si) = last_judged.filter(|_| !interrupted && st.iteration >= total) {
         let selected = RunDir::new(dir).selected();
         if trained || !cluster.share(root.then(|| selected.exists())) {
-            let (iteration, policy, judgement) = choose_on(setup, dir, &judged_in(setup, si), cluster)?;
+            let candidates = judged_in(setup, si);
+            let (iteration, policy, judgement) = match made_choice.take() {
+                Some((judged, choice)) if judged == candidates => choice,
+                _ => choose_on(setup, dir, &candidates, cluster)?,
+            };
             let carried = shipped_after(setup, si);
             let (shipped_at, shipped) = if carried { (st.iteration, &st.policy) } else { (iteration, &policy) };
             if root {
@@ -725,6 +735,9 @@ pub fn run_on(
         carried_to,
     })
 }
+
+/// A choice among candidates: the iteration, its policy and its judgement.
+type Choice = (usize, LinearPolicy, Judgement);
 
 /// True when the stages after the last judging stage `si` carry its choice on (the first
 /// of them starts from it, `start = "chosen"`): the run then ships its last iteration,
