@@ -171,12 +171,13 @@ mod tests {
     #[test]
     fn a_stage_judges_every_choose_every_iterations_when_it_sets_it() {
         let mut setup = Setup::builtin();
-        // The default run: the steep stage (iterations 21-50) every 5th, the across
-        // stage (51-80) every 5th.
+        // The default run: the steep stage (iterations 21-50) every 2nd, the across
+        // stage (51-80) every 5th, `[choose] every`; without its own setting the steep
+        // stage is judged every 5th too.
         let its = |setup: &Setup, si| judged_in(setup, si).into_iter().map(|(i, _)| i).collect::<Vec<_>>();
-        assert_eq!(its(&setup, 1), vec![25, 30, 35, 40, 45, 50]);
-        setup.stage[1].choose_every = Some(2);
         assert_eq!(its(&setup, 1), (22..=50).step_by(2).collect::<Vec<_>>());
+        setup.stage[1].choose_every = None;
+        assert_eq!(its(&setup, 1), vec![25, 30, 35, 40, 45, 50]);
         assert_eq!(its(&setup, 2), vec![55, 60, 65, 70, 75, 80]);
         setup.stage[1].choose_every = Some(7);
         assert_eq!(its(&setup, 1), vec![27, 34, 41, 48, 50]);
