@@ -513,7 +513,8 @@ pub fn judge(setup: &Setup, policy: &LinearPolicy, plan: &Plan) -> Result<Judgem
     let cells = grid::run(&setup.robot, &setup.sim, &grid)?;
     let of = |name: &str| -> Vec<&Cell> { cells.iter().filter(|c| c.controller == name).collect() };
     let fall_line = FallLine::of_cells_sharing(&of(&controllers[0].0), plan.limit_share);
-    let pid = plan.pid.as_ref().map(|_| FallLine::of_cells_sharing(&of(&controllers[1].0), plan.limit_share));
+    // The margin is the candidate's to keep; the PID is judged against the limits.
+    let pid = plan.pid.as_ref().map(|_| FallLine::of_cells(&of(&controllers[1].0)));
     let beyond = plan.beyond.as_ref().map(|w| beyond(setup, policy, w)).transpose()?;
     Ok(Judgement { policy: fall_line, pid, beyond })
 }

@@ -568,10 +568,10 @@ mod tests {
         };
         let before = p.clone();
         assert!(p.cancel_cross_slope());
-        let edge = p.act(&standing(CROSS_SLOPE_DEADBAND_RAD));
+        let (edge, mirrored) =
+            (p.act(&standing(CROSS_SLOPE_DEADBAND_RAD)), p.act(&standing(-CROSS_SLOPE_DEADBAND_RAD)));
         for sr in [0.03, 0.1, 0.19, -0.05, -0.19] {
             let a = p.act(&standing(sr));
-            let mirrored = p.act(&standing(-CROSS_SLOPE_DEADBAND_RAD));
             let at_edge = if sr > 0.0 { edge } else { mirrored };
             for r in 0..ACTION_DIM {
                 assert!(
