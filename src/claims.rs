@@ -507,16 +507,65 @@ impl Judgement {
 /// Walks `policy` (and the PID, if the plan has it) as `plan` says, in parallel (the
 /// result does not depend on the thread count), and judges the walks.
 pub fn judge(setup: &Setup, policy: &LinearPolicy, plan: &Plan) -> Result<Judgement, KinematicsError> {
+    judge_reusing(setup, policy, plan, &mut Known::default())
+}
+
+/// Judgements straight up the claim slopes, of one setup, whose walks read no cross
+/// slope, by the policy's [`LinearPolicy::fall_line`], the seeds and the limit share: a
+/// policy that differs from one of them only in the cross-slope and command columns
+/// would walk those walks alike, to the bit.
+#[derive(Debug, Clone, Default)]
+pub struct Known {
+    walked: Vec<(LinearPolicy, Vec<u64>, u64, FallLine)>,
+}
+
+impl Known {
+    /// The judgement straight up of a policy whose [`LinearPolicy::fall_line`] is `view`,
+    /// on `plan`'s seeds with its limit share.
+    fn get(&self, view: &LinearPolicy, plan: &Plan) -> Option<&FallLine> {
+        let share = plan.limit_share.to_bits();
+        self.walked.iter().find(|(p, seeds, s, _)| p == view && *seeds == plan.seeds && *s == share).map(|w| &w.3)
+    }
+
+    /// How many judgements it keeps.
+    pub fn len(&self) -> usize {
+        self.walked.len()
+    }
+
+    /// True when it keeps none.
+    pub fn is_empty(&self) -> bool {
+        self.walked.is_empty()
+    }
+}
+
+/// [`judge`] for a policy of `setup`, taking the walks straight up from `known` when they
+/// are there for this policy, and adding them to it when none of them read a cross
+/// slope. The judgement is the one [`judge`] gives.
+pub fn judge_reusing(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    plan: &Plan,
+    known: &mut Known,
+) -> Result<Judgement, KinematicsError> {
+    let beyond = || plan.beyond.as_ref().map(|w| beyond(setup, policy, w)).transpose();
+    let view = policy.fall_line();
+    if let Some(fall_line) = view.as_ref().and_then(|v| known.get(v, plan)).cloned() {
+        let pid = plan.pid.as_ref().map(|g| pid_fall_line(setup, g, &plan.seeds)).transpose()?;
+        return Ok(Judgement { policy: fall_line, pid, beyond: beyond()? });
+    }
     let controllers = grid::controllers(Some(policy.clone()), plan.pid.clone(), false);
     let slopes: Vec<f64> = ATTITUDE.iter().map(|c| c.slope_deg).collect();
     let grid = Grid::nominal(&controllers, &slopes, &[0.0], WALK_S, &plan.seeds, TerrainKind::Plane);
     let cells = grid::run(&setup.robot, &setup.sim, &grid)?;
     let of = |name: &str| -> Vec<&Cell> { cells.iter().filter(|c| c.controller == name).collect() };
-    let fall_line = FallLine::of_cells_sharing(&of(&controllers[0].0), plan.limit_share);
+    let walks = of(&controllers[0].0);
+    let fall_line = FallLine::of_cells_sharing(&walks, plan.limit_share);
+    if let Some(view) = view.filter(|_| walks.iter().all(|c| c.metrics.cross_slope_steps == 0)) {
+        known.walked.push((view, plan.seeds.clone(), plan.limit_share.to_bits(), fall_line.clone()));
+    }
     // The margin is the candidate's to keep; the PID is judged against the limits.
     let pid = plan.pid.as_ref().map(|_| FallLine::of_cells(&of(&controllers[1].0)));
-    let beyond = plan.beyond.as_ref().map(|w| beyond(setup, policy, w)).transpose()?;
-    Ok(Judgement { policy: fall_line, pid, beyond })
+    Ok(Judgement { policy: fall_line, pid, beyond: beyond()? })
 }
 
 /// Walks the PID with `gains` straight up the claim slopes on sensor `seeds` and judges
@@ -599,6 +648,7 @@ mod tests {
             walked_s: 10.0,
             realtime_factor: 1.0,
             physics_steps_per_s: 1.0,
+            cross_slope_steps: 0,
             tracking: None,
             path: None,
         }

@@ -10,6 +10,7 @@ use crate::config::{RobotConfig, SimConfig};
 use crate::env::{Env, OBS_DIM, Scenario, StepInfo, Termination, wrap_angle};
 use crate::gait::{ACTION_DIM, LEG_NAMES, LEGS};
 use crate::kinematics::KinematicsError;
+use crate::obs::{CROSS_SLOPE_DIM, PAPER_DIM};
 use crate::onboard::{OnboardError, ServoController};
 use crate::policy::LinearPolicy;
 
@@ -116,6 +117,11 @@ pub struct Metrics {
     pub realtime_factor: f64,
     /// Physics steps per wall-clock second.
     pub physics_steps_per_s: f64,
+    /// Control steps whose observation read a cross slope (a cross-slope component past
+    /// its dead band, [`crate::obs::CROSS_SLOPE_DEADBAND_RAD`]). None of a walk's do
+    /// straight up a slope: then every policy that differs only in the cross-slope and
+    /// command columns walks it alike, to the bit, when not steered.
+    pub cross_slope_steps: usize,
     /// How well a steered walk followed its commands (steered walks only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tracking: Option<Tracking>,
@@ -643,7 +649,9 @@ fn walk(env: &mut Env, how: &Walk, step_fn: &mut dyn FnMut(&mut Env, &[f64; OBS_
     let mut ending = Ending::Completed;
     let mut fall_time_s = None;
     let mut total_reward = 0.0;
+    let mut cross_slope_steps = 0;
     for _ in 0..steps {
+        cross_slope_steps += usize::from(obs[PAPER_DIM..CROSS_SLOPE_DIM].iter().any(|&x| x != 0.0));
         let step = step_fn(env, &obs);
         obs = step.obs;
         total_reward += step.reward;
@@ -699,6 +707,7 @@ fn walk(env: &mut Env, how: &Walk, step_fn: &mut dyn FnMut(&mut Env, &[f64; OBS_
         walked_s: env.control_steps() as f64 * sim.control_dt_s(),
         realtime_factor: sim_s / wall_s,
         physics_steps_per_s: physics_steps as f64 / wall_s,
+        cross_slope_steps,
         tracking: None,
         path: None,
     };

@@ -190,13 +190,27 @@ impl LinearPolicy {
     /// transform); `None` when a command weight is not finite (∞ · 0 is no zero). Two
     /// policies with the same `unsteered()` walk every unsteered walk alike, to the bit.
     pub fn unsteered(&self) -> Option<Self> {
-        let command = crate::obs::CROSS_SLOPE_DIM..OBS_DIM;
-        if self.w.iter().any(|row| row[command.clone()].iter().any(|v| !v.is_finite())) {
+        self.reading_before(crate::obs::CROSS_SLOPE_DIM)
+    }
+
+    /// The policy as an unsteered walk that reads no cross slope sees it (straight up a
+    /// slope, [`crate::eval::Metrics::cross_slope_steps`] zero): [`Self::unsteered`] with
+    /// the cross-slope columns cleared too. Two policies with the same `fall_line()` walk
+    /// such a walk alike, to the bit.
+    pub fn fall_line(&self) -> Option<Self> {
+        self.reading_before(PAPER_DIM)
+    }
+
+    /// The policy with the columns from `first` on cleared (they read zero), `None` when
+    /// one of their weights is not finite; see [`Self::unsteered`].
+    fn reading_before(&self, first: usize) -> Option<Self> {
+        let zero = first..OBS_DIM;
+        if self.w.iter().any(|row| row[zero.clone()].iter().any(|v| !v.is_finite())) {
             return None;
         }
         let mut p = self.clone();
         for row in &mut p.w {
-            row[command.clone()].fill(0.0);
+            row[zero.clone()].fill(0.0);
         }
         if let Some(n) = p.normalizer.as_mut().filter(|n| n.counts.len() == n.mean.len()) {
             n.count = 0;

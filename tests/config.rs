@@ -314,6 +314,24 @@ fn cancelling_the_cross_slope_needs_the_cross_slope_components() {
 }
 
 #[test]
+fn a_speed_floor_out_of_range_is_refused_by_name_and_left_out_it_is_not_written() {
+    fn shaping(floor: &'static str) -> impl Fn(&str) -> String {
+        move |t: &str| format!("{t}\n[shaping]\nexcess_from_share = 0.75\nw_excess_per_deg2 = 10.0\n{floor}")
+    }
+    refused_run_file(
+        shaping("slow_below_share = 2.5\nw_slow_per_mps2 = 200.0\n"),
+        &["shaping.slow_below_share", "2.5"],
+    );
+    refused_run_file(shaping("slow_below_share = 0.9\nw_slow_per_mps2 = -1.0\n"), &["shaping.w_slow_per_mps2", "-1"]);
+    let ok = run_file_with(shaping("slow_below_share = 0.9\nw_slow_per_mps2 = 200.0\n")).unwrap();
+    let s = ok.shaping.as_ref().unwrap();
+    assert_eq!((s.slow_below_share, s.w_slow_per_mps2), (Some(0.9), 200.0));
+    assert!(ok.to_toml().contains("slow_below_share = 0.9"));
+    let off = run_file_with(shaping("")).unwrap().to_toml();
+    assert!(!off.contains("slow_below_share") && !off.contains("w_slow_per_mps2"), "{off}");
+}
+
+#[test]
 fn choosing_without_its_settings_is_refused_by_name() {
     let section = "\n[choose]\nseeds = \"101-110\"\ngrid_seed = 101\nhills_seeds = \"101-110\"\nevery = 5\n";
     let judged =

@@ -97,8 +97,61 @@ fn the_shipped_policy_treats_left_and_right_alike_and_its_cross_slope_columns_le
             (m.realtime_factor, m.physics_steps_per_s) = (0.0, 0.0);
             m
         };
-        assert_eq!(walk(&shipped), walk(&paper_block), "{slope_deg}° seed {seed}");
+        let straight_up = walk(&shipped);
+        assert_eq!(straight_up, walk(&paper_block), "{slope_deg}° seed {seed}");
+        assert_eq!(straight_up.cross_slope_steps, 0, "{slope_deg}° seed {seed}: read a cross slope");
     }
+    // The two see a walk that reads no cross slope alike; across the slope they do not.
+    assert_eq!(shipped.fall_line(), paper_block.fall_line());
+    assert_ne!(shipped.unsteered(), paper_block.unsteered());
+    let across = Scenario { terrain: TerrainKind::Plane, slope_rad: 11f64.to_radians(), heading_rad: 1.2, seed: 3 };
+    let m = eval::evaluate(&robot, &sim, across, 4.0, &mut PolicyController { policy: shipped.clone() }, false)
+        .unwrap()
+        .metrics;
+    assert!(m.cross_slope_steps > m.control_steps / 2, "{} of {} steps", m.cross_slope_steps, m.control_steps);
+}
+
+#[test]
+fn a_candidate_that_differs_only_across_the_slope_is_judged_straight_up_on_the_walks_already_taken() {
+    // A choice among a stage's candidates that train only the cross-slope columns walks
+    // the claims straight up once: the others would walk them alike, to the bit.
+    use spotdog::claims::{self, Known, Plan};
+    let setup = spotdog::config::Setup::builtin();
+    let (shipped, _) = policy::shipped();
+    let plan = |beyond: bool| Plan {
+        seeds: vec![101, 102],
+        limit_share: 0.9,
+        pid: None,
+        beyond: beyond.then(|| claims::BeyondWalks {
+            coarse: (vec![11.0], vec![0.0, 90.0]),
+            fine: (vec![], vec![]),
+            hills_seeds: vec![101],
+            ..claims::BeyondWalks::default()
+        }),
+    };
+    let mut known = Known::default();
+    let first = claims::judge_reusing(&setup, &shipped, &plan(true), &mut known).unwrap();
+    assert_eq!(known.len(), 1);
+    assert_eq!(first, claims::judge(&setup, &shipped, &plan(true)).unwrap());
+    // The cross-slope columns halved: the same walks straight up, taken from `known`; the
+    // walks across are its own.
+    let mut across = shipped.clone();
+    let mut theta = across.flat();
+    theta[132..180].iter_mut().for_each(|v| *v *= 0.5);
+    across.set_flat(&theta);
+    let reused = claims::judge_reusing(&setup, &across, &plan(true), &mut known).unwrap();
+    assert_eq!(known.len(), 1);
+    assert_eq!(reused, claims::judge(&setup, &across, &plan(true)).unwrap());
+    assert_ne!(reused.beyond, first.beyond, "the walks across are walked again");
+    // Other seeds, or another paper block, are walked.
+    let other = Plan { seeds: vec![103], ..plan(false) };
+    claims::judge_reusing(&setup, &across, &other, &mut known).unwrap();
+    assert_eq!(known.len(), 2);
+    theta[0] += 0.05;
+    across.set_flat(&theta);
+    let moved = claims::judge_reusing(&setup, &across, &plan(false), &mut known).unwrap();
+    assert_eq!(known.len(), 3);
+    assert_ne!(moved.policy, first.policy);
 }
 
 #[test]

@@ -378,6 +378,13 @@ impl RandomizeConfig {
 /// and of the pitch deviation over `excess_from_share` × the claim limit at the slope
 /// walked: the first claim's limit below its slope, the last's above, linear in between
 /// ([`crate::claims::limit_at_deg`]).
+///
+/// With `slow_below_share`, an unsteered rollout also pays for walking slower than that
+/// share of the gait's own speed ([`crate::gait::GaitConfig::own_speed_mps`]) after the
+/// first second: `w_slow_per_mps2` × the squared shortfall of its mean speed (m/s) per
+/// control step walked. Steadiness can be bought by slowing down, which the paper's
+/// reward pays for only through progress; the claims ask for a speed on the steepest
+/// slope and a better reward than the PID, which walks at the gait's speed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShapingConfig {
@@ -385,6 +392,16 @@ pub struct ShapingConfig {
     pub excess_from_share: f64,
     /// Cost per control step per squared degree of excess.
     pub w_excess_per_deg2: f64,
+    /// A mean speed below this share of the gait's own speed costs (absent: no cost).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slow_below_share: Option<f64>,
+    /// Cost per control step per squared m/s of shortfall.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub w_slow_per_mps2: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl ShapingConfig {
@@ -396,9 +413,22 @@ impl ShapingConfig {
         self.w_excess_per_deg2 * (excess(roll_dev_rad).powi(2) + excess(pitch_dev_rad).powi(2))
     }
 
+    /// The cost of an unsteered rollout that walked `steps` control steps after the first
+    /// second at a mean speed of `speed_mps`, for a gait whose own speed is `own_mps`.
+    pub fn slow_cost(&self, speed_mps: f64, own_mps: f64, steps: usize) -> f64 {
+        match self.slow_below_share {
+            Some(share) => self.w_slow_per_mps2 * (share * own_mps - speed_mps).max(0.0).powi(2) * steps as f64,
+            None => 0.0,
+        }
+    }
+
     fn validate(&self, check: &mut Checker) {
         check.within("shaping.excess_from_share", self.excess_from_share, 0.0, 10.0);
         check.within("shaping.w_excess_per_deg2", self.w_excess_per_deg2, 0.0, 1000.0);
+        if let Some(share) = self.slow_below_share {
+            check.within("shaping.slow_below_share", share, 0.0, 1.5);
+        }
+        check.within("shaping.w_slow_per_mps2", self.w_slow_per_mps2, 0.0, 1e5);
     }
 }
 

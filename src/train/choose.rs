@@ -45,15 +45,17 @@ pub(super) fn judged_before(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
 /// The best of the candidates (iterations of the run's `history/`, each with how it is
 /// judged; see [`Judgement::rank_key`], a tie goes to the earlier), on every rank: rank 0
 /// walks them on the held-out walks of `[choose]` and writes every judgement to
-/// `choose.csv`.
+/// `choose.csv`. `known` keeps the walks straight up that later candidates can take as
+/// they are ([`claims::Known`]).
 pub(super) fn choose_on(
     setup: &Setup,
     dir: &Path,
     candidates: &[(usize, Judge)],
     cluster: &Cluster,
+    known: &mut claims::Known,
 ) -> Result<(usize, LinearPolicy, Judgement), TrainError> {
     let root = cluster.is_root();
-    let mine = if root { Some(choose(setup, dir, candidates, cluster)) } else { None };
+    let mine = if root { Some(choose(setup, dir, candidates, cluster, known)) } else { None };
     let shared: Option<(usize, LinearPolicy)> =
         cluster.share(root.then(|| mine.as_ref().and_then(|r| r.as_ref().ok()).map(|(i, p, _)| (*i, p.clone()))));
     match (mine, shared) {
@@ -68,6 +70,7 @@ fn choose(
     dir: &Path,
     candidates: &[(usize, Judge)],
     cluster: &Cluster,
+    known: &mut claims::Known,
 ) -> Result<(usize, LinearPolicy, Judgement), TrainError> {
     let Some(c) = &setup.choose else {
         return Err(TrainError::RunDir("no [choose] section: nothing to choose with".into()));
@@ -76,6 +79,8 @@ fn choose(
     let mut judged: Vec<(usize, Judge, LinearPolicy, Judgement)> = Vec::new();
     // The PID walks the same held-out walks once; a candidate no better than it misses.
     let pid = cluster.install(|| claims::pid_fall_line(setup, &PidConfig::builtin(), &c.seed_list()))?;
+    // Candidates that differ only in the cross-slope columns (a stage that trains those
+    // alone) walk straight up alike: those walks are taken once.
     for &(iteration, judge) in candidates {
         let (policy, _) = policy::load(&run.history(iteration))?;
         let plan = claims::Plan {
@@ -87,8 +92,10 @@ fn choose(
                 ..claims::BeyondWalks::on_seeds(c.grid_seed, &c.hills_list())
             }),
         };
-        let judgement =
-            Judgement { pid: Some(pid.clone()), ..cluster.install(|| claims::judge(setup, &policy, &plan))? };
+        let judgement = Judgement {
+            pid: Some(pid.clone()),
+            ..cluster.install(|| claims::judge_reusing(setup, &policy, &plan, known))?
+        };
         judged.push((iteration, judge, policy, judgement));
     }
     write_atomic(&run.choose_csv(), with_earlier_rows(&run.choose_csv(), &choose_csv(&judged)).as_bytes())?;

@@ -102,15 +102,16 @@ struct EvalWalk {
     distance_m: f64,
     fell: bool,
     control_steps: usize,
+    cross_slope_steps: usize,
 }
 
 impl Wire for EvalWalk {
     fn put(&self, out: &mut Vec<u8>) {
-        (self.total_reward, (self.distance_m, (self.fell, self.control_steps))).put(out);
+        (self.total_reward, (self.distance_m, (self.fell, (self.control_steps, self.cross_slope_steps)))).put(out);
     }
     fn take(input: &mut &[u8]) -> Option<Self> {
-        let (total_reward, (distance_m, (fell, control_steps))) = Wire::take(input)?;
-        Some(Self { total_reward, distance_m, fell, control_steps })
+        let (total_reward, (distance_m, (fell, (control_steps, cross_slope_steps)))) = Wire::take(input)?;
+        Some(Self { total_reward, distance_m, fell, control_steps, cross_slope_steps })
     }
 }
 
@@ -134,6 +135,7 @@ fn evaluate_policy(setup: &Setup, policy: &LinearPolicy, cluster: &Cluster) -> R
                     distance_m: o.metrics.distance_m,
                     fell: o.metrics.fell,
                     control_steps: o.metrics.control_steps,
+                    cross_slope_steps: o.metrics.cross_slope_steps,
                 })
                 .map_err(|e| TrainError::from(e).to_string())
         })
@@ -163,6 +165,8 @@ fn rollout(
     let mut total = 0.0;
     let mut seen = states;
     let limit_deg = claims::limit_at_deg(scenario.slope_rad.to_degrees());
+    // Progress (m) and control steps after the first second, for the cost of walking slow.
+    let (mut progress_m, mut walked) = (0.0, 0usize);
     loop {
         if let Some(s) = seen.as_deref_mut() {
             s.push(std::array::from_fn(|i| obs[i]));
@@ -185,11 +189,17 @@ fn rollout(
                 (Some(_), Some(c)) => c.shaping_share * cost,
                 _ => cost,
             };
+            progress_m += step.info.progress_m;
+            walked += 1;
         }
         obs = step.obs;
         if step.done {
             break;
         }
+    }
+    if let Some(s) = setup.shaping.as_ref().filter(|_| tracker.is_none() && walked > 0) {
+        let speed_mps = progress_m / (walked as f64 * sim.control_dt_s());
+        total -= s.slow_cost(speed_mps, robot.gait.own_speed_mps(), walked);
     }
     Ok((total, env.control_steps() as u64))
 }
@@ -658,11 +668,13 @@ pub fn run_on(
     };
     let mut interrupted = false;
     let mut trained = false;
-    let mut last_eval: Option<(Option<LinearPolicy>, Vec<EvalWalk>)> = None;
+    let mut last_eval: Option<(Views, Vec<EvalWalk>)> = None;
     // The last choice this process made, with its candidates: the choice the run ships
     // when those are the last judging stage's (their checkpoints are written once, so the
     // same walks would judge them alike again).
     let mut made_choice: Option<(Vec<(usize, Judge)>, Choice)> = None;
+    // The held-out walks straight up that read no cross slope, for the next choice.
+    let mut known = crate::claims::Known::default();
     while st.iteration < total {
         if cluster.share(root.then(|| stop.load(Ordering::SeqCst))) {
             interrupted = true;
@@ -674,7 +686,7 @@ pub fn run_on(
         if stage.start == Start::Chosen && it == stage_start(setup, si) {
             // The last judging stage's held-out walks choose where it stops.
             let candidates = judged_before(setup, si);
-            let chosen = choose_on(setup, dir, &candidates, cluster)?;
+            let chosen = choose_on(setup, dir, &candidates, cluster, &mut known)?;
             st.policy = chosen.1.clone();
             made_choice = Some((candidates, chosen));
         }
@@ -690,10 +702,17 @@ pub fn run_on(
         st.iteration += 1;
         // Evaluate without noise, log, checkpoint. The evaluation walks are not steered, so
         // when the update moved only the command columns (a stage that trains only those)
-        // they would walk as the last ones did, to the bit: those are kept.
-        let seen = st.policy.unsteered();
+        // they would walk as the last ones did, to the bit, and so they would when it moved
+        // only the cross-slope ones and the last walks read no cross slope (straight up):
+        // those are kept.
+        let seen = (st.policy.unsteered(), st.policy.fall_line());
         let eval = match &last_eval {
-            Some((before, eval)) if seen.is_some() && seen == *before => eval.clone(),
+            Some(((before, _), eval)) if seen.0.is_some() && seen.0 == *before => eval.clone(),
+            Some(((_, before), eval))
+                if seen.1.is_some() && seen.1 == *before && eval.iter().all(|w| w.cross_slope_steps == 0) =>
+            {
+                eval.clone()
+            }
             _ => evaluate_policy(setup, &st.policy, cluster)?,
         };
         last_eval = Some((seen, eval.clone()));
@@ -713,7 +732,7 @@ pub fn run_on(
             let candidates = judged_in(setup, si);
             let (iteration, policy, judgement) = match made_choice.take() {
                 Some((judged, choice)) if judged == candidates => choice,
-                _ => choose_on(setup, dir, &candidates, cluster)?,
+                _ => choose_on(setup, dir, &candidates, cluster, &mut known)?,
             };
             let carried = shipped_after(setup, si);
             let (shipped_at, shipped) = if carried { (st.iteration, &st.policy) } else { (iteration, &policy) };
@@ -738,6 +757,10 @@ pub fn run_on(
 
 /// A choice among candidates: the iteration, its policy and its judgement.
 type Choice = (usize, LinearPolicy, Judgement);
+
+/// A policy as an unsteered walk sees it, and as one that also reads no cross slope
+/// ([`LinearPolicy::unsteered`], [`LinearPolicy::fall_line`]).
+type Views = (Option<LinearPolicy>, Option<LinearPolicy>);
 
 /// True when the stages after the last judging stage `si` carry its choice on (the first
 /// of them starts from it, `start = "chosen"`): the run then ships its last iteration,
@@ -974,6 +997,37 @@ mod tests {
         // Turning across 11° rocks the trunk past the cost's threshold.
         assert!(none - all > 100.0, "{none} {all}");
         assert!((half - 0.5 * (all + none)).abs() < 1e-6 * none.abs(), "{all} {half} {none}");
+    }
+
+    #[test]
+    fn a_rollout_slower_than_the_floor_pays_for_its_shortfall_and_a_steered_one_does_not() {
+        // The open-loop trot walks about the gait's own speed (0.3 m/s) on the flat: a
+        // floor of half of it costs nothing, one of 1.5 x costs the squared shortfall times
+        // the steps after the first second.
+        let mut setup = Setup::builtin();
+        let sc = Scenario { terrain: TerrainKind::Plane, slope_rad: 0.0, heading_rad: 0.0, seed: 1 };
+        let policy = LinearPolicy::zeros_with(setup.ars.observation, true);
+        let ret = |setup: &Setup, plan| rollout(setup, &policy, (&setup.robot, setup.sim.clone()), sc, plan, None);
+        let base = ret(&setup, None).unwrap().0;
+        let shaping = setup.shaping.as_mut().unwrap();
+        (shaping.slow_below_share, shaping.w_slow_per_mps2) = (Some(0.5), 1000.0);
+        assert_eq!(ret(&setup, None).unwrap().0, base);
+        setup.shaping.as_mut().unwrap().slow_below_share = Some(1.5);
+        let slow = ret(&setup, None).unwrap().0;
+        let own = setup.robot.gait.own_speed_mps();
+        let steps = setup.ars.episode_steps - (eval::WARMUP_S / setup.sim.control_dt_s()).round() as usize;
+        let paid = base - slow;
+        // Between the shortfalls at 1.2 x the gait's own speed (it walks a little faster
+        // than that speed on the flat) and at a standstill.
+        let at = |v: f64| 1000.0 * (1.5 * own - v).powi(2) * steps as f64;
+        assert!(paid > at(1.2 * own) && paid < at(0.0), "{paid} {} {}", at(1.2 * own), at(0.0));
+        // A steered rollout is paid for following its own command, not this floor.
+        setup.commands = Some(crate::config::CommandsConfig::default());
+        let slow_command = Command::Velocity { speed_mps: 0.05, yaw_rate_rad_s: 0.0 };
+        let plan = SteerPlan { first: slow_command, second: slow_command, change_step: usize::MAX };
+        let steered = ret(&setup, Some(plan)).unwrap().0;
+        setup.shaping.as_mut().unwrap().slow_below_share = None;
+        assert_eq!(ret(&setup, Some(plan)).unwrap().0, steered);
     }
 
     #[test]
