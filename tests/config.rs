@@ -332,6 +332,20 @@ fn a_speed_floor_out_of_range_is_refused_by_name_and_left_out_it_is_not_written(
 }
 
 #[test]
+fn frozen_weights_that_name_nothing_are_refused_by_name() {
+    let frozen = |entry: &'static str| {
+        move |t: &str| t.replace("init_std = 0.0", &format!("init_std = 0.0\nfrozen = [{entry:?}]"))
+    };
+    refused_run_file(frozen("x_shift_FX:slope_pitch_t"), &["ars.frozen[0]", "x_shift_FX", "x_shift_FL", "z_shift"]);
+    refused_run_file(frozen("x_shift:cross_slope_t"), &["ars.frozen[0]", "cross_slope_t", "paper observation"]);
+    refused_run_file(frozen("x_shift"), &["ars.frozen[0]", "has no `:`"]);
+    let ok = run_file_with(frozen("x_shift:slope_pitch_t")).unwrap();
+    assert_eq!(ok.ars.frozen_cells(), (4..8).map(|a| (a, 10)).collect::<Vec<_>>());
+    assert!(ok.to_toml().contains("frozen = [\"x_shift:slope_pitch_t\"]"));
+    assert!(!run_file_with(|t| t.to_string()).unwrap().to_toml().contains("frozen"));
+}
+
+#[test]
 fn choosing_without_its_settings_is_refused_by_name() {
     let section = "\n[choose]\nseeds = \"101-110\"\ngrid_seed = 101\nhills_seeds = \"101-110\"\nevery = 5\n";
     let judged =

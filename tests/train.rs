@@ -233,6 +233,27 @@ fn a_stage_that_cancels_the_cross_slope_starts_from_its_start_with_that_column_s
 }
 
 #[test]
+fn frozen_weights_stay_at_zero_with_their_mirror_images_and_the_rest_is_searched() {
+    // The x shifts' answer to the slope pitch held at W = 0's zero in a mirrored search,
+    // and one leg's step length to the roll, whose mirror image is held with it.
+    let mut setup = smoke();
+    setup.ars.mirror = true;
+    setup.ars.frozen = vec!["x_shift:slope_pitch_t".into(), "step_length_FL:roll_t".into()];
+    let dir = tempfile::tempdir().unwrap();
+    train_in(&setup, dir.path(), 2, None);
+    let total: usize = setup.stage.iter().map(|s| s.iterations).sum();
+    let (p, _) = policy::load(&dir.path().join(format!("history/iteration_{total:04}.toml"))).unwrap();
+    let names = spotdog::env::OBS_NAMES;
+    let (pitch, roll) =
+        (names.iter().position(|n| *n == "slope_pitch_t").unwrap(), names.iter().position(|n| *n == "roll_t").unwrap());
+    for a in 4..8 {
+        assert_eq!(p.w[a][pitch], 0.0, "x shift {a}");
+    }
+    assert_eq!((p.w[0][roll], p.w[1][roll]), (0.0, 0.0), "step length FL and its mirror image FR");
+    assert!(p.w[2][roll] != 0.0 && p.w[8][pitch] != 0.0, "the rest is searched");
+}
+
+#[test]
 fn a_command_run_trains_as_the_cross_slope_run_until_a_stage_steers_and_names_the_command() {
     // The smoke run as a cross-slope run, and as a command run whose second stage steers
     // its rollouts and trains the command columns: the first stage, which names the other

@@ -59,6 +59,13 @@ pub struct ArsConfig {
     /// configs so their hash stays.
     #[serde(default, skip_serializing_if = "is_false")]
     pub mirror: bool,
+    /// Weights of W the search never moves, each `ACTION:OBSERVATION`: an action (e.g.
+    /// `x_shift_FL`) or a kind of action for all four legs (`step_length`, `x_shift`,
+    /// `z_shift`), and an observation component of `observation`. They keep the value
+    /// they start with (0 from W = 0). With `mirror`, a weight's mirror image is held
+    /// too. Empty (the default) is left out of written configs so their hash stays.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub frozen: Vec<String>,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -559,7 +566,50 @@ impl ArsConfig {
             check.fail("ars.episode_steps", self.episode_steps, "must be at least 1");
         }
         check.within("ars.init_std", self.init_std, 0.0, 10.0);
+        for (i, entry) in self.frozen.iter().enumerate() {
+            if let Err(why) = frozen_cells(entry, self.observation) {
+                check.fail(&format!("ars.frozen[{i}]"), format!("{entry:?}"), why);
+            }
+        }
     }
+
+    /// The (action, observation) cells of W that `frozen` holds (each once, in order),
+    /// for a policy that reads `observation`.
+    pub fn frozen_cells(&self) -> Vec<(usize, usize)> {
+        let mut cells: Vec<(usize, usize)> =
+            self.frozen.iter().filter_map(|e| frozen_cells(e, self.observation).ok()).flatten().collect();
+        cells.sort_unstable();
+        cells.dedup();
+        cells
+    }
+}
+
+/// The cells one `ars.frozen` entry names, or what is wrong with it.
+fn frozen_cells(entry: &str, observation: ObsLayout) -> Result<Vec<(usize, usize)>, String> {
+    let actions = crate::gait::action_names();
+    let kinds = ["step_length", "x_shift", "z_shift"];
+    let names = observation.names();
+    let allowed = format!(
+        "ACTION:OBSERVATION, the action one of {} or a kind for all four legs ({}), the observation one of the {} observation's: {}",
+        actions.join(", "),
+        kinds.join(", "),
+        observation.key(),
+        names.join(", ")
+    );
+    let Some((action, component)) = entry.split_once(':') else { return Err(format!("has no `:`: {allowed}")) };
+    let (action, component) = (action.trim(), component.trim());
+    let rows: Vec<usize> = if kinds.contains(&action) {
+        (0..actions.len()).filter(|&r| actions[r].starts_with(&format!("{action}_"))).collect()
+    } else {
+        actions.iter().position(|a| a == action).into_iter().collect()
+    };
+    if rows.is_empty() {
+        return Err(format!("`{action}` is no action: {allowed}"));
+    }
+    let Some(column) = names.iter().position(|n| *n == component) else {
+        return Err(format!("`{component}` is no observation component: {allowed}"));
+    };
+    Ok(rows.into_iter().map(|r| (r, column)).collect())
 }
 
 impl StageConfig {

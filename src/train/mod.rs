@@ -814,8 +814,16 @@ fn explore(
     cluster: &Cluster,
 ) -> Result<(ars::IterationStats, Vec<(Seen, Seen)>), TrainError> {
     let mut theta = policy.flat();
-    let mask: Option<Vec<bool>> = trained.map(|c| (0..theta.len()).map(|j| c[policy.param_cell(j).1]).collect());
     let pairs = setup.ars.mirror.then(|| policy.mirror_pairs());
+    // The columns of the stage, less the weights `ars.frozen` holds (and their mirror
+    // images in a mirrored search).
+    let frozen = setup.ars.frozen_cells();
+    let held = |j: usize| frozen.contains(&policy.param_cell(j));
+    let searched = |j: usize| {
+        trained.is_none_or(|c| c[policy.param_cell(j).1]) && !held(j) && !pairs.as_ref().is_some_and(|p| held(p[j].0))
+    };
+    let mask: Option<Vec<bool>> =
+        (trained.is_some() || !frozen.is_empty()).then(|| (0..theta.len()).map(searched).collect());
     let step = ars::Step {
         seed: setup.seed,
         iteration: it as u64,
