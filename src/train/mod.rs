@@ -706,13 +706,12 @@ pub fn run_on(
         // only the cross-slope ones and the last walks read no cross slope (straight up):
         // those are kept.
         let seen = (st.policy.unsteered(), st.policy.fall_line());
+        let alike = |(unsteered, fall_line): &Views, eval: &[EvalWalk]| {
+            (seen.0.is_some() && seen.0 == *unsteered)
+                || (seen.1.is_some() && seen.1 == *fall_line && eval.iter().all(|w| w.cross_slope_steps == 0))
+        };
         let eval = match &last_eval {
-            Some(((before, _), eval)) if seen.0.is_some() && seen.0 == *before => eval.clone(),
-            Some(((_, before), eval))
-                if seen.1.is_some() && seen.1 == *before && eval.iter().all(|w| w.cross_slope_steps == 0) =>
-            {
-                eval.clone()
-            }
+            Some((before, eval)) if alike(before, eval) => eval.clone(),
             _ => evaluate_policy(setup, &st.policy, cluster)?,
         };
         last_eval = Some((seen, eval.clone()));
