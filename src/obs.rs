@@ -1,15 +1,18 @@
 //! The observation the policy sees: the paper's 11 components (eq. 15), for the
-//! `cross-slope` layout four more that are zero on the fall line, and for the `command`
+//! `cross-slope` layout four more that are zero on the fall line, for the `command`
 //! layout four more that carry a steering command (two of them its yaw rate times the
-//! slope across) and are zero without one (the controller puts them together:
-//! [`crate::onboard::observation_of`]).
+//! slope across) and are zero without one, and for the `turn` layout two more that carry
+//! how fast it turns, alone and times the slope pitch, also zero without one (the
+//! controller puts them together: [`crate::onboard::observation_of`]).
 //!
 //! The environment always computes all [`OBS_DIM`] components; a policy reads the first
 //! [`ObsLayout::dim`] of them. The paper's components come first, so a `paper` policy sees
 //! exactly what it always saw.
 
 /// Number of observation components the environment computes (the largest layout).
-pub const OBS_DIM: usize = 19;
+pub const OBS_DIM: usize = 21;
+/// Number of components of the `command` layout.
+pub const COMMAND_DIM: usize = 19;
 /// Number of components of the `cross-slope` layout.
 pub const CROSS_SLOPE_DIM: usize = 15;
 
@@ -38,20 +41,26 @@ pub const OBS_NAMES: [&str; OBS_DIM] = [
     "command_yaw_rate_t",
     "command_yaw_rate_x_cross_slope_t",
     "command_yaw_rate_x_cross_slope_roll_t",
+    "command_turn_t",
+    "command_turn_x_slope_pitch_t",
 ];
 
 /// How each observation component changes when the world is mirrored left for right (y
 /// to −y): roll, yaw, the yaw rate and everything signed across the robot change sign,
 /// pitch, the speed, the even cross-slope magnitude and the yaw rate times the signed slope
-/// roll do not.
-pub const OBS_MIRROR_SIGN: [f64; OBS_DIM] =
-    [-1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0];
+/// roll, how fast it turns (either way) and that times the slope pitch do not.
+pub const OBS_MIRROR_SIGN: [f64; OBS_DIM] = [
+    -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, 1.0, 1.0,
+];
 
 /// Scale of `command_speed_t`: (commanded speed − the gait's own speed) / this (m/s).
 pub const COMMAND_SPEED_SCALE_MPS: f64 = 0.1;
 /// Scale of `command_yaw_rate_t`: the commanded yaw rate / this (rad/s; 0.5 rad/s is
 /// 28.6°/s).
 pub const COMMAND_YAW_RATE_SCALE_RAD_S: f64 = 0.5;
+
+/// Scale of the slope pitch in `command_turn_x_slope_pitch_t` (rad; 5.7°).
+pub const TURN_SLOPE_PITCH_SCALE_RAD: f64 = 0.1;
 
 /// Dead band of the cross-slope components (rad, 1.43°): a slope roll estimate within it
 /// reads as none. Walking straight up 5° or 11° the estimate stays under 0.5°, so there
@@ -95,11 +104,20 @@ pub enum ObsLayout {
     /// the turn's inner legs are the uphill or the downhill ones). W is 12×19.
     #[serde(rename = "command")]
     Command,
+    /// The command layout's 19 and two more, zero when the walk does not turn:
+    /// `command_turn_t` = |`command_yaw_rate_t`| and `command_turn_x_slope_pitch_t` = that
+    /// times `slope_pitch_t` / 0.1 rad. With them the answer to the slope pitch can change
+    /// with how fast the robot turns: walking straight, the slope pitch is the slope's
+    /// steady pitch along the heading, which the fall-line stages train it on (uphill,
+    /// 5–11°); turning, it sweeps from uphill to downhill once a turn, through readings no
+    /// fall-line walk has, and the x shifts' answer to them slows the turn. W is 12×21.
+    #[serde(rename = "turn")]
+    Turn,
 }
 
 impl ObsLayout {
     /// Every layout.
-    pub const ALL: [ObsLayout; 3] = [ObsLayout::Paper, ObsLayout::CrossSlope, ObsLayout::Command];
+    pub const ALL: [ObsLayout; 4] = [ObsLayout::Paper, ObsLayout::CrossSlope, ObsLayout::Command, ObsLayout::Turn];
 
     /// The name in configs (`ars.observation`) and in messages.
     pub fn key(self) -> &'static str {
@@ -107,6 +125,7 @@ impl ObsLayout {
             ObsLayout::Paper => "paper",
             ObsLayout::CrossSlope => "cross-slope",
             ObsLayout::Command => "command",
+            ObsLayout::Turn => "turn",
         }
     }
 
@@ -120,7 +139,8 @@ impl ObsLayout {
         match self {
             ObsLayout::Paper => PAPER_DIM,
             ObsLayout::CrossSlope => CROSS_SLOPE_DIM,
-            ObsLayout::Command => OBS_DIM,
+            ObsLayout::Command => COMMAND_DIM,
+            ObsLayout::Turn => OBS_DIM,
         }
     }
 
@@ -149,6 +169,14 @@ pub fn command(commanded: Option<(f64, f64)>, own_speed_mps: f64) -> [f64; 2] {
 /// (zero unsteered and on the fall line).
 pub fn command_x_slope(command: [f64; 2], cross: &[f64; CROSS_SLOPE_DIM - PAPER_DIM]) -> [f64; 2] {
     [command[1] * cross[1], command[1] * cross[0]]
+}
+
+/// The turn layout's last two components from the command components and the slope
+/// pitch (rad): |`command_yaw_rate_t`| and that times the slope pitch / 0.1 rad (zero
+/// when the walk does not turn).
+pub fn command_turn(command: [f64; 2], slope_pitch_rad: f64) -> [f64; 2] {
+    let turn = command[1].abs();
+    [turn, turn * (slope_pitch_rad / TURN_SLOPE_PITCH_SCALE_RAD)]
 }
 
 /// The four cross-slope components from the slope roll and the attitude at t (rad).
@@ -199,6 +227,21 @@ mod tests {
         assert!(a > 1.9 && (a - b).abs() < 1e-12, "{a} {b}");
         let [c, d] = command_x_slope(turning, &cross_slope(-0.085, 0.0, 0.0));
         assert!((c - a).abs() < 1e-12 && (d + b).abs() < 1e-12, "{c} {d}");
+    }
+
+    #[test]
+    fn the_turn_reads_zero_unless_the_walk_turns_and_alike_either_way() {
+        let own = 0.34;
+        assert_eq!(command_turn(command(None, own), -0.19), [0.0, 0.0]);
+        // Steered straight on, at any speed: nothing either.
+        assert_eq!(command_turn(command(Some((0.1, 0.0)), own), -0.19), [0.0, 0.0]);
+        let left = command_turn(command(Some((0.15, 0.5)), own), -0.0873);
+        let right = command_turn(command(Some((0.15, -0.5)), own), -0.0873);
+        assert_eq!(left, right);
+        assert!((left[0] - 1.0).abs() < 1e-12, "{left:?}");
+        assert!((left[1] + 0.873).abs() < 1e-12, "{left:?}");
+        // Downhill the slope pitch, and with it the product, changes sign.
+        assert_eq!(command_turn(command(Some((0.15, 0.5)), own), 0.0873)[1], -left[1]);
     }
 
     #[test]

@@ -307,7 +307,7 @@ impl ServoController for Onboard {
 /// The observation from the attitude at t−2, t−1, t, the slope (roll, pitch; rad) and the
 /// command components, in the order of [`crate::obs::OBS_NAMES`]: the paper's 11
 /// components, the cross-slope ones ([`crate::obs::cross_slope`]), then the command ones
-/// ([`crate::obs::command`], [`crate::obs::command_x_slope`]).
+/// ([`crate::obs::command`], [`crate::obs::command_x_slope`], [`crate::obs::command_turn`]).
 pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64), command: [f64; 2]) -> [f64; OBS_DIM] {
     let [a, b, c] = history;
     let (sr, sp) = slope_rad;
@@ -315,6 +315,7 @@ pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64), command: [f64
     let [across_signed, across, across_yaw, across_roll] = cross;
     let [command_speed, command_yaw_rate] = command;
     let [turn_across, turn_uphill] = crate::obs::command_x_slope(command, &cross);
+    let [turn, turn_pitch] = crate::obs::command_turn(command, sp);
     [
         a.roll_rad,
         a.pitch_rad,
@@ -335,6 +336,8 @@ pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64), command: [f64
         command_yaw_rate,
         turn_across,
         turn_uphill,
+        turn,
+        turn_pitch,
     ]
 }
 

@@ -128,10 +128,10 @@ impl LinearPolicy {
     }
 
     /// The cell `(row, column)` of W that parameter `k` of [`Self::flat`] is: the 12×11
-    /// block of the paper's components row-major, then (`cross-slope`, `command`) the
-    /// 12×4 block of the cross-slope ones row-major, then (`command`) the 12×2 block of
-    /// the command ones. So each block is perturbed by the same draws whatever the layout
-    /// adds after it.
+    /// block of the paper's components row-major, then (`cross-slope`, `command`, `turn`)
+    /// the 12×4 block of the cross-slope ones row-major, then (`command`, `turn`) the 12×4
+    /// block of the command ones, then (`turn`) the 12×2 block of the turn ones. So each
+    /// block is perturbed by the same draws whatever the layout adds after it.
     pub fn param_cell(&self, k: usize) -> (usize, usize) {
         let mut start = 0;
         for (from, to) in self.blocks() {
@@ -161,7 +161,8 @@ impl LinearPolicy {
     /// The layout's column blocks (first column, one past the last), in parameter order.
     fn blocks(&self) -> impl Iterator<Item = (usize, usize)> + use<> {
         let dim = self.layout.dim();
-        [(0, PAPER_DIM), (PAPER_DIM, crate::obs::CROSS_SLOPE_DIM), (crate::obs::CROSS_SLOPE_DIM, OBS_DIM)]
+        use crate::obs::{COMMAND_DIM, CROSS_SLOPE_DIM};
+        [(0, PAPER_DIM), (PAPER_DIM, CROSS_SLOPE_DIM), (CROSS_SLOPE_DIM, COMMAND_DIM), (COMMAND_DIM, OBS_DIM)]
             .into_iter()
             .filter(move |&(from, _)| from < dim)
     }

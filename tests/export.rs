@@ -464,22 +464,24 @@ fn exported_double_steers_to_the_bit() {
 }
 
 #[test]
-fn exported_double_steers_a_policy_that_reads_the_command_to_the_bit() {
-    // The shipped policy (which reads the command components already) with made-up
-    // weights on them.
+fn exported_double_steers_a_policy_that_reads_the_command_and_the_turn_to_the_bit() {
+    // The shipped policy read through the largest layout (the command components and the
+    // turn's), with made-up weights on all of them.
     let (setup, shipped, prov) = shipped();
     let mut policy = shipped.clone();
-    policy.layout = spotdog::obs::ObsLayout::Command;
+    policy.layout = spotdog::obs::ObsLayout::Turn;
     for (a, row) in policy.w.iter_mut().enumerate() {
         row[15] = 0.04 * ((a * 5 % 7) as f64 - 3.0) / 3.0;
         row[16] = -0.03 * ((a * 3 % 5) as f64 - 2.0) / 2.0;
         row[17] = 0.02 * ((a * 7 % 3) as f64 - 1.0);
         row[18] = -0.02 * ((a * 2 % 5) as f64 - 2.0) / 2.0;
+        row[19] = 0.03 * ((a * 3 % 7) as f64 - 3.0) / 3.0;
+        row[20] = -0.05 * ((a * 5 % 3) as f64 - 1.0);
     }
     let dir = tempfile::tempdir().unwrap();
     let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
     let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
-    assert!(params.contains("#define SPOTDOG_OBS_DIM 19"), "{params}");
+    assert!(params.contains("#define SPOTDOG_OBS_DIM 21"), "{params}");
     let schedule = Schedule::parse(SCHEDULE).unwrap();
     let mut compared = 0;
     for sc in steered_scenarios().into_iter().take(2) {

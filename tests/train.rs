@@ -284,18 +284,51 @@ fn a_command_run_trains_as_the_cross_slope_run_until_a_stage_steers_and_names_th
     assert!(summary.log.len() > first);
 }
 
-#[test]
-fn a_stage_that_trains_only_the_command_columns_logs_the_evaluation_its_policies_walk() {
-    // Its updates leave every unsteered walk as it was, so the run keeps the evaluation
-    // instead of walking it again: what it logs is what its last policy walks.
+/// The smoke run as a command run: its first stage trains the cross-slope layout's
+/// columns, its second walks steered rollouts and trains the command columns `second`.
+fn steered_smoke(second: &[&str]) -> Setup {
     let mut setup = smoke();
     setup.ars.observation = spotdog::obs::ObsLayout::Command;
     setup.stage[0].train_observations =
         spotdog::obs::ObsLayout::CrossSlope.names().iter().map(|s| s.to_string()).collect();
     setup.stage[1].commands = true;
-    setup.stage[1].train_observations =
-        ["command_speed_t", "command_yaw_rate_t", "command_yaw_rate_x_cross_slope_t"].map(String::from).to_vec();
+    setup.stage[1].train_observations = second.iter().map(|s| s.to_string()).collect();
     setup.commands = Some(spotdog::config::CommandsConfig { change_s: [0.5, 1.0], ..Default::default() });
+    setup
+}
+
+#[test]
+fn a_turn_run_is_the_command_run_to_the_bit_until_a_stage_names_the_turn() {
+    // The same steered run read through the command layout and through the turn layout:
+    // while no stage names the turn's two columns, every iteration is the command run's
+    // (the turn block is drawn after the others, and those columns stay zero); a steered
+    // stage that names them moves them.
+    let command = steered_smoke(&["command_speed_t", "command_yaw_rate_t"]);
+    let mut turn = command.clone();
+    turn.ars.observation = spotdog::obs::ObsLayout::Turn;
+    let mut named = turn.clone();
+    named.stage[1].train_observations.extend(["command_turn_t", "command_turn_x_slope_pitch_t"].map(String::from));
+    let (dc, dt, dn) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let (sc, st) = (train_in(&command, dc.path(), 2, None), train_in(&turn, dt.path(), 2, None));
+    train_in(&named, dn.path(), 2, None);
+    let rewards = |s: &spotdog::train::TrainSummary| s.log.iter().map(|r| r.eval_mean.to_bits()).collect::<Vec<_>>();
+    assert_eq!(rewards(&sc), rewards(&st));
+    let (c, _) = policy::load(&dc.path().join("policy_latest.toml")).unwrap();
+    let (t, _) = policy::load(&dt.path().join("policy_latest.toml")).unwrap();
+    let (n, _) = policy::load(&dn.path().join("policy_latest.toml")).unwrap();
+    assert_eq!(t.layout, spotdog::obs::ObsLayout::Turn);
+    assert_eq!(t.flat()[..228], c.flat()[..], "every block of the command layout");
+    assert!(t.flat()[228..].iter().all(|v| *v == 0.0), "the turn columns, never named");
+    assert!(n.w.iter().any(|r| r[19] != 0.0 || r[20] != 0.0), "named, they move");
+    let text = read(dn.path(), "policy_latest.toml");
+    assert!(text.contains("\"command_turn_x_slope_pitch_t\"]"), "{text}");
+}
+
+#[test]
+fn a_stage_that_trains_only_the_command_columns_logs_the_evaluation_its_policies_walk() {
+    // Its updates leave every unsteered walk as it was, so the run keeps the evaluation
+    // instead of walking it again: what it logs is what its last policy walks.
+    let setup = steered_smoke(&["command_speed_t", "command_yaw_rate_t", "command_yaw_rate_x_cross_slope_t"]);
     let dir = tempfile::tempdir().unwrap();
     let summary = train_in(&setup, dir.path(), 2, None);
     let (last, _) = policy::load(&dir.path().join("policy_latest.toml")).unwrap();

@@ -17,6 +17,7 @@ use crate::gait::LEGS;
 use crate::kinematics::{FiveBar, JointAngles};
 use crate::obs::{
     CROSS_ROLL_SCALE_RAD, CROSS_SLOPE_DEADBAND_RAD, CROSS_SLOPE_SCALE_RAD, CROSS_YAW_SCALE_RAD, PAPER_DIM,
+    TURN_SLOPE_PITCH_SCALE_RAD,
 };
 use crate::onboard::{Onboard, OnboardError};
 use crate::policy::{self, LinearPolicy, Provenance};
@@ -301,6 +302,11 @@ fn policy_section(p: &mut Params, policy: &LinearPolicy) -> Result<(), ExportErr
         "SPOTDOG_CROSS_ROLL_SCALE_RAD",
         CROSS_ROLL_SCALE_RAD,
         "cross_slope_x_roll_t = cross_slope_t * roll_t / this",
+    )?;
+    p.scalar(
+        "SPOTDOG_TURN_SLOPE_PITCH_SCALE_RAD",
+        TURN_SLOPE_PITCH_SCALE_RAD,
+        "command_turn_x_slope_pitch_t = command_turn_t * slope_pitch_t / this",
     )?;
     p.int("SPOTDOG_NORMALIZED", usize::from(policy.normalizer.is_some()), "1: normalise the observation (V2-t)");
     // The normaliser covers the paper's components; mean 0 and std 1 leave the others as

@@ -620,6 +620,11 @@ void spotdog_observation(const spotdog_state *s, spotdog_real obs[SPOTDOG_OBS_DI
     obs[17] = obs[16] * obs[12];
     obs[18] = obs[16] * obs[11];
 #endif
+#if SPOTDOG_OBS_DIM > 19
+    /* how fast it turns, either way, and that times the slope pitch */
+    obs[19] = M(fabs)(obs[16]);
+    obs[20] = obs[19] * (s->slope_pitch_rad / K(SPOTDOG_TURN_SLOPE_PITCH_SCALE_RAD));
+#endif
 }
 
 void spotdog_attitude(const spotdog_state *s, spotdog_real rpy[3]) {
