@@ -317,9 +317,11 @@ fn a_turn_run_is_the_command_run_to_the_bit_until_a_stage_names_the_turn() {
     let (t, _) = policy::load(&dt.path().join("policy_latest.toml")).unwrap();
     let (n, _) = policy::load(&dn.path().join("policy_latest.toml")).unwrap();
     assert_eq!(t.layout, spotdog::obs::ObsLayout::Turn);
-    assert_eq!(t.flat()[..228], c.flat()[..], "every block of the command layout");
-    assert!(t.flat()[228..].iter().all(|v| *v == 0.0), "the turn columns, never named");
-    assert!(n.w.iter().any(|r| r[19] != 0.0 || r[20] != 0.0), "named, they move");
+    let command_params = c.num_params();
+    assert_eq!(t.flat()[..command_params], c.flat()[..], "every block of the command layout");
+    assert!(t.flat()[command_params..].iter().all(|v| *v == 0.0), "the turn columns, never named");
+    let turn_columns = spotdog::obs::COMMAND_DIM..spotdog::obs::OBS_DIM;
+    assert!(n.w.iter().any(|r| r[turn_columns.clone()].iter().any(|v| *v != 0.0)), "named, they move");
     let text = read(dn.path(), "policy_latest.toml");
     assert!(text.contains("\"command_turn_x_slope_pitch_t\"]"), "{text}");
 }
