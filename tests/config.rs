@@ -329,6 +329,20 @@ fn a_speed_floor_out_of_range_is_refused_by_name_and_left_out_it_is_not_written(
     assert!(ok.to_toml().contains("slow_below_share = 0.9"));
     let off = run_file_with(shaping("")).unwrap().to_toml();
     assert!(!off.contains("slow_below_share") && !off.contains("w_slow_per_mps2"), "{off}");
+    assert!(!off.contains("slow_from_slope_deg") && !off.contains("slow_stages"), "{off}");
+    // Kept to some slopes and stages: the stages must exist, the slope be a slope.
+    refused_run_file(
+        shaping("slow_below_share = 0.9\nslow_stages = [\"stepe\"]\n"),
+        &["shaping.slow_stages", "stepe", "gentle", "steep"],
+    );
+    refused_run_file(
+        shaping("slow_below_share = 0.9\nslow_from_slope_deg = -9.0\n"),
+        &["shaping.slow_from_slope_deg", "-9"],
+    );
+    let kept = run_file_with(shaping("slow_below_share = 0.9\nslow_from_slope_deg = 9.0\nslow_stages = [\"steep\"]\n"))
+        .unwrap();
+    let s = kept.shaping.as_ref().unwrap();
+    assert_eq!((s.slow_from_slope_deg, s.slow_stages.as_slice()), (9.0, &["steep".to_string()][..]));
 }
 
 #[test]

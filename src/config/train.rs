@@ -391,7 +391,9 @@ impl RandomizeConfig {
 /// first second: `w_slow_per_mps2` × the squared shortfall of its mean speed (m/s) per
 /// control step walked. Steadiness can be bought by slowing down, which the paper's
 /// reward pays for only through progress; the claims ask for a speed on the steepest
-/// slope and a better reward than the PID, which walks at the gait's speed.
+/// slope and a better reward than the PID, which walks at the gait's speed. The floor can
+/// be kept to the steeper slopes (`slow_from_slope_deg`) and to some stages
+/// (`slow_stages`), so that what the other rollouts learn does not pay for it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShapingConfig {
@@ -405,6 +407,14 @@ pub struct ShapingConfig {
     /// Cost per control step per squared m/s of shortfall.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub w_slow_per_mps2: f64,
+    /// Only rollouts on slopes at least this steep (deg, either way) pay the floor
+    /// (absent: 0, every slope).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub slow_from_slope_deg: f64,
+    /// Only the rollouts of the stages of these names pay the floor (absent or empty:
+    /// every stage).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub slow_stages: Vec<String>,
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -420,10 +430,13 @@ impl ShapingConfig {
         self.w_excess_per_deg2 * (excess(roll_dev_rad).powi(2) + excess(pitch_dev_rad).powi(2))
     }
 
-    /// The cost of an unsteered rollout that walked `steps` control steps after the first
-    /// second at a mean speed of `speed_mps`, for a gait whose own speed is `own_mps`.
-    pub fn slow_cost(&self, speed_mps: f64, own_mps: f64, steps: usize) -> f64 {
-        match self.slow_below_share {
+    /// The cost of an unsteered rollout of stage `stage` on a slope of `slope_deg` that
+    /// walked `steps` control steps after the first second at a mean speed of `speed_mps`,
+    /// for a gait whose own speed is `own_mps`.
+    pub fn slow_cost(&self, (stage, slope_deg): (&str, f64), speed_mps: f64, own_mps: f64, steps: usize) -> f64 {
+        let floored = slope_deg.abs() >= self.slow_from_slope_deg
+            && (self.slow_stages.is_empty() || self.slow_stages.iter().any(|s| s == stage));
+        match self.slow_below_share.filter(|_| floored) {
             Some(share) => self.w_slow_per_mps2 * (share * own_mps - speed_mps).max(0.0).powi(2) * steps as f64,
             None => 0.0,
         }
@@ -436,6 +449,7 @@ impl ShapingConfig {
             check.within("shaping.slow_below_share", share, 0.0, 1.5);
         }
         check.within("shaping.w_slow_per_mps2", self.w_slow_per_mps2, 0.0, 1e5);
+        check.within("shaping.slow_from_slope_deg", self.slow_from_slope_deg, 0.0, 90.0);
     }
 }
 
@@ -701,6 +715,14 @@ impl Validate for TrainSettings {
         }
         if let Some(s) = &self.shaping {
             s.validate(check);
+            for name in s.slow_stages.iter().filter(|n| !self.stage.iter().any(|e| &e.name == *n)) {
+                let names: Vec<&str> = self.stage.iter().map(|e| e.name.as_str()).collect();
+                check.fail(
+                    "shaping.slow_stages",
+                    format!("{name:?}"),
+                    format!("names no stage (the stages: {names:?})"),
+                );
+            }
         }
         if let Some(c) = &self.commands {
             c.validate(check);

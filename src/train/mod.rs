@@ -148,7 +148,7 @@ fn evaluate_policy(setup: &Setup, policy: &LinearPolicy, cluster: &Cluster) -> R
 /// rewards of one episode; with `states`, the paper's components of every observation it
 /// saw are appended (for V2-t).
 fn rollout(
-    setup: &Setup,
+    (setup, stage): (&Setup, &str),
     policy: &LinearPolicy,
     (robot, mut sim): (&RobotConfig, SimConfig),
     scenario: Scenario,
@@ -199,7 +199,8 @@ fn rollout(
     }
     if let Some(s) = setup.shaping.as_ref().filter(|_| tracker.is_none() && walked > 0) {
         let speed_mps = progress_m / (walked as f64 * sim.control_dt_s());
-        total -= s.slow_cost(speed_mps, robot.gait.own_speed_mps(), walked);
+        let at = (stage, scenario.slope_rad.to_degrees());
+        total -= s.slow_cost(at, speed_mps, robot.gait.own_speed_mps(), walked);
     }
     Ok((total, env.control_steps() as u64))
 }
@@ -834,6 +835,7 @@ fn explore(
         mirror: pairs.as_deref(),
     };
     let base: &LinearPolicy = policy;
+    let stage = setup.stage[stage_of(&setup.stage, it)].name.as_str();
     let result = ars::iterate(&mut theta, &step, cluster, |perturbed, k| {
         let mut p = base.clone();
         p.set_flat(perturbed);
@@ -842,7 +844,7 @@ fn explore(
         let scenario = direction_scenario(setup, it, k);
         let plan = direction_commands(setup, it, k);
         let (ret, steps) =
-            rollout(setup, &p, (&robot, sim), scenario, plan, states.as_mut()).map_err(|e| e.to_string())?;
+            rollout((setup, stage), &p, (&robot, sim), scenario, plan, states.as_mut()).map_err(|e| e.to_string())?;
         Ok((ret, (steps, states.unwrap_or_default())))
     })
     .map_err(TrainError::Walk)?;
@@ -998,7 +1000,7 @@ mod tests {
         let ret = |share: f64| {
             let mut setup = steering_setup();
             setup.commands.as_mut().unwrap().shaping_share = share;
-            rollout(&setup, &policy, (&setup.robot, setup.sim.clone()), sc, Some(plan), None).unwrap().0
+            rollout((&setup, ""), &policy, (&setup.robot, setup.sim.clone()), sc, Some(plan), None).unwrap().0
         };
         let (all, half, none) = (ret(1.0), ret(0.5), ret(0.0));
         // Turning across 11° rocks the trunk past the cost's threshold.
@@ -1014,7 +1016,8 @@ mod tests {
         let mut setup = Setup::builtin();
         let sc = Scenario { terrain: TerrainKind::Plane, slope_rad: 0.0, heading_rad: 0.0, seed: 1 };
         let policy = LinearPolicy::zeros_with(setup.ars.observation, true);
-        let ret = |setup: &Setup, plan| rollout(setup, &policy, (&setup.robot, setup.sim.clone()), sc, plan, None);
+        let ret =
+            |setup: &Setup, plan| rollout((setup, ""), &policy, (&setup.robot, setup.sim.clone()), sc, plan, None);
         let base = ret(&setup, None).unwrap().0;
         let shaping = setup.shaping.as_mut().unwrap();
         (shaping.slow_below_share, shaping.w_slow_per_mps2) = (Some(0.5), 1000.0);
@@ -1028,6 +1031,17 @@ mod tests {
         // than that speed on the flat) and at a standstill.
         let at = |v: f64| 1000.0 * (1.5 * own - v).powi(2) * steps as f64;
         assert!(paid > at(1.2 * own) && paid < at(0.0), "{paid} {} {}", at(1.2 * own), at(0.0));
+        // Kept to steeper slopes or to another stage, the flat walk pays nothing; in the
+        // stage named, it pays as before.
+        let shaping = setup.shaping.as_mut().unwrap();
+        shaping.slow_from_slope_deg = 5.0;
+        assert_eq!(ret(&setup, None).unwrap().0, base);
+        let shaping = setup.shaping.as_mut().unwrap();
+        (shaping.slow_from_slope_deg, shaping.slow_stages) = (0.0, vec!["steep".into()]);
+        assert_eq!(ret(&setup, None).unwrap().0, base);
+        let in_stage = rollout((&setup, "steep"), &policy, (&setup.robot, setup.sim.clone()), sc, None, None);
+        assert_eq!(in_stage.unwrap().0, slow);
+        setup.shaping.as_mut().unwrap().slow_stages.clear();
         // A steered rollout is paid for following its own command, not this floor.
         setup.commands = Some(crate::config::CommandsConfig::default());
         let slow_command = Command::Velocity { speed_mps: 0.05, yaw_rate_rad_s: 0.0 };
