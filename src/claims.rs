@@ -274,7 +274,13 @@ impl FallLine {
     /// minimises first.
     pub fn misses(&self) -> usize {
         let slow = if self.fast_enough() { 0 } else { self.slopes.last().map_or(0, |s| s.walks) };
-        self.slopes.iter().map(|s| s.walks - s.within + s.near_limit + s.drifting).sum::<usize>() + slow
+        self.walk_misses() + slow
+    }
+
+    /// [`FallLine::misses`] less the steepest slope's when too slow: the misses of single
+    /// walks, which more walks of the same policy can only add to.
+    pub fn walk_misses(&self) -> usize {
+        self.slopes.iter().map(|s| s.walks - s.within + s.near_limit + s.drifting).sum()
     }
 
     /// Mean over the claim slopes of the mean largest deviation as a share of the slope's
@@ -517,6 +523,8 @@ pub fn judge(setup: &Setup, policy: &LinearPolicy, plan: &Plan) -> Result<Judgem
 #[derive(Debug, Clone, Default)]
 pub struct Known {
     walked: Vec<(LinearPolicy, Vec<u64>, u64, FallLine)>,
+    /// The PID's walks straight up, by gains and seeds.
+    pid: Vec<(PidConfig, Vec<u64>, FallLine)>,
 }
 
 impl Known {
@@ -568,6 +576,83 @@ pub fn judge_reusing(
     Ok(Judgement { policy: fall_line, pid, beyond: beyond()? })
 }
 
+/// The seeds a choice walks a candidate straight up on at a time ([`judge_against`]).
+pub const JUDGE_CHUNK_SEEDS: usize = 4;
+
+/// The integer part of a [`Judgement::rank_key`]: what a candidate has to match to be
+/// walked to the end in a choice.
+pub type RankBound = (usize, usize, usize);
+
+/// A candidate of a choice judged as [`judge_reusing`] judges it, against `pid`'s walks
+/// on the same seeds (`plan.pid` unused), but walked only as long as it can still rank
+/// as well as `beat` (the best whole judgement so far; `None`: to the end). The walks
+/// straight up go [`JUDGE_CHUNK_SEEDS`] seeds at a time, the fine grid one slope at a
+/// time from the steepest, and walking stops once the misses of the walks taken (which
+/// more walks can only add to) put the rank key past `beat`. Returns the judgement and,
+/// if it stopped, the number of walks taken: then the judgement is of those walks alone
+/// (no comparison with the PID if it stopped straight up), and its rank key is past
+/// `beat`. A whole judgement is [`judge_reusing`]'s with the PID's, to the bit.
+pub fn judge_against(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    plan: &Plan,
+    known: &mut Known,
+    pid: &FallLine,
+    beat: Option<RankBound>,
+) -> Result<(Judgement, Option<usize>), KinematicsError> {
+    let past = |key: RankBound| beat.is_some_and(|b| key > b);
+    let view = policy.fall_line();
+    let mut taken = 0;
+    let fall_line = match view.as_ref().and_then(|v| known.get(v, plan)).cloned() {
+        Some(f) => f,
+        None => {
+            let controllers = grid::controllers(Some(policy.clone()), None, false);
+            let slopes: Vec<f64> = ATTITUDE.iter().map(|c| c.slope_deg).collect();
+            let mut cells: Vec<Cell> = Vec::new();
+            for chunk in plan.seeds.chunks(JUDGE_CHUNK_SEEDS) {
+                let grid = Grid::nominal(&controllers, &slopes, &[0.0], WALK_S, chunk, TerrainKind::Plane);
+                cells.extend(grid::run(&setup.robot, &setup.sim, &grid)?);
+                let so_far = FallLine::of_cells_sharing(&cells.iter().collect::<Vec<_>>(), plan.limit_share);
+                if past((so_far.walk_misses(), 0, 0)) && cells.len() < slopes.len() * plan.seeds.len() {
+                    return Ok((Judgement { policy: so_far, pid: None, beyond: None }, Some(cells.len())));
+                }
+            }
+            taken = cells.len();
+            let fall_line = FallLine::of_cells_sharing(&cells.iter().collect::<Vec<_>>(), plan.limit_share);
+            if let Some(view) = view.filter(|_| cells.iter().all(|c| c.metrics.cross_slope_steps == 0)) {
+                known.walked.push((view, plan.seeds.clone(), plan.limit_share.to_bits(), fall_line.clone()));
+            }
+            fall_line
+        }
+    };
+    let mut judgement = Judgement { policy: fall_line, pid: Some(pid.clone()), beyond: None };
+    let misses = judgement.fall_line_misses();
+    let Some(walks) = plan.beyond.as_ref() else { return Ok((judgement, None)) };
+    if past((misses, 0, 0)) {
+        return Ok((judgement, Some(taken)));
+    }
+    let stop = |b: &Beyond| past((misses, b.misses(), b.unsteady_slopes()));
+    let (beyond, stopped) = beyond_unless(setup, policy, walks, Some(&stop))?;
+    judgement.beyond = Some(beyond);
+    Ok((judgement, stopped.map(|n| taken + n)))
+}
+
+/// [`pid_fall_line`], taking the walks from `known` when it has them for these gains and
+/// seeds, and adding them to it when not.
+pub fn pid_fall_line_reusing(
+    setup: &Setup,
+    gains: &PidConfig,
+    seeds: &[u64],
+    known: &mut Known,
+) -> Result<FallLine, KinematicsError> {
+    if let Some((_, _, f)) = known.pid.iter().find(|(g, s, _)| g == gains && s == seeds) {
+        return Ok(f.clone());
+    }
+    let f = pid_fall_line(setup, gains, seeds)?;
+    known.pid.push((gains.clone(), seeds.to_vec(), f.clone()));
+    Ok(f)
+}
+
 /// Walks the PID with `gains` straight up the claim slopes on sensor `seeds` and judges
 /// the walks (the same as [`judge`]'s PID walks on those seeds).
 pub fn pid_fall_line(setup: &Setup, gains: &PidConfig, seeds: &[u64]) -> Result<FallLine, KinematicsError> {
@@ -580,6 +665,19 @@ pub fn pid_fall_line(setup: &Setup, gains: &PidConfig, seeds: &[u64]) -> Result<
 
 /// Walks `policy` on the walks beyond the paper of `walks` and judges them.
 pub fn beyond(setup: &Setup, policy: &LinearPolicy, walks: &BeyondWalks) -> Result<Beyond, KinematicsError> {
+    Ok(beyond_unless(setup, policy, walks, None)?.0)
+}
+
+/// [`beyond`]; with `stop`, the fine grid walked one slope at a time from the steepest,
+/// stopping as soon as `stop` says so of the judgement of the walks taken (its fine grid
+/// only the slopes walked). Returns the judgement and, if it stopped, how many walks it
+/// took.
+fn beyond_unless(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    walks: &BeyondWalks,
+    stop: Option<&dyn Fn(&Beyond) -> bool>,
+) -> Result<(Beyond, Option<usize>), KinematicsError> {
     let controllers = grid::controllers(Some(policy.clone()), None, false);
     let walk = |slopes: &[f64], headings: &[f64], seeds: &[u64], terrain| {
         let grid = Grid::nominal(&controllers, slopes, headings, walks.seconds, seeds, terrain);
@@ -595,10 +693,28 @@ pub fn beyond(setup: &Setup, policy: &LinearPolicy, walks: &BeyondWalks) -> Resu
         let mut b = Beyond::of_cells(walks, &all(&coarse), &[], &all(&hills));
         b.fine = Passed { passed: 0, walks: walks.fine.0.len() * walks.fine.1.len() };
         b.fine_worst_deg = walks.fine.0.iter().map(|&s| (s, None)).collect();
-        return Ok(b);
+        return Ok((b, None));
     }
-    let fine = walk(&walks.fine.0, &walks.fine.1, &[walks.grid_seed], TerrainKind::Plane)?;
-    Ok(Beyond::of_cells(walks, &all(&coarse), &all(&fine), &all(&hills)))
+    let Some(stop) = stop else {
+        let fine = walk(&walks.fine.0, &walks.fine.1, &[walks.grid_seed], TerrainKind::Plane)?;
+        return Ok((Beyond::of_cells(walks, &all(&coarse), &all(&fine), &all(&hills)), None));
+    };
+    // The steepest slopes first: where a walk fails or rocks past its limit if any does.
+    // The judgement counts and takes maxima per slope, so the order leaves it as it is.
+    let mut fine: Vec<Cell> = Vec::new();
+    let mut order: Vec<f64> = walks.fine.0.clone();
+    order.sort_by(|a, b| b.abs().total_cmp(&a.abs()));
+    for (k, slope) in order.iter().enumerate() {
+        fine.extend(walk(&[*slope], &walks.fine.1, &[walks.grid_seed], TerrainKind::Plane)?);
+        if k + 1 < order.len() {
+            let mut b = Beyond::of_cells(walks, &all(&coarse), &all(&fine), &all(&hills));
+            b.fine_worst_deg.retain(|(s, _)| order[..=k].contains(s));
+            if stop(&b) {
+                return Ok((b, Some(coarse.len() + hills.len() + fine.len())));
+            }
+        }
+    }
+    Ok((Beyond::of_cells(walks, &all(&coarse), &all(&fine), &all(&hills)), None))
 }
 
 #[cfg(test)]

@@ -7,7 +7,8 @@ use spotdog::config::{RobotConfig, SimConfig};
 use spotdog::env::Scenario;
 use spotdog::eval;
 use spotdog::eval::PolicyController;
-use spotdog::policy;
+use spotdog::pid::PidConfig;
+use spotdog::policy::{self, LinearPolicy};
 use spotdog::sim::terrain::TerrainKind;
 
 #[test]
@@ -152,6 +153,56 @@ fn a_candidate_that_differs_only_across_the_slope_is_judged_straight_up_on_the_w
     let moved = claims::judge_reusing(&setup, &across, &plan(false), &mut known).unwrap();
     assert_eq!(known.len(), 3);
     assert_ne!(moved.policy, first.policy);
+}
+
+#[test]
+fn a_choice_stops_walking_a_candidate_that_can_no_longer_win_and_judges_the_others_whole() {
+    // A choice walks its candidates only as long as they can still rank as well as the
+    // best whole judgement so far; walked to the end, a judgement is the plain one.
+    use spotdog::claims::{self, Judgement, Known, Plan};
+    let setup = spotdog::config::Setup::builtin();
+    let (shipped, _) = policy::shipped();
+    let plan = Plan {
+        seeds: (101..=108).collect(),
+        limit_share: 0.9,
+        pid: None,
+        beyond: Some(claims::BeyondWalks {
+            coarse: (vec![7.0], vec![0.0]),
+            // Across 11° the shipped policy rocks past the 5° steadiness limit.
+            fine: (vec![3.0, 11.0], vec![90.0]),
+            grid_seed: 101,
+            hills_seeds: vec![101],
+            ..claims::BeyondWalks::default()
+        }),
+    };
+    let pid = claims::pid_fall_line(&setup, &PidConfig::builtin(), &plan.seeds).unwrap();
+    let fresh = |beat| claims::judge_against(&setup, &shipped, &plan, &mut Known::default(), &pid, beat).unwrap();
+    let (whole, stopped) = fresh(None);
+    assert_eq!(stopped, None);
+    assert_eq!(whole, Judgement { pid: Some(pid.clone()), ..claims::judge(&setup, &shipped, &plan).unwrap() });
+    let (m, b, u, _) = whole.rank_key();
+    assert!(u >= 1, "11° across is unsteady: {:?}", whole.beyond);
+    // As good as the best so far: walked to the end.
+    assert_eq!(fresh(Some((m, b, u))), (whole.clone(), None));
+    // One steady slope fewer than the best: the fine grid stops after 11°, its first slope.
+    let (cut, taken) = fresh(Some((m, b, u - 1)));
+    assert_eq!(taken, Some(16 + 1 + 1 + 1), "16 walks straight up, the coarse grid, the hills, 11° across");
+    let fine = cut.beyond.as_ref().unwrap();
+    assert_eq!((fine.fine.walks, fine.fine_worst_deg.len()), (1, 1));
+    let (cm, cb, cu, _) = cut.rank_key();
+    assert!((cm, cb, cu) > (m, b, u - 1), "{:?}", cut.rank_key());
+    // The open loop misses walks straight up from the first seeds on: against a best
+    // without a miss it stops after the first four seeds (both slopes), before the PID.
+    let open_loop = LinearPolicy::zeros_with(setup.ars.observation, true);
+    let (first, taken) =
+        claims::judge_against(&setup, &open_loop, &plan, &mut Known::default(), &pid, Some((0, 0, 0))).unwrap();
+    assert_eq!(taken, Some(2 * claims::JUDGE_CHUNK_SEEDS));
+    assert!(first.rank_key().0 > 0 && first.pid.is_none() && first.beyond.is_none());
+    // The PID's walks are taken once per seeds.
+    let mut known = Known::default();
+    let again = claims::pid_fall_line_reusing(&setup, &PidConfig::builtin(), &plan.seeds, &mut known).unwrap();
+    assert_eq!(again, pid);
+    assert_eq!(claims::pid_fall_line_reusing(&setup, &PidConfig::builtin(), &plan.seeds, &mut known).unwrap(), pid);
 }
 
 #[test]

@@ -76,12 +76,16 @@ fn choose(
         return Err(TrainError::RunDir("no [choose] section: nothing to choose with".into()));
     };
     let run = RunDir::new(dir);
-    let mut judged: Vec<(usize, Judge, LinearPolicy, Judgement)> = Vec::new();
-    // The PID walks the same held-out walks once; a candidate no better than it misses.
-    let pid = cluster.install(|| claims::pid_fall_line(setup, &PidConfig::builtin(), &c.seed_list()))?;
+    let mut judged: Vec<Judged> = Vec::new();
+    // The PID walks the same held-out walks once a run; a candidate no better than it misses.
+    let pid = cluster.install(|| claims::pid_fall_line_reusing(setup, &PidConfig::builtin(), &c.seed_list(), known))?;
     // Candidates that differ only in the cross-slope columns (a stage that trains those
-    // alone) walk straight up alike: those walks are taken once.
-    for &(iteration, judge) in candidates {
+    // alone) walk straight up alike: those walks are taken once. The latest first (they
+    // are mostly the better), each walked only as long as it can still match the best
+    // whole judgement so far, which is then the choice it would have been had every
+    // candidate been walked to the end.
+    let mut beat: Option<claims::RankBound> = None;
+    for &(iteration, judge) in candidates.iter().rev() {
         let (policy, _) = policy::load(&run.history(iteration))?;
         let plan = claims::Plan {
             seeds: c.seed_list(),
@@ -92,17 +96,36 @@ fn choose(
                 ..claims::BeyondWalks::on_seeds(c.grid_seed, &c.hills_list())
             }),
         };
-        let judgement = Judgement {
-            pid: Some(pid.clone()),
-            ..cluster.install(|| claims::judge_reusing(setup, &policy, &plan, known))?
-        };
-        judged.push((iteration, judge, policy, judgement));
+        let (judgement, stopped) =
+            cluster.install(|| claims::judge_against(setup, &policy, &plan, known, &pid, beat))?;
+        if stopped.is_none() {
+            let (m, b, u, _) = judgement.rank_key();
+            beat = Some(beat.map_or((m, b, u), |k| k.min((m, b, u))));
+        }
+        judged.push(Judged { iteration, judge, policy, judgement, stopped });
     }
+    judged.sort_by_key(|j| j.iteration);
     write_atomic(&run.choose_csv(), with_earlier_rows(&run.choose_csv(), &choose_csv(&judged)).as_bytes())?;
-    let best = judged.into_iter().reduce(|a, b| {
-        if b.3.rank_key().partial_cmp(&a.3.rank_key()) == Some(std::cmp::Ordering::Less) { b } else { a }
+    // The lowest rank key; a tie goes to the earlier iteration.
+    let best = judged.into_iter().filter(|j| j.stopped.is_none()).reduce(|a, b| {
+        if b.judgement.rank_key().partial_cmp(&a.judgement.rank_key()) == Some(std::cmp::Ordering::Less) {
+            b
+        } else {
+            a
+        }
     });
-    best.map(|(i, _, p, j)| (i, p, j)).ok_or_else(|| TrainError::RunDir("no policy to choose from".into()))
+    best.map(|j| (j.iteration, j.policy, j.judgement))
+        .ok_or_else(|| TrainError::RunDir("no policy to choose from".into()))
+}
+
+/// One candidate of a choice, judged: `stopped` is the number of walks taken when it was
+/// not walked to the end (it could no longer rank as well as the best).
+struct Judged {
+    iteration: usize,
+    judge: Judge,
+    policy: LinearPolicy,
+    judgement: Judgement,
+    stopped: Option<usize>,
 }
 
 /// `table` (a `choose.csv` of this choice) after the rows of `file` that judged other
@@ -123,14 +146,14 @@ fn with_earlier_rows(file: &Path, table: &str) -> String {
     std::iter::once(header).chain(rows).map(|r| format!("{r}\n")).collect()
 }
 
-/// The judgements as CSV, one row per candidate.
-fn choose_csv(judged: &[(usize, Judge, LinearPolicy, Judgement)]) -> String {
+/// The judgements as CSV, one row per candidate (of the walks taken, for one stopped).
+fn choose_csv(judged: &[Judged]) -> String {
     let [c5, c11] = claims::ATTITUDE.map(|c| c.slope_deg);
     let [w5, w11] = claims::ATTITUDE.map(|c| c.column());
     let mut out = format!(
-        "iteration,judged,fall_line_misses,beyond_misses,unsteady_slopes,score,{w5},{w11},walks,worst_{c5}deg,worst_{c11}deg,worst_drift_pct,speed_{c11}deg_mps,better_than_pid_on_{c5}_{c11}deg,coarse_passed,fine_passed,hills_passed,fine_worst_deg\n",
+        "iteration,judged,fall_line_misses,beyond_misses,unsteady_slopes,score,{w5},{w11},walks,worst_{c5}deg,worst_{c11}deg,worst_drift_pct,speed_{c11}deg_mps,better_than_pid_on_{c5}_{c11}deg,coarse_passed,fine_passed,hills_passed,fine_worst_deg,stopped_after_walks\n",
     );
-    for (iteration, judge, _, j) in judged {
+    for Judged { iteration, judge, judgement: j, stopped, .. } in judged {
         let (m, b, s, score) = j.rank_key();
         let f = &j.policy.slopes;
         let beyond = j.beyond.as_ref();
@@ -138,7 +161,7 @@ fn choose_csv(judged: &[(usize, Judge, LinearPolicy, Judgement)]) -> String {
         // The fine grid is walked only after the coarse grid and the hills all pass.
         let walked = beyond.is_some_and(|b| b.coarse.all() && b.hills.all());
         out += &format!(
-            "{iteration},{},{m},{b},{s},{score:.4},{},{},{},{:.3},{:.3},{:.2},{:.4},{},{},{},{},{}\n",
+            "{iteration},{},{m},{b},{s},{score:.4},{},{},{},{:.3},{:.3},{:.2},{:.4},{},{},{},{},{},{}\n",
             match judge {
                 Judge::None => "none",
                 Judge::FallLine => "fall-line",
@@ -166,6 +189,7 @@ fn choose_csv(judged: &[(usize, Judge, LinearPolicy, Judgement)]) -> String {
                     b.fine_worst_deg.iter().map(|(s, d)| format!("{s}:{}", dev(d))).collect::<Vec<_>>().join(" ")
                 })
                 .unwrap_or_default(),
+            stopped.map(|n| n.to_string()).unwrap_or_default(),
         );
     }
     out
