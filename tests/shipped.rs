@@ -198,7 +198,7 @@ fn a_choice_stops_walking_a_candidate_that_can_no_longer_win_and_judges_the_othe
         claims::judge_against(&setup, &open_loop, &plan, &mut Known::default(), &pid, Some((0, 0, 0))).unwrap();
     assert_eq!(taken, Some(2 * claims::JUDGE_CHUNK_SEEDS));
     assert!(first.rank_key().0 > 0 && first.pid.is_none() && first.beyond.is_none());
-    // The PID's walks are taken once per seeds.
+    // The PID's walks, kept in `known` after the first call, judge as walked afresh.
     let mut known = Known::default();
     let again = claims::pid_fall_line_reusing(&setup, &PidConfig::builtin(), &plan.seeds, &mut known).unwrap();
     assert_eq!(again, pid);
