@@ -555,25 +555,49 @@ pub fn judge_reusing(
     plan: &Plan,
     known: &mut Known,
 ) -> Result<Judgement, KinematicsError> {
-    let beyond = || plan.beyond.as_ref().map(|w| beyond(setup, policy, w)).transpose();
+    let (fall_line, _, _) = fall_line_walks(setup, policy, plan, known, None)?;
+    // The margin is the candidate's to keep; the PID is judged against the limits.
+    let pid = plan.pid.as_ref().map(|g| pid_fall_line(setup, g, &plan.seeds)).transpose()?;
+    let beyond = plan.beyond.as_ref().map(|w| beyond(setup, policy, w)).transpose()?;
+    Ok(Judgement { policy: fall_line, pid, beyond })
+}
+
+/// The judgement of `policy`'s walks straight up on `plan`'s seeds: from `known` when it
+/// has them for this policy (no walk taken), else walked, and added to `known` when none
+/// read a cross slope. With `stop`, walked [`JUDGE_CHUNK_SEEDS`] seeds at a time and
+/// ended as soon as `stop` says so of the walks taken. Returns the judgement of the walks
+/// taken, how many were taken and whether it ended early.
+fn fall_line_walks(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    plan: &Plan,
+    known: &mut Known,
+    stop: Option<&dyn Fn(&FallLine) -> bool>,
+) -> Result<(FallLine, usize, bool), KinematicsError> {
     let view = policy.fall_line();
-    if let Some(fall_line) = view.as_ref().and_then(|v| known.get(v, plan)).cloned() {
-        let pid = plan.pid.as_ref().map(|g| pid_fall_line(setup, g, &plan.seeds)).transpose()?;
-        return Ok(Judgement { policy: fall_line, pid, beyond: beyond()? });
+    if let Some(fall_line) = view.as_ref().and_then(|v| known.get(v, plan)) {
+        return Ok((fall_line.clone(), 0, false));
     }
-    let controllers = grid::controllers(Some(policy.clone()), plan.pid.clone(), false);
+    let controllers = grid::controllers(Some(policy.clone()), None, false);
     let slopes: Vec<f64> = ATTITUDE.iter().map(|c| c.slope_deg).collect();
-    let grid = Grid::nominal(&controllers, &slopes, &[0.0], WALK_S, &plan.seeds, TerrainKind::Plane);
-    let cells = grid::run(&setup.robot, &setup.sim, &grid)?;
-    let of = |name: &str| -> Vec<&Cell> { cells.iter().filter(|c| c.controller == name).collect() };
-    let walks = of(&controllers[0].0);
-    let fall_line = FallLine::of_cells_sharing(&walks, plan.limit_share);
-    if let Some(view) = view.filter(|_| walks.iter().all(|c| c.metrics.cross_slope_steps == 0)) {
+    let all = slopes.len() * plan.seeds.len();
+    let chunk = if stop.is_some() { JUDGE_CHUNK_SEEDS } else { plan.seeds.len().max(1) };
+    let mut cells: Vec<Cell> = Vec::new();
+    for seeds in plan.seeds.chunks(chunk) {
+        let grid = Grid::nominal(&controllers, &slopes, &[0.0], WALK_S, seeds, TerrainKind::Plane);
+        cells.extend(grid::run(&setup.robot, &setup.sim, &grid)?);
+        if let Some(stop) = stop.filter(|_| cells.len() < all) {
+            let so_far = FallLine::of_cells_sharing(&cells.iter().collect::<Vec<_>>(), plan.limit_share);
+            if stop(&so_far) {
+                return Ok((so_far, cells.len(), true));
+            }
+        }
+    }
+    let fall_line = FallLine::of_cells_sharing(&cells.iter().collect::<Vec<_>>(), plan.limit_share);
+    if let Some(view) = view.filter(|_| cells.iter().all(|c| c.metrics.cross_slope_steps == 0)) {
         known.walked.push((view, plan.seeds.clone(), plan.limit_share.to_bits(), fall_line.clone()));
     }
-    // The margin is the candidate's to keep; the PID is judged against the limits.
-    let pid = plan.pid.as_ref().map(|_| FallLine::of_cells(&of(&controllers[1].0)));
-    Ok(Judgement { policy: fall_line, pid, beyond: beyond()? })
+    Ok((fall_line, cells.len(), false))
 }
 
 /// The seeds a choice walks a candidate straight up on at a time ([`judge_against`]).
@@ -601,30 +625,11 @@ pub fn judge_against(
     beat: Option<RankBound>,
 ) -> Result<(Judgement, Option<usize>), KinematicsError> {
     let past = |key: RankBound| beat.is_some_and(|b| key > b);
-    let view = policy.fall_line();
-    let mut taken = 0;
-    let fall_line = match view.as_ref().and_then(|v| known.get(v, plan)).cloned() {
-        Some(f) => f,
-        None => {
-            let controllers = grid::controllers(Some(policy.clone()), None, false);
-            let slopes: Vec<f64> = ATTITUDE.iter().map(|c| c.slope_deg).collect();
-            let mut cells: Vec<Cell> = Vec::new();
-            for chunk in plan.seeds.chunks(JUDGE_CHUNK_SEEDS) {
-                let grid = Grid::nominal(&controllers, &slopes, &[0.0], WALK_S, chunk, TerrainKind::Plane);
-                cells.extend(grid::run(&setup.robot, &setup.sim, &grid)?);
-                let so_far = FallLine::of_cells_sharing(&cells.iter().collect::<Vec<_>>(), plan.limit_share);
-                if past((so_far.walk_misses(), 0, 0)) && cells.len() < slopes.len() * plan.seeds.len() {
-                    return Ok((Judgement { policy: so_far, pid: None, beyond: None }, Some(cells.len())));
-                }
-            }
-            taken = cells.len();
-            let fall_line = FallLine::of_cells_sharing(&cells.iter().collect::<Vec<_>>(), plan.limit_share);
-            if let Some(view) = view.filter(|_| cells.iter().all(|c| c.metrics.cross_slope_steps == 0)) {
-                known.walked.push((view, plan.seeds.clone(), plan.limit_share.to_bits(), fall_line.clone()));
-            }
-            fall_line
-        }
-    };
+    let straight_up = |f: &FallLine| past((f.walk_misses(), 0, 0));
+    let (fall_line, taken, stopped) = fall_line_walks(setup, policy, plan, known, Some(&straight_up))?;
+    if stopped {
+        return Ok((Judgement { policy: fall_line, pid: None, beyond: None }, Some(taken)));
+    }
     let mut judgement = Judgement { policy: fall_line, pid: Some(pid.clone()), beyond: None };
     let misses = judgement.fall_line_misses();
     let Some(walks) = plan.beyond.as_ref() else { return Ok((judgement, None)) };
