@@ -2,7 +2,7 @@
 //! each resolves to (the library's requests, configs, policies, controllers); `main.rs`
 //! makes one library call of them.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::anyhow;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -71,7 +71,9 @@ pub struct DriveArgs {
     /// PID gains (default: the built-in configs/pid.toml).
     #[arg(long, value_name = "FILE")]
     pub pid: Option<PathBuf>,
-    /// A run file naming the robot and sim configs (default: the built-in configs/).
+    /// A run file naming the robot and sim configs, or a run directory's config.toml
+    /// (default: the config.toml of the run the --policy file belongs to, if the policy was
+    /// trained with it; else the built-in configs/).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// The terrain it starts on.
@@ -132,9 +134,10 @@ pub struct ExportArgs {
     /// The policy to export (default: the shipped policies/spotdog.toml).
     #[arg(long, value_name = "FILE")]
     pub policy: Option<PathBuf>,
-    /// A run file naming the robot and sim configs: the geometry, gait, estimator and
-    /// calibration come from it (default: the config.toml of the run the policy file
-    /// belongs to, if the policy was trained with it; else the built-in configs/).
+    /// A run file naming the robot and sim configs, or a run directory's config.toml: the
+    /// geometry, gait, estimator and calibration come from it (default: the config.toml of
+    /// the run the policy file belongs to, if the policy was trained with it; else the
+    /// built-in configs/).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// The folder to write (new, empty, or an earlier export, which is replaced).
@@ -208,7 +211,9 @@ pub struct ReportArgs {
     /// PID gains (default: the built-in configs/pid.toml).
     #[arg(long, value_name = "FILE")]
     pub pid: Option<PathBuf>,
-    /// A run file naming the robot and sim configs (default: the built-in configs/).
+    /// A run file naming the robot and sim configs, or a run directory's config.toml
+    /// (default: the config.toml of the run the policy reported on belongs to, if the policy
+    /// was trained with it; else the built-in configs/).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Sensor-noise seeds the claims are judged over, one 10 s walk per seed, slope and
@@ -313,7 +318,9 @@ pub struct EvalArgs {
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// A run file naming the robot and sim configs (default: the built-in configs/).
+    /// A run file naming the robot and sim configs, or a run directory's config.toml
+    /// (default: the config.toml of the run the --policy file belongs to, if the policy was
+    /// trained with it; else the built-in configs/).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Print exactly one JSON object with the metrics instead of the summary.
@@ -578,4 +585,18 @@ impl SelectArgs {
             out: self.out.clone(),
         }
     }
+}
+
+/// The robot and world a command walks `policy` with: `--config`, else the config the
+/// policy file was trained with when it is a policy of a run (its folder or the one above
+/// `history/`), else the built-in one ([`spotdog::train::resolve_setup`]).
+pub fn walk_setup(
+    config: Option<&Path>,
+    policy: Option<&Path>,
+) -> anyhow::Result<(spotdog::config::Setup, spotdog::train::SetupSource)> {
+    let provenance = match (config, policy) {
+        (None, Some(file)) => Some(spotdog::policy::load(file)?.1),
+        _ => None,
+    };
+    Ok(spotdog::train::resolve_setup(config, policy.zip(provenance.as_ref()), false)?)
 }

@@ -20,9 +20,9 @@ fn run_report(args: &ReportArgs) -> anyhow::Result<()> {
     let files = match &args.sweep {
         Some(dir) => spotdog::report::sweep_report(dir, &args.out)?,
         None => {
-            let setup = Setup::load_or_builtin(args.config.as_deref())?;
             let policy_path =
                 args.policy.clone().or_else(|| args.run.as_ref().map(|r| spotdog::rundir::RunDir::new(r).shipped()));
+            let (setup, source) = cli::walk_setup(args.config.as_deref(), policy_path.as_deref())?;
             let (policy, prov) = policy::load_or_shipped(policy_path.as_deref())?;
             let name = policy::describe(policy_path.as_deref(), &policy, &prov);
             let pid = spotdog::pid::PidConfig::load_or_builtin(args.pid.as_deref())?;
@@ -32,6 +32,7 @@ fn run_report(args: &ReportArgs) -> anyhow::Result<()> {
                 policy: spotdog::report::NamedPolicy { policy: &policy, name: &name },
                 pid: &pid,
                 out: &args.out,
+                setup_source: &source.describe(),
                 run_dir: args.run.as_deref(),
                 claim_seeds: &args.seeds.0,
                 beyond: (!args.paper_only).then_some(&beyond),
@@ -84,8 +85,12 @@ fn run_grid(args: &EvalArgs, setup: &Setup) -> anyhow::Result<()> {
 }
 
 fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
-    let setup = Setup::load_or_builtin(args.config.as_deref())?;
+    let (setup, source) = cli::walk_setup(args.config.as_deref(), args.policy.as_deref())?;
+    let trained = matches!(source, spotdog::train::SetupSource::Trained(_));
     if args.grid {
+        if trained && !args.json {
+            outln!("spotdog eval: the robot and world of {}", source.describe());
+        }
         return run_grid(args, &setup);
     }
     let scenario = args.scenario();
@@ -175,6 +180,9 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
         outln!("{}", serde_json::to_string(&outcome.metrics).map_err(|e| anyhow!("cannot format the metrics: {e}"))?);
     } else {
         outln!("{}", eval::summary(&outcome.metrics));
+        if trained {
+            outln!("  config        {}", source.describe());
+        }
         if let Some(path) = &args.trace {
             outln!("  trace         {} ({} rows)", path.display(), outcome.trace.len());
         }
@@ -193,7 +201,10 @@ fn run_drive(args: &cli::DriveArgs) -> anyhow::Result<()> {
             args.address
         );
     }
-    let setup = Setup::load_or_builtin(args.config.as_deref())?;
+    let (setup, source) = cli::walk_setup(args.config.as_deref(), args.policy.as_deref())?;
+    if matches!(source, spotdog::train::SetupSource::Trained(_)) {
+        outln!("spotdog drive: the robot and world of {}", source.describe());
+    }
     let policy = spotdog::policy::load_or_shipped(args.policy.as_deref())?.0;
     let pid = spotdog::pid::PidConfig::load_or_builtin(args.pid.as_deref())?;
     let controller = match args.controller {
@@ -239,12 +250,13 @@ fn run_drive(args: &cli::DriveArgs) -> anyhow::Result<()> {
 
 fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
     let (policy, provenance) = policy::load_or_shipped(args.policy.as_deref())?;
-    let (setup, trained) = spotdog::export::resolve_setup(args.config.as_deref(), args.policy.as_deref(), &provenance)?;
+    let (setup, from) =
+        spotdog::train::resolve_setup(args.config.as_deref(), args.policy.as_deref().map(|p| (p, &provenance)), true)?;
     let source = args
         .policy
         .as_ref()
         .map_or_else(|| "the shipped policies/spotdog.toml".to_string(), |p| p.display().to_string());
-    if trained {
+    if matches!(from, spotdog::train::SetupSource::Trained(_)) {
         outln!("spotdog export: the config of {source} (the run the policy comes from)");
     }
     let done = spotdog::export::export(&setup, &policy, &provenance, &source, &args.out)?;

@@ -218,3 +218,50 @@ fn a_bad_config_file_names_the_file_and_key() {
     assert!(!ok);
     assert!(err.contains("robot.toml") && err.contains("leg.l2_m") && err.contains("positive"), "{err}");
 }
+
+/// The metrics of one `eval --json` walk that do not depend on the machine's speed.
+fn walked(args: &[&str]) -> [f64; 4] {
+    let (ok, out, err) = spotdog(args);
+    assert!(ok, "{args:?}: {err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    ["distance_m", "max_roll_dev_deg", "max_pitch_dev_deg", "total_reward"].map(|k| v[k].as_f64().unwrap())
+}
+
+#[test]
+fn a_policy_trained_for_another_robot_walks_that_robot() {
+    let root = tempfile::tempdir().unwrap();
+    let run = common::smoke_run_for_robot(root.path(), "mass_kg = 0.9 ", "mass_kg = 1.17");
+    let (policy, resolved) = (run.join("policy_best.toml"), run.join("config.toml"));
+    let walk = ["eval", "--slope", "5", "--seconds", "3", "--json", "--policy", policy.to_str().unwrap()];
+    let own = walked(&walk);
+    // The run's config.toml is a --config too, and gives the same walk.
+    assert_eq!(own, walked(&[&walk[..], &["--config", resolved.to_str().unwrap()]].concat()));
+    // The built-in robot is lighter: another walk.
+    let ours = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/train.toml");
+    assert_ne!(own, walked(&[&walk[..], &["--config", ours.to_str().unwrap()]].concat()));
+    // The summary says where the robot came from.
+    let (ok, out, err) = spotdog(&["eval", "--slope", "5", "--seconds", "3", "--policy", policy.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains(&format!("config        {} (the config the policy was trained with)", resolved.display())),
+        "{out}"
+    );
+    // So does the report of the run.
+    let report = root.path().join("report");
+    let (ok, _, err) = spotdog(&[
+        "report",
+        "--run",
+        run.to_str().unwrap(),
+        "--paper-only",
+        "--seeds",
+        "1",
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(
+        md.contains(&format!("The robot and world: {} (the config the policy was trained with).", resolved.display())),
+        "{md}"
+    );
+}

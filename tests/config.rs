@@ -266,6 +266,22 @@ fn cutting_the_curriculum_keeps_a_valid_resolved_config() {
 }
 
 #[test]
+fn a_run_directorys_config_is_a_config_file_too_and_a_bad_one_is_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut setup = Setup::builtin();
+    setup.robot.body.mass_kg = 1.17;
+    let file = dir.path().join("config.toml");
+    std::fs::write(&file, setup.to_toml()).unwrap();
+    // `--config` takes it as it takes a run file naming robot.toml and sim.toml.
+    assert_eq!(Setup::load(&file).unwrap(), setup);
+    std::fs::write(&file, setup.to_toml().replacen("mass_kg = 1.17", "mass_kg = -1.0", 1)).unwrap();
+    let err = Setup::load(&file).unwrap_err().to_string();
+    for needle in [file.to_str().unwrap(), "mass_kg", "-1"] {
+        assert!(err.contains(needle), "message lacks `{needle}`: {err}");
+    }
+}
+
+#[test]
 fn a_paper_run_naming_a_cross_slope_component_is_refused() {
     refused_run_file(
         |t| {

@@ -696,17 +696,7 @@ fn export_writes_a_c_library_that_walks_and_refuses_bad_input_cleanly() {
 #[test]
 fn export_of_a_run_policy_takes_the_config_it_was_trained_with() {
     let root = tempfile::tempdir().unwrap();
-    let configs = root.path().join("configs");
-    let (ok, _, err) = cli(&["config", "dump", "--out", configs.to_str().unwrap()]);
-    assert!(ok, "{err}");
-    let robot = configs.join("robot.toml");
-    let text = std::fs::read_to_string(&robot).unwrap().replace("frequency_hz = 3.0", "frequency_hz = 2.5");
-    assert!(text.contains("frequency_hz = 2.5"));
-    std::fs::write(&robot, text).unwrap();
-    let run = root.path().join("run");
-    let smoke = configs.join("smoke.toml");
-    let (ok, _, err) = cli(&["train", "--config", smoke.to_str().unwrap(), "--out", run.to_str().unwrap()]);
-    assert!(ok, "{err}");
+    let run = common::smoke_run_for_robot(root.path(), "frequency_hz = 3.0", "frequency_hz = 2.5");
     for (policy, out) in [("policy_best.toml", "e1"), ("history/iteration_0002.toml", "e2")] {
         let out = root.path().join(out);
         let (ok, text, err) =

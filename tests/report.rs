@@ -39,6 +39,7 @@ fn report_writes_every_figure_and_the_markdown() {
         policy: report::NamedPolicy { policy: &LinearPolicy::zeros(false), name: "W = 0 (the open loop)" },
         pid: &PidConfig::builtin(),
         out: dir.path(),
+        setup_source: "the built-in configs/",
         run_dir: None,
         claim_seeds: &seeds,
         beyond: Some(&beyond),
@@ -63,7 +64,7 @@ fn report_writes_every_figure_and_the_markdown() {
         md.contains("| 5° plane | policy |")
             && md.contains("| 11° ramp | pid |")
             && md.contains("fig5_attitude_5deg.png")
-            && md.contains("The policy walked: W = 0 (the open loop).")
+            && md.contains("The policy walked: W = 0 (the open loop). The robot and world: the built-in configs/.")
     );
     // The command grid: every speed × rate × slope, the policy beside the PID.
     assert!(md.contains("## Steering") && md.contains("| 0.30 m/s | +30°/s | 11° |"), "{md}");
@@ -113,6 +114,7 @@ fn the_claims_are_judged_over_the_seeds_asked_for() {
         policy: report::NamedPolicy { policy: &zero, name: "W = 0" },
         pid: &pid,
         out: dir.path(),
+        setup_source: "the built-in configs/",
         run_dir: None,
         claim_seeds: seeds,
         beyond: None,

@@ -888,8 +888,12 @@ impl Setup {
         self.commands = t.commands;
     }
 
-    /// Loads a run file and the robot and sim files it names (relative to it).
+    /// Loads a run file and the robot and sim files it names (relative to it), or a run
+    /// directory's `config.toml`, which holds them inline ([`Self::load_resolved`]).
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        if is_resolved(path) {
+            return Self::load_resolved(path);
+        }
         let run: TrainFile = load(path)?;
         let base = path.parent().unwrap_or(Path::new("."));
         // A missing robot or sim file: say where it was looked for and why there.
@@ -942,4 +946,14 @@ impl Setup {
     pub fn hash(&self) -> String {
         crate::io::fnv1a_hex(self.to_toml().bytes())
     }
+}
+
+/// Whether the TOML file at `path` is a resolved config (a run directory's `config.toml`:
+/// the robot and sim inline as tables) rather than a run file naming them. A file that
+/// cannot be read or parsed is not: loading it as a run file then says why.
+fn is_resolved(path: &Path) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|text| text.parse::<toml::Table>().ok())
+        .is_some_and(|t| t.get("robot").is_some_and(toml::Value::is_table))
 }

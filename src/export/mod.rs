@@ -380,23 +380,6 @@ pub fn pulse_widths(
     })
 }
 
-/// The config an export uses: `config` if given; else, for a policy file of a run (or
-/// with a `NAME.config.toml` beside it), the config it was trained with; else the
-/// built-in one. The flag says whether the policy's own training config was found.
-pub fn resolve_setup(
-    config: Option<&Path>,
-    policy_file: Option<&Path>,
-    provenance: &Provenance,
-) -> Result<(Setup, bool), crate::config::ConfigError> {
-    if let Some(path) = config {
-        return Ok((Setup::load(path)?, false));
-    }
-    match policy_file.and_then(|f| crate::train::trained_config(f, &provenance.config_hash)) {
-        Some(setup) => Ok((setup, true)),
-        None => Ok((Setup::builtin(), false)),
-    }
-}
-
 /// Writes the C library for `policy` into `dir`. `dir` must not exist, be empty, or hold
 /// an earlier export (which is replaced whole); the files are written into a temporary
 /// folder beside it first, so a failure leaves nothing half-written.

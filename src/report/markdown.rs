@@ -6,10 +6,11 @@ use crate::claims::WALK_S;
 use crate::eval::Metrics;
 use crate::seeds::seeds_label;
 
-/// `report.md`: the policy's name, the claims table, every walk of the figures, the
-/// section beyond the paper and the figures not shown in it.
+/// `report.md`: the policy's name and where the robot and world came from, the claims
+/// table, every walk of the figures, the section beyond the paper and the figures not
+/// shown in it.
 pub fn report_md(
-    policy_name: &str,
+    (policy_name, setup_source): (&str, &str),
     claims: &str,
     beyond: &str,
     rows: &[(String, Metrics)],
@@ -18,7 +19,7 @@ pub fn report_md(
     seeds: &[u64],
 ) -> String {
     let mut s = String::from("# spotdog report\n\n");
-    s += &format!("The policy walked: {policy_name}.\n\n");
+    s += &format!("The policy walked: {policy_name}. The robot and world: {setup_source}.\n\n");
     s += "## The paper's claims\n\n";
     s += claims;
     s += &format!(

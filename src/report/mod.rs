@@ -101,6 +101,8 @@ pub struct Request<'a> {
     pub pid: &'a PidConfig,
     /// The folder for the figures and `report.md`.
     pub out: &'a Path,
+    /// Where `setup` came from, in words ([`crate::train::SetupSource::describe`]).
+    pub setup_source: &'a str,
     /// A run directory whose reward curve goes in too.
     pub run_dir: Option<&'a Path>,
     /// The sensor seeds the claims are judged over.
@@ -142,7 +144,7 @@ fn report_files(r: &Request) -> Result<Report, ReportError> {
         None => String::new(),
     };
     let rows = walks.rows();
-    let md = markdown::report_md(r.policy.name, &claims, &section, &rows, &files, out, r.claim_seeds);
+    let md = markdown::report_md((r.policy.name, r.setup_source), &claims, &section, &rows, &files, out, r.claim_seeds);
     let md_path = out.join("report.md");
     crate::io::write_atomic(&md_path, md.as_bytes())?;
     files.push(md_path);

@@ -498,12 +498,15 @@ fn check_complete(run: &RunDir, log: &[LogRow], iteration: usize, best: usize) -
 }
 
 /// The resolved config `policy_file` was trained with, if one lies beside it with hash
-/// `config_hash` (the policy's provenance) or was extended from it: `NAME.config.toml`
-/// next to `NAME.toml` (how `policies/` keeps them), or the `config.toml` of the run it
-/// belongs to (its folder, or the folder above `history/`).
-pub fn trained_config(policy_file: &Path, config_hash: &str) -> Option<Setup> {
+/// `config_hash` (the policy's provenance) or was extended from it: the `config.toml` of
+/// the run it belongs to (its folder, or the folder above `history/`), or, with `beside`,
+/// `NAME.config.toml` next to `NAME.toml` (how `policies/` keeps them).
+pub fn trained_config(policy_file: &Path, config_hash: &str, beside: bool) -> Option<(Setup, PathBuf)> {
     let folder = policy_file.parent()?;
-    let beside = policy_file.file_stem().map(|stem| folder.join(format!("{}.config.toml", stem.to_string_lossy())));
+    let beside = policy_file
+        .file_stem()
+        .filter(|_| beside)
+        .map(|stem| folder.join(format!("{}.config.toml", stem.to_string_lossy())));
     let run = |dir: &Path| RunDir::new(dir).config();
     let candidates = [
         beside,
@@ -512,8 +515,49 @@ pub fn trained_config(policy_file: &Path, config_hash: &str) -> Option<Setup> {
     ];
     candidates.into_iter().flatten().find_map(|file| {
         let setup = Setup::load_resolved(&file).ok()?;
-        (setup.hash() == config_hash || setup.extended_from.iter().any(|h| h == config_hash)).then_some(setup)
+        (setup.hash() == config_hash || setup.extended_from.iter().any(|h| h == config_hash)).then_some((setup, file))
     })
+}
+
+/// Where the robot and world of a walk, a report or an export came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SetupSource {
+    /// The file `--config` named (a run file, or a run directory's `config.toml`).
+    Given(PathBuf),
+    /// The resolved config the policy was trained with, found beside it ([`trained_config`]).
+    Trained(PathBuf),
+    /// The built-in `configs/`.
+    Builtin,
+}
+
+impl SetupSource {
+    /// In words, for a summary line or a report.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Given(p) => p.display().to_string(),
+            Self::Trained(p) => format!("{} (the config the policy was trained with)", p.display()),
+            Self::Builtin => "the built-in configs/".to_string(),
+        }
+    }
+}
+
+/// The robot and world to walk (or export) a policy with: `config` if given; else, for a
+/// policy file of a run (or, with `beside`, one with a `NAME.config.toml` beside it), the
+/// config it was trained with, so that a policy trained for another robot walks that
+/// robot; else the built-in one. (The walks leave `beside` off: the policies kept in
+/// `policies/` from before the soft start walk with today's robot file.)
+pub fn resolve_setup(
+    config: Option<&Path>,
+    policy: Option<(&Path, &Provenance)>,
+    beside: bool,
+) -> Result<(Setup, SetupSource), ConfigError> {
+    if let Some(path) = config {
+        return Ok((Setup::load(path)?, SetupSource::Given(path.to_path_buf())));
+    }
+    match policy.and_then(|(file, prov)| trained_config(file, &prov.config_hash, beside)) {
+        Some((setup, file)) => Ok((setup, SetupSource::Trained(file))),
+        None => Ok((Setup::builtin(), SetupSource::Builtin)),
+    }
 }
 
 /// The config of the run in `dir` to resume, extended first to `iterations` if that is

@@ -44,3 +44,21 @@ pub fn spotdog(args: &[&str]) -> (bool, String, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// A smoke run (`spotdog train --config smoke.toml`) in `root/run` for a robot that is not
+/// the built-in one: `config dump` into `root/configs`, `robot.toml`'s first `from`
+/// replaced by `to`. Returns the run directory.
+pub fn smoke_run_for_robot(root: &Path, from: &str, to: &str) -> std::path::PathBuf {
+    let configs = root.join("configs");
+    let (ok, _, err) = spotdog(&["config", "dump", "--out", configs.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let robot = configs.join("robot.toml");
+    let text = std::fs::read_to_string(&robot).unwrap();
+    assert!(text.contains(from), "robot.toml has no `{from}`");
+    std::fs::write(&robot, text.replacen(from, to, 1)).unwrap();
+    let run = root.join("run");
+    let smoke = configs.join("smoke.toml");
+    let (ok, _, err) = spotdog(&["train", "--config", smoke.to_str().unwrap(), "--out", run.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    run
+}
