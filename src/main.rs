@@ -86,10 +86,9 @@ fn run_grid(args: &EvalArgs, setup: &Setup) -> anyhow::Result<()> {
 
 fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
     let (setup, source) = cli::walk_setup(args.config.as_deref(), args.policy.as_deref())?;
-    let trained = matches!(source, spotdog::train::SetupSource::Trained(_));
     if args.grid {
-        if trained && !args.json {
-            outln!("spotdog eval: the robot and world of {}", source.describe());
+        if let Some(note) = source.note().filter(|_| !args.json) {
+            outln!("spotdog eval: the robot and world of {note}");
         }
         return run_grid(args, &setup);
     }
@@ -177,11 +176,14 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
         Ok(())
     })?;
     if args.json {
+        if let spotdog::train::SetupSource::NotTrainedWith(_) = source {
+            eprintln!("spotdog eval: note: the robot and world of {}", source.describe());
+        }
         outln!("{}", serde_json::to_string(&outcome.metrics).map_err(|e| anyhow!("cannot format the metrics: {e}"))?);
     } else {
         outln!("{}", eval::summary(&outcome.metrics));
-        if trained {
-            outln!("  config        {}", source.describe());
+        if let Some(note) = source.note() {
+            outln!("  config        {note}");
         }
         if let Some(path) = &args.trace {
             outln!("  trace         {} ({} rows)", path.display(), outcome.trace.len());
@@ -202,8 +204,8 @@ fn run_drive(args: &cli::DriveArgs) -> anyhow::Result<()> {
         );
     }
     let (setup, source) = cli::walk_setup(args.config.as_deref(), args.policy.as_deref())?;
-    if matches!(source, spotdog::train::SetupSource::Trained(_)) {
-        outln!("spotdog drive: the robot and world of {}", source.describe());
+    if let Some(note) = source.note() {
+        outln!("spotdog drive: the robot and world of {note}");
     }
     let policy = spotdog::policy::load_or_shipped(args.policy.as_deref())?.0;
     let pid = spotdog::pid::PidConfig::load_or_builtin(args.pid.as_deref())?;

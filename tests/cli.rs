@@ -265,3 +265,26 @@ fn a_policy_trained_for_another_robot_walks_that_robot() {
         "{md}"
     );
 }
+
+#[test]
+fn a_policy_copied_into_another_run_walks_the_built_in_robot_and_says_so() {
+    let root = tempfile::tempdir().unwrap();
+    let run = common::smoke_run_for_robot(root.path(), "mass_kg = 0.9 ", "mass_kg = 1.17");
+    // The shipped policy, copied into that run: not trained with its config.toml.
+    let copied = run.join("theirs.toml");
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("policies/spotdog.toml"), &copied).unwrap();
+    let walk = ["eval", "--slope", "5", "--seconds", "3", "--json", "--policy", copied.to_str().unwrap()];
+    let ours = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/train.toml");
+    assert_eq!(walked(&walk), walked(&[&walk[..], &["--config", ours.to_str().unwrap()]].concat()));
+    let (ok, _, err) = spotdog(&walk);
+    assert!(ok && err.contains("is not the config it was trained with") && err.contains("--config"), "{err}");
+    let (ok, out, err) = spotdog(&["eval", "--slope", "5", "--seconds", "3", "--policy", copied.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains(&format!(
+            "config        the built-in configs/ ({} beside the policy",
+            run.join("config.toml").display()
+        )),
+        "{out}"
+    );
+}

@@ -502,21 +502,28 @@ fn check_complete(run: &RunDir, log: &[LogRow], iteration: usize, best: usize) -
 /// the run it belongs to (its folder, or the folder above `history/`), or, with `beside`,
 /// `NAME.config.toml` next to `NAME.toml` (how `policies/` keeps them).
 pub fn trained_config(policy_file: &Path, config_hash: &str, beside: bool) -> Option<(Setup, PathBuf)> {
-    let folder = policy_file.parent()?;
+    config_candidates(policy_file, beside).into_iter().find_map(|file| {
+        let setup = Setup::load_resolved(&file).ok()?;
+        (setup.hash() == config_hash || setup.extended_from.iter().any(|h| h == config_hash)).then_some((setup, file))
+    })
+}
+
+/// Where [`trained_config`] looks for the config of `policy_file`, first to last.
+fn config_candidates(policy_file: &Path, beside: bool) -> Vec<PathBuf> {
+    let Some(folder) = policy_file.parent() else { return Vec::new() };
     let beside = policy_file
         .file_stem()
         .filter(|_| beside)
         .map(|stem| folder.join(format!("{}.config.toml", stem.to_string_lossy())));
     let run = |dir: &Path| RunDir::new(dir).config();
-    let candidates = [
+    [
         beside,
         Some(run(folder)),
         folder.parent().filter(|_| folder.file_name() == Some(crate::rundir::HISTORY.as_ref())).map(run),
-    ];
-    candidates.into_iter().flatten().find_map(|file| {
-        let setup = Setup::load_resolved(&file).ok()?;
-        (setup.hash() == config_hash || setup.extended_from.iter().any(|h| h == config_hash)).then_some((setup, file))
-    })
+    ]
+    .into_iter()
+    .flatten()
+    .collect()
 }
 
 /// Where the robot and world of a walk, a report or an export came from.
@@ -528,6 +535,10 @@ pub enum SetupSource {
     Trained(PathBuf),
     /// The built-in `configs/`.
     Builtin,
+    /// The built-in `configs/`, though this config lies where the policy's own would: the
+    /// policy was not trained with it (another hash), e.g. a policy file copied into
+    /// another run's folder.
+    NotTrainedWith(PathBuf),
 }
 
 impl SetupSource {
@@ -537,7 +548,17 @@ impl SetupSource {
             Self::Given(p) => p.display().to_string(),
             Self::Trained(p) => format!("{} (the config the policy was trained with)", p.display()),
             Self::Builtin => "the built-in configs/".to_string(),
+            Self::NotTrainedWith(p) => format!(
+                "the built-in configs/ ({} beside the policy is not the config it was trained with: give --config to walk that one)",
+                p.display()
+            ),
         }
+    }
+
+    /// What a walk's summary should say of it: nothing for `--config` and the built-in
+    /// configs, which the user asked for.
+    pub fn note(&self) -> Option<String> {
+        matches!(self, Self::Trained(_) | Self::NotTrainedWith(_)).then(|| self.describe())
     }
 }
 
@@ -554,10 +575,12 @@ pub fn resolve_setup(
     if let Some(path) = config {
         return Ok((Setup::load(path)?, SetupSource::Given(path.to_path_buf())));
     }
-    match policy.and_then(|(file, prov)| trained_config(file, &prov.config_hash, beside)) {
-        Some((setup, file)) => Ok((setup, SetupSource::Trained(file))),
-        None => Ok((Setup::builtin(), SetupSource::Builtin)),
+    let Some((file, prov)) = policy else { return Ok((Setup::builtin(), SetupSource::Builtin)) };
+    if let Some((setup, found)) = trained_config(file, &prov.config_hash, beside) {
+        return Ok((setup, SetupSource::Trained(found)));
     }
+    let other = config_candidates(file, beside).into_iter().find(|f| f.exists());
+    Ok((Setup::builtin(), other.map_or(SetupSource::Builtin, SetupSource::NotTrainedWith)))
 }
 
 /// The config of the run in `dir` to resume, extended first to `iterations` if that is
