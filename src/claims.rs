@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::Setup;
 use crate::eval::Metrics;
-use crate::grid::{self, Cell, Grid};
+use crate::grid::{self, Cell, ControllerFactory, Grid};
 use crate::kinematics::KinematicsError;
 use crate::pid::PidConfig;
 use crate::policy::LinearPolicy;
@@ -579,13 +579,11 @@ fn fall_line_walks(
         return Ok((fall_line.clone(), 0, false));
     }
     let controllers = grid::controllers(Some(policy.clone()), None, false);
-    let slopes: Vec<f64> = ATTITUDE.iter().map(|c| c.slope_deg).collect();
-    let all = slopes.len() * plan.seeds.len();
+    let all = ATTITUDE.len() * plan.seeds.len();
     let chunk = if stop.is_some() { JUDGE_CHUNK_SEEDS } else { plan.seeds.len().max(1) };
     let mut cells: Vec<Cell> = Vec::new();
     for seeds in plan.seeds.chunks(chunk) {
-        let grid = Grid::nominal(&controllers, &slopes, &[0.0], WALK_S, seeds, TerrainKind::Plane);
-        cells.extend(grid::run(&setup.robot, &setup.sim, &grid)?);
+        cells.extend(walk_straight_up(setup, &controllers, seeds)?);
         if let Some(stop) = stop.filter(|_| cells.len() < all) {
             let so_far = FallLine::of_cells_sharing(&cells.iter().collect::<Vec<_>>(), plan.limit_share);
             if stop(&so_far) {
@@ -662,10 +660,19 @@ pub fn pid_fall_line_reusing(
 /// the walks (the same as [`judge`]'s PID walks on those seeds).
 pub fn pid_fall_line(setup: &Setup, gains: &PidConfig, seeds: &[u64]) -> Result<FallLine, KinematicsError> {
     let controllers = grid::controllers(None, Some(gains.clone()), false);
-    let slopes: Vec<f64> = ATTITUDE.iter().map(|c| c.slope_deg).collect();
-    let grid = Grid::nominal(&controllers, &slopes, &[0.0], WALK_S, seeds, TerrainKind::Plane);
-    let cells = grid::run(&setup.robot, &setup.sim, &grid)?;
+    let cells = walk_straight_up(setup, &controllers, seeds)?;
     Ok(FallLine::of_cells(&cells.iter().collect::<Vec<_>>()))
+}
+
+/// One 10 s walk of each of `controllers` straight up each claim slope per sensor seed.
+fn walk_straight_up(
+    setup: &Setup,
+    controllers: &[(String, ControllerFactory)],
+    seeds: &[u64],
+) -> Result<Vec<Cell>, KinematicsError> {
+    let slopes: Vec<f64> = ATTITUDE.iter().map(|c| c.slope_deg).collect();
+    let grid = Grid::nominal(controllers, &slopes, &[0.0], WALK_S, seeds, TerrainKind::Plane);
+    grid::run(&setup.robot, &setup.sim, &grid)
 }
 
 /// Walks `policy` on the walks beyond the paper of `walks` and judges them.
