@@ -31,6 +31,8 @@ pub const SELECT_CSV: &str = "select.csv";
 pub const SELECTED: &str = "policy_selected.toml";
 /// The judgements of the run's own choice (`[choose]`).
 pub const CHOOSE_CSV: &str = "choose.csv";
+/// Every judgement of a steered choice (`choose_steered`), one row per candidate.
+pub const CHOOSE_STEERED_CSV: &str = "choose_steered.csv";
 
 /// A run directory (which need not exist yet).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -81,6 +83,11 @@ impl RunDir {
     /// `choose.csv`: every judgement of the run's own choice.
     pub fn choose_csv(&self) -> PathBuf {
         self.path.join(CHOOSE_CSV)
+    }
+
+    /// `choose_steered.csv`: the judgements of the steered choice.
+    pub fn choose_steered_csv(&self) -> PathBuf {
+        self.path.join(CHOOSE_STEERED_CSV)
     }
     /// `history/`.
     pub fn history_dir(&self) -> PathBuf {

@@ -89,7 +89,14 @@ pub fn train_summary(s: &TrainSummary) -> Vec<String> {
         s.run_dir.display()
     ));
     if let Some((iteration, j)) = &s.chosen {
-        let carried = s.carried_to.map_or_else(String::new, |to| format!(", trained on to iteration {to}"));
+        let carried = match s.carried_to {
+            Some(to) if s.steered_choice => format!(
+                ", trained on to iteration {to}, chosen on held-out steered walks (every judgement in {})",
+                dir.choose_steered_csv().display()
+            ),
+            Some(to) => format!(", trained on to iteration {to}"),
+            None => String::new(),
+        };
         lines.push(format!(
             "chosen to ship on held-out walks: iteration {iteration} ({}){carried} -> {}; every judgement in {}",
             judgement(j),

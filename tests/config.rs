@@ -407,6 +407,17 @@ fn choosing_without_its_settings_is_refused_by_name() {
         },
         &["stage[1].choose_every", "at least 1"],
     );
+    // The steered choice is for a last stage that steers and starts from the choice.
+    refused_run_file(
+        |t| {
+            format!(
+                "{}{}",
+                judged(t).replace("choose = \"fall-line\"", "choose = \"fall-line\"\nchoose_steered = true"),
+                section
+            )
+        },
+        &["stage[1].choose_steered", "true", "a steered one (commands = true)"],
+    );
     refused_run_file(|t| t.replace("init_std = 0.0", "init_std = 0.0\nmirror = 1"), &["mirror"]);
     let ok = run_file_with(|t| format!("{}{}", judged(t), section)).unwrap();
     assert_eq!(ok.choose.unwrap().seed_list(), (101..=110).collect::<Vec<u64>>());

@@ -441,6 +441,58 @@ fn a_stage_that_starts_from_the_chosen_policy_takes_the_last_judging_stages_choi
 }
 
 #[test]
+fn a_steer_stage_that_chooses_ships_its_best_iteration_on_held_out_steered_walks() {
+    // The choosing run as a command run, with a last stage that trains the command
+    // columns on steered rollouts from the third stage's choice and ships the best of
+    // its iterations (6 and 7) on the held-out steered walks.
+    let mut setup = choosing();
+    setup.ars.observation = spotdog::obs::ObsLayout::Command;
+    let mut steer = setup.stage[1].clone();
+    steer.name = "steer".into();
+    steer.choose = spotdog::config::Judge::None;
+    steer.start = spotdog::config::Start::Chosen;
+    steer.commands = true;
+    steer.choose_steered = true;
+    steer.choose_every = Some(1);
+    steer.train_observations = ["command_speed_t", "command_yaw_rate_t"].map(String::from).to_vec();
+    setup.stage.push(steer);
+    setup.commands = Some(spotdog::config::CommandsConfig { change_s: [0.5, 1.0], ..Default::default() });
+    let dir = tempfile::tempdir().unwrap();
+    let summary = train_in(&setup, dir.path(), 2, None);
+    let (chosen, _) = summary.chosen.clone().expect("the run chose");
+    assert!([4, 5].contains(&chosen), "{chosen}");
+    assert!(summary.steered_choice);
+    // Every candidate's judgement, and the one with the lowest score (falls and short
+    // turns first, a tie to the earlier) is what ships.
+    let csv = read(dir.path(), "choose_steered.csv");
+    let rows: Vec<Vec<f64>> =
+        csv.lines().skip(1).map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect()).collect();
+    assert_eq!(rows.iter().map(|r| r[0] as usize).collect::<Vec<_>>(), [6, 7], "{csv}");
+    assert!(
+        rows.iter().all(|r| r[1] == 20.0),
+        "one turn in place, 16 turns, two heading holds (one seed each) and the square (one field): {csv}"
+    );
+    // The misses are the falls and the short turns in place.
+    assert!(rows.iter().all(|r| r[2] == r[3] + r[4]), "{csv}");
+    let key = |r: &Vec<f64>| (r[2], r[9]);
+    let best = if key(&rows[1]) < key(&rows[0]) { 7 } else { 6 };
+    assert_eq!(summary.carried_to, Some(best), "{csv}");
+    let flat = |i: usize| policy::load(&RunDir::new(dir.path()).history(i)).unwrap().0.flat();
+    let (shipped, prov) = policy::load(&RunDir::new(dir.path()).selected()).unwrap();
+    assert_eq!((shipped.flat(), prov.iteration), (flat(best), best));
+    // Unsteered, the shipped policy is the third stage's choice: only the command
+    // columns moved.
+    let (chosen_policy, _) = policy::load(&RunDir::new(dir.path()).history(chosen)).unwrap();
+    assert_eq!(shipped.unsteered(), chosen_policy.unsteered());
+    // The same run on one thread chooses the same, to the bit.
+    let one = tempfile::tempdir().unwrap();
+    train_in(&setup, one.path(), 1, None);
+    for f in ["policy_selected.toml", "choose_steered.csv"] {
+        assert_eq!(read(one.path(), f), read(dir.path(), f), "{f}");
+    }
+}
+
+#[test]
 fn a_run_that_chooses_writes_the_policy_it_ships_and_every_judgement() {
     let setup = choosing();
     let dir = tempfile::tempdir().unwrap();

@@ -137,6 +137,14 @@ pub struct StageConfig {
     /// written configs. Needs an observation with the cross-slope components.
     #[serde(default, skip_serializing_if = "is_false")]
     pub cancel_cross_slope: bool,
+    /// Ship the best of this stage's policies on held-out steered walks (turns in place
+    /// on 5°, turns at ±30°/s on 5° and 11°, a heading held across 11°, the square on
+    /// hills; on `[choose] seeds` and `hills_seeds`), judged every `choose_every`
+    /// iterations and at its last, instead of its last iteration. For the
+    /// last stage, a steered one (`commands = true`) that starts from the chosen policy
+    /// (`start = "chosen"`); false (the default) is left out of written configs.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub choose_steered: bool,
 }
 
 /// Steered training rollouts (`[commands]`): in the stages with `commands = true`, a share
@@ -681,6 +689,17 @@ impl TrainSettings {
                     format!("{:?}", s.choose),
                     "needs a [choose] section (its seeds and how often to judge)",
                 );
+            }
+            let last = i + 1 == self.stage.len();
+            if s.choose_steered && !(last && s.commands && s.start == Start::Chosen && s.choose == Judge::None) {
+                check.fail(
+                    &format!("stage[{i}].choose_steered"),
+                    "true",
+                    "is for the last stage, a steered one (commands = true) that starts from the chosen policy (start = \"chosen\") and sets no choose of its own",
+                );
+            }
+            if s.choose_steered && self.choose.is_none() {
+                check.fail(&format!("stage[{i}].choose_steered"), "true", "needs a [choose] section (its seeds)");
             }
             if s.start == Start::Chosen && !self.stage[..i].iter().any(|e| e.choose != Judge::None) {
                 check.fail(

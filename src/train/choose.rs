@@ -24,13 +24,19 @@ pub(super) fn judged_in(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
     if judge == Judge::None {
         return Vec::new();
     }
+    every_into(setup, si, c).into_iter().map(|i| (i, judge)).collect()
+}
+
+/// The iterations of stage `si` every `choose_every` (absent: `[choose] every`) into it,
+/// and its last.
+pub(super) fn every_into(setup: &Setup, si: usize, c: &crate::config::ChooseConfig) -> Vec<usize> {
     let (start, end) = (stage_start(setup, si), stage_start(setup, si) + setup.stage[si].iterations);
-    let every = setup.stage[si].choose_every.unwrap_or(c.every);
+    let every = setup.stage[si].choose_every.unwrap_or(c.every).max(1);
     let mut its: Vec<usize> = (start + every..=end).step_by(every).collect();
     if its.last() != Some(&end) {
         its.push(end);
     }
-    its.into_iter().map(|i| (i, judge)).collect()
+    its
 }
 
 /// The policies the last stage before `si` that judges has judged: a stage that starts

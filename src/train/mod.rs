@@ -20,6 +20,7 @@ use crate::rundir::RunDir;
 use crate::sim::terrain::TerrainKind;
 
 mod choose;
+mod steered;
 use choose::{choose_on, judged_before, judged_in, stage_start};
 
 /// Salts of the keyed draws of a direction's scenario.
@@ -91,8 +92,11 @@ pub struct TrainSummary {
     pub chosen: Option<(usize, Judgement)>,
     /// The iteration written as `policy_selected.toml` when it is not the chosen one: the
     /// stages after the last judging stage started from its choice and trained on, so the
-    /// run ships where they ended ([`shipped_after`]).
+    /// run ships where they ended ([`shipped_after`]), or (`steered_choice`) the best of
+    /// the last stage's iterations on held-out steered walks.
     pub carried_to: Option<usize>,
+    /// True when `carried_to` was chosen on held-out steered walks (`choose_steered`).
+    pub steered_choice: bool,
 }
 
 /// What the log keeps of one evaluation walk.
@@ -791,7 +795,7 @@ pub fn run_on(
     }
     // The run's own choice of the policy to ship, once it is complete (again after more
     // training, or when the file is missing).
-    let (mut chosen, mut carried_to) = (None, None);
+    let (mut chosen, mut carried_to, mut steered_to) = (None, None, false);
     let last_judged = (0..setup.stage.len()).rev().find(|&i| setup.stage[i].choose != Judge::None);
     if let Some(si) = last_judged.filter(|_| !interrupted && st.iteration >= total) {
         let selected = RunDir::new(dir).selected();
@@ -802,7 +806,16 @@ pub fn run_on(
                 _ => choose_on(setup, dir, &candidates, cluster, &mut known)?,
             };
             let carried = shipped_after(setup, si);
-            let (shipped_at, shipped) = if carried { (st.iteration, &st.policy) } else { (iteration, &policy) };
+            let steered_choice = carried.then(|| steered_candidates(setup)).filter(|c| !c.is_empty());
+            let steered = match &steered_choice {
+                Some(c) => Some(steered::choose_steered(setup, dir, c, cluster)?),
+                None => None,
+            };
+            let (shipped_at, shipped) = match &steered {
+                Some((i, p)) => (*i, p),
+                None if carried => (st.iteration, &st.policy),
+                None => (iteration, &policy),
+            };
             if root {
                 let eval = st.log.iter().find(|r| r.iteration == shipped_at).map(|r| r.eval_mean);
                 let text = policy::to_toml(shipped, &provenance(setup, shipped_at, eval));
@@ -810,6 +823,7 @@ pub fn run_on(
             }
             chosen = Some((iteration, judgement));
             carried_to = carried.then_some(shipped_at);
+            steered_to = steered.is_some();
         }
     }
     Ok(TrainSummary {
@@ -819,7 +833,18 @@ pub fn run_on(
         interrupted,
         chosen,
         carried_to,
+        steered_choice: steered_to,
     })
+}
+
+/// The iterations the last stage judges on held-out steered walks when it sets
+/// `choose_steered`: every `choose_every` (absent: `[choose] every`) into it, and its
+/// last; none otherwise.
+pub(crate) fn steered_candidates(setup: &Setup) -> Vec<usize> {
+    match (setup.stage.len().checked_sub(1), &setup.choose) {
+        (Some(si), Some(c)) if setup.stage[si].choose_steered => choose::every_into(setup, si, c),
+        _ => Vec::new(),
+    }
 }
 
 /// A choice among candidates: the iteration, its policy and its judgement.
