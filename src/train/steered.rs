@@ -4,9 +4,9 @@
 //! ships the one that falls least and turns in place all the way round most often, then
 //! follows best: the sum of its median speed and yaw-rate errors, its median largest
 //! heading error and its median largest cross-track error, each as a share of what the
-//! steering should keep it within (0.03 m/s, 5°/s, 5°, 0.15 m). Such a stage trains only columns that read zero unsteered, so every
-//! candidate walks every unsteered walk (the claims, the grids, the hills) alike, to the
-//! bit: only the steering decides.
+//! steering should keep it within (0.03 m/s, 5°/s, 5°, 0.15 m). Such a stage trains only
+//! columns that read zero unsteered, so every candidate walks every unsteered walk (the
+//! claims, the grids, the hills) alike, to the bit: only the steering decides.
 
 use std::path::Path;
 
