@@ -120,7 +120,7 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
                 (Some(s), Some(w)) => {
                     let speed = s.at(0.0).map_or(0.3, |c| c.speed_mps());
                     // Long enough for the path, or --seconds if that is longer.
-                    let seconds = args.seconds.max(2.0 * w.length_m() / speed.abs().max(0.05) + 10.0);
+                    let seconds = args.seconds.max(w.walk_seconds(speed));
                     eval::evaluate_waypoints(
                         &setup.robot,
                         &setup.sim,

@@ -369,7 +369,7 @@ impl Waypoints {
     pub fn parse(text: &str) -> Result<Self, String> {
         let help = "waypoints are `square`, `eight`, or X,Y points in metres separated by `;` (from the start, x ahead, y to the left), e.g. 1,0;1,1;0,1";
         let points = match text.trim() {
-            "square" => vec![(0.0, 0.0), (1.5, 0.0), (1.5, 1.5), (0.0, 1.5), (0.0, 0.0)],
+            "square" => Self::square().points,
             "eight" => {
                 // Two circles through the start, left then right, 16 points each.
                 let r = 0.75;
@@ -403,9 +403,20 @@ impl Waypoints {
         Ok(Self { points })
     }
 
+    /// The square: 1.5 m sides from the start, turning left.
+    pub fn square() -> Self {
+        Self { points: vec![(0.0, 0.0), (1.5, 0.0), (1.5, 1.5), (0.0, 1.5), (0.0, 0.0)] }
+    }
+
     /// The path's length (m).
     pub fn length_m(&self) -> f64 {
         self.points.windows(2).map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1)).sum()
+    }
+
+    /// How long a walk along the path at `speed_mps` may take (s): twice the path's time
+    /// at that speed (at least 0.05 m/s) plus 10 s.
+    pub fn walk_seconds(&self, speed_mps: f64) -> f64 {
+        2.0 * self.length_m() / speed_mps.abs().max(0.05) + 10.0
     }
 
     /// The distance from (x, y) to the path (m): the nearest of its segments.

@@ -121,9 +121,10 @@ fn walks(seeds: &[u64], hills: &[u64]) -> Vec<Walk> {
             out.push((Kind::Hold, plane(slope, heading, seed), seconds, c));
         }
     }
+    let square_s = Waypoints::square().walk_seconds(SQUARE.1);
     for &field in hills.iter().take(SQUARE.0) {
         let s = Scenario { terrain: TerrainKind::Hills, slope_rad: 0.0, heading_rad: 0.0, seed: field };
-        out.push((Kind::Square, s, 0.0, Command::Heading { speed_mps: SQUARE.1, heading_rad: 0.0 }));
+        out.push((Kind::Square, s, square_s, Command::Heading { speed_mps: SQUARE.1, heading_rad: 0.0 }));
     }
     out
 }
@@ -150,11 +151,8 @@ fn walk(
     let mut controller = PolicyController { policy: policy.clone() };
     let (robot, sim) = (&setup.robot, &setup.sim);
     let outcome = if kind == Kind::Square {
-        let square = Waypoints::parse("square").map_err(TrainError::Walk)?;
-        let speed = command.speed_mps();
-        // As `spotdog eval --waypoints`: long enough for the path at that speed.
-        let seconds = 2.0 * square.length_m() / speed + 10.0;
-        eval::evaluate_waypoints(robot, sim, scenario, seconds, &mut controller, (&square, speed), false)
+        let path = (&Waypoints::square(), command.speed_mps());
+        eval::evaluate_waypoints(robot, sim, scenario, seconds, &mut controller, path, false)
     } else {
         let schedule = Schedule(vec![(0.0, command)]);
         eval::evaluate_steered(robot, sim, scenario, seconds, &mut controller, &schedule, false)
