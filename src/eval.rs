@@ -455,11 +455,20 @@ pub fn evaluate_steered(
     Ok(out)
 }
 
+/// Where a waypoint walk ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PathEnd {
+    /// At its time limit: past the last point it steps in place.
+    AtTimeLimit,
+    /// At the last point (or at the time limit, if it never gets there).
+    AtLastPoint,
+}
+
 /// Walks `controller` along `waypoints` at `speed_mps` (the pair) on `scenario`: each step the
 /// line-of-sight guidance ([`crate::steer::Waypoints::guide`]) sets a heading to hold,
 /// from the trunk's position (the simulator's, as a position fix such as motion capture
-/// would give a real robot) and the robot's own estimated yaw. The walk lasts until the
-/// last waypoint (then the robot steps in place) or `seconds`.
+/// would give a real robot) and the robot's own estimated yaw. The walk lasts `seconds`,
+/// stepping in place once past the last waypoint, or ends there (`end`).
 pub fn evaluate_waypoints(
     robot: &RobotConfig,
     sim: &SimConfig,
@@ -467,7 +476,7 @@ pub fn evaluate_waypoints(
     seconds: f64,
     controller: &mut dyn Controller,
     (waypoints, speed_mps): (&crate::steer::Waypoints, f64),
-    keep_trace: bool,
+    (end, keep_trace): (PathEnd, bool),
 ) -> Result<Outcome, KinematicsError> {
     use crate::steer::{Command, Steering};
     let (sim, started, mut env) = walk_env(robot, sim, scenario, seconds)?;
@@ -494,7 +503,9 @@ pub fn evaluate_waypoints(
                 }
             }
         }
-        env.step(&controller.act(obs))
+        let mut step = env.step(&controller.act(obs));
+        step.done |= end == PathEnd::AtLastPoint && finished_s.is_some();
+        step
     };
     let how = Walk { sim: &sim, scenario, seconds, name: &name, started, keep_trace: true };
     let mut out = walk(&mut env, &how, &mut step);

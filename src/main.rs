@@ -128,7 +128,7 @@ fn run_eval(args: &EvalArgs) -> anyhow::Result<()> {
                         seconds,
                         controller.as_mut(),
                         (w, speed),
-                        keep_trace,
+                        (eval::PathEnd::AtTimeLimit, keep_trace),
                     )
                 }
                 (Some(s), None) => eval::evaluate_steered(

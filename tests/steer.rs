@@ -93,11 +93,19 @@ fn it_walks_a_square_on_hills() {
     let scenario = Scenario { terrain: TerrainKind::Hills, slope_rad: 0.0, heading_rad: 0.0, seed: 2 };
     let mut c = PolicyController { policy: policy::shipped().0 };
     let square = spotdog::steer::Waypoints::parse("square").unwrap();
-    let m = eval::evaluate_waypoints(&setup.robot, &setup.sim, scenario, 45.0, &mut c, (&square, 0.2), false)
-        .unwrap()
-        .metrics;
-    let p = m.path.unwrap();
+    let mut walk = |end| {
+        eval::evaluate_waypoints(&setup.robot, &setup.sim, scenario, 45.0, &mut c, (&square, 0.2), (end, false))
+            .unwrap()
+            .metrics
+    };
+    let (m, ended) = (walk(eval::PathEnd::AtTimeLimit), walk(eval::PathEnd::AtLastPoint));
+    let p = m.path.clone().unwrap();
     assert_eq!((p.reached, p.waypoints), (4, 4));
     assert!(p.cross_track_max_m < 0.25, "cross-track error max {} m", p.cross_track_max_m);
     assert!(p.cross_track_rms_m < 0.1, "cross-track error rms {} m", p.cross_track_rms_m);
+    // Ended at the last point, it is the same walk up to there.
+    let finished_s = p.finished_s.unwrap();
+    assert!(m.completed() && (m.walked_s - 45.0).abs() < 1e-9, "{m:?}");
+    assert!(ended.completed() && ended.walked_s > finished_s && ended.walked_s < finished_s + 0.05, "{ended:?}");
+    assert_eq!(ended.path, m.path);
 }

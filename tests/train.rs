@@ -463,19 +463,29 @@ fn a_steer_stage_that_chooses_ships_its_best_iteration_on_held_out_steered_walks
     assert!([4, 5].contains(&chosen), "{chosen}");
     assert!(summary.steered_choice);
     // Every candidate's judgement, and the one with the lowest score (falls and short
-    // turns first, a tie to the earlier) is what ships.
+    // turns first, a tie to the earlier) is what ships. The latest is walked first and to
+    // the end; an earlier one stops once it ranks below it (blank: not walked).
     let csv = read(dir.path(), "choose_steered.csv");
-    let rows: Vec<Vec<f64>> =
-        csv.lines().skip(1).map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| if v.is_empty() { f64::NAN } else { v.parse::<f64>().unwrap() }).collect())
+        .collect();
     assert_eq!(rows.iter().map(|r| r[0] as usize).collect::<Vec<_>>(), [6, 7], "{csv}");
-    assert!(
-        rows.iter().all(|r| r[1] == 20.0),
-        "one turn in place, 16 turns, two heading holds (one seed each) and the square (one field): {csv}"
-    );
-    // The misses are the falls and the short turns in place.
-    assert!(rows.iter().all(|r| r[2] == r[3] + r[4]), "{csv}");
+    let whole = |r: &Vec<f64>| r[10].is_nan();
+    assert!(whole(&rows[1]), "{csv}");
+    for r in &rows {
+        // One turn in place, 16 turns, two heading holds (one seed each) and the square
+        // (one field), or as many as it walked before it stopped.
+        assert!(if whole(r) { r[1] == 20.0 } else { r[1] == r[10] && r[1] < 20.0 }, "{csv}");
+        // The misses are the falls and the short turns in place.
+        assert_eq!(r[2], r[3] + r[4], "{csv}");
+    }
     let key = |r: &Vec<f64>| (r[2], r[9]);
-    let best = if key(&rows[1]) < key(&rows[0]) { 7 } else { 6 };
+    let best = if whole(&rows[0]) && key(&rows[0]) <= key(&rows[1]) { 6 } else { 7 };
+    if !whole(&rows[0]) {
+        assert!(key(&rows[0]) > key(&rows[1]), "a candidate stops only once it ranks below the best: {csv}");
+    }
     assert_eq!(summary.carried_to, Some(best), "{csv}");
     let flat = |i: usize| policy::load(&RunDir::new(dir.path()).history(i)).unwrap().0.flat();
     let (shipped, prov) = policy::load(&RunDir::new(dir.path()).selected()).unwrap();

@@ -4,7 +4,10 @@
 //! ships the one that falls least and turns in place all the way round most often, then
 //! follows best: the sum of its median speed and yaw-rate errors, its median largest
 //! heading error and its median largest cross-track error, each as a share of what the
-//! steering should keep it within (0.03 m/s, 5°/s, 5°, 0.15 m). Such a stage trains only
+//! steering should keep it within (0.03 m/s, 5°/s, 5°, 0.15 m). The candidates are walked
+//! latest first, each kind of walk in turn, and one stops as soon as it ranks below the
+//! best walked to the end (the walks it skips could only add to its misses and errors), so
+//! the choice is the one walking them all would make. Such a stage trains only
 //! columns that read zero unsteered, so every candidate walks every unsteered walk (the
 //! claims, the grids, the hills) alike, to the bit: only the steering decides.
 
@@ -44,7 +47,8 @@ const HOLD: (f64, [f64; 2], f64, f64, usize, f64) = (11.0, [90.0, 270.0], 0.25, 
 /// scale of its largest cross-track error (m).
 const SQUARE: (usize, f64, f64) = (2, 0.2, 0.15);
 
-/// How one candidate did on the held-out steered walks.
+/// How one candidate did on the held-out steered walks (on those it walked: a candidate
+/// stops once it cannot rank as well as the best one walked to the end).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(super) struct SteeredJudgement {
     /// Walks that fell (of all of them).
@@ -52,33 +56,37 @@ pub(super) struct SteeredJudgement {
     /// Turns in place that did not go all the way round (fell, or turned under 360°).
     pub short_turns: usize,
     /// Median over the turns while walking of the RMS speed error (m/s).
-    pub speed_err_mps: f64,
+    pub speed_err_mps: Option<f64>,
     /// Median over the turns while walking of the RMS yaw-rate error (deg/s).
-    pub yaw_rate_err_deg_s: f64,
+    pub yaw_rate_err_deg_s: Option<f64>,
     /// Median over the heading holds of the largest heading error (deg).
-    pub heading_err_deg: f64,
+    pub heading_err_deg: Option<f64>,
     /// Median over the squares of the largest cross-track error (m; infinite for one not
     /// finished).
-    pub cross_track_m: f64,
+    pub cross_track_m: Option<f64>,
     /// Walks taken.
     pub walks: usize,
+    /// True when it stopped before walking every kind of walk.
+    pub stopped: bool,
 }
 
 impl SteeredJudgement {
     /// Lower is better: falls and short turns in place first, then the errors as shares
-    /// of their scales.
+    /// of their scales. Of a candidate that stopped, a lower bound of what the rest of the
+    /// walks would have made it: they can only add misses and errors.
     pub fn rank_key(&self) -> (usize, f64) {
+        let share = |v: Option<f64>, scale: f64| v.map_or(0.0, |v| v / scale);
         (
             self.falls + self.short_turns,
-            self.speed_err_mps / SPEED_SCALE_MPS
-                + self.yaw_rate_err_deg_s / YAW_RATE_SCALE_DEG_S
-                + self.heading_err_deg / HOLD.5
-                + self.cross_track_m / SQUARE.2,
+            share(self.speed_err_mps, SPEED_SCALE_MPS)
+                + share(self.yaw_rate_err_deg_s, YAW_RATE_SCALE_DEG_S)
+                + share(self.heading_err_deg, HOLD.5)
+                + share(self.cross_track_m, SQUARE.2),
         )
     }
 }
 
-/// What a held-out steered walk is.
+/// What a held-out steered walk is; a candidate walks them kind by kind in this order.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Kind {
     InPlace,
@@ -86,6 +94,8 @@ enum Kind {
     Hold,
     Square,
 }
+
+const ORDER: [Kind; 4] = [Kind::InPlace, Kind::Turn, Kind::Hold, Kind::Square];
 
 /// One held-out steered walk: what it is, the scenario, how long (s) and the command.
 type Walk = (Kind, Scenario, f64, Command);
@@ -152,7 +162,16 @@ fn walk(
     let (robot, sim) = (&setup.robot, &setup.sim);
     let outcome = if kind == Kind::Square {
         let path = (&Waypoints::square(), command.speed_mps());
-        eval::evaluate_waypoints(robot, sim, scenario, seconds, &mut controller, path, false)
+        // Only the path is judged: the walk ends at its last point.
+        eval::evaluate_waypoints(
+            robot,
+            sim,
+            scenario,
+            seconds,
+            &mut controller,
+            path,
+            (eval::PathEnd::AtLastPoint, false),
+        )
     } else {
         let schedule = Schedule(vec![(0.0, command)]);
         eval::evaluate_steered(robot, sim, scenario, seconds, &mut controller, &schedule, false)
@@ -175,25 +194,37 @@ fn walk(
 }
 
 /// Walks `policy` on the held-out steered walks (sensor seeds `seeds`, hills fields
-/// `hills`) and judges it.
+/// `hills`), kind by kind, and judges it; with `best`, the rank key of the best candidate
+/// walked to the end so far, it stops as soon as it ranks below that (a tie is not below:
+/// it goes to the earlier iteration, and candidates are walked latest first).
 pub(super) fn judge(
     setup: &Setup,
     policy: &LinearPolicy,
-    seeds: &[u64],
-    hills: &[u64],
+    (seeds, hills): (&[u64], &[u64]),
+    best: Option<(usize, f64)>,
 ) -> Result<SteeredJudgement, TrainError> {
     let walks = walks(seeds, hills);
-    let results: Vec<Measured> = walks.par_iter().map(|w| walk(setup, policy, w)).collect::<Result<_, TrainError>>()?;
-    let of = |kind: Kind| walks.iter().zip(&results).filter(move |(w, _)| w.0 == kind).map(|(_, r)| *r);
-    Ok(SteeredJudgement {
-        falls: results.iter().filter(|r| r.0).count(),
-        short_turns: of(Kind::InPlace).filter(|r| r.0 || r.1 < 360.0).count(),
-        speed_err_mps: median(of(Kind::Turn).map(|r| r.2).collect()),
-        yaw_rate_err_deg_s: median(of(Kind::Turn).map(|r| r.3).collect()),
-        heading_err_deg: median(of(Kind::Hold).map(|r| r.4).collect()),
-        cross_track_m: median(of(Kind::Square).map(|r| r.5).collect()),
-        walks: results.len(),
-    })
+    let mut j = SteeredJudgement::default();
+    let kinds: Vec<Kind> = ORDER.into_iter().filter(|&k| walks.iter().any(|w| w.0 == k)).collect();
+    for (n, &kind) in kinds.iter().enumerate() {
+        let group: Vec<&Walk> = walks.iter().filter(|w| w.0 == kind).collect();
+        let r: Vec<Measured> = group.par_iter().map(|w| walk(setup, policy, w)).collect::<Result<_, TrainError>>()?;
+        j.walks += r.len();
+        j.falls += r.iter().filter(|r| r.0).count();
+        let med = |f: fn(&Measured) -> f64| Some(median(r.iter().map(f).collect()));
+        match kind {
+            Kind::InPlace => j.short_turns = r.iter().filter(|r| r.0 || r.1 < 360.0).count(),
+            Kind::Turn => (j.speed_err_mps, j.yaw_rate_err_deg_s) = (med(|r| r.2), med(|r| r.3)),
+            Kind::Hold => j.heading_err_deg = med(|r| r.4),
+            Kind::Square => j.cross_track_m = med(|r| r.5),
+        }
+        let below = best.is_some_and(|b| j.rank_key().partial_cmp(&b) == Some(std::cmp::Ordering::Greater));
+        if below && n + 1 < kinds.len() {
+            j.stopped = true;
+            break;
+        }
+    }
+    Ok(j)
 }
 
 /// The best of the candidate iterations of the run's `history/` on the held-out steered
@@ -227,31 +258,47 @@ fn choose(
         return Err(TrainError::RunDir("choose_steered needs [choose] seeds to walk".into()));
     }
     let run = RunDir::new(dir);
+    // Latest first, each against the best walked to the end so far (a tie to the earlier).
     let mut judged: Vec<(usize, LinearPolicy, SteeredJudgement)> = Vec::new();
-    for &iteration in candidates {
+    let mut best: Option<usize> = None;
+    for &iteration in candidates.iter().rev() {
         let (policy, _) = policy::load(&run.history(iteration))?;
-        let j = cluster.install(|| judge(setup, &policy, &seeds, &hills))?;
+        let bound = best.map(|b| judged[b].2.rank_key());
+        let j = cluster.install(|| judge(setup, &policy, (&seeds, &hills), bound))?;
+        let wins = bound.is_none_or(|b| {
+            matches!(j.rank_key().partial_cmp(&b), Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal))
+        });
+        if !j.stopped && wins {
+            best = Some(judged.len());
+        }
         judged.push((iteration, policy, j));
     }
+    let Some(best) = best else {
+        return Err(TrainError::RunDir("no steered policy to choose from".into()));
+    };
+    let (iteration, policy, _) = judged[best].clone();
+    judged.reverse();
     write_atomic(&run.choose_steered_csv(), csv(&judged).as_bytes())?;
-    judged
-        .into_iter()
-        .reduce(
-            |a, b| if b.2.rank_key().partial_cmp(&a.2.rank_key()) == Some(std::cmp::Ordering::Less) { b } else { a },
-        )
-        .map(|(i, p, _)| (i, p))
-        .ok_or_else(|| TrainError::RunDir("no steered policy to choose from".into()))
+    Ok((iteration, policy))
 }
 
 fn csv(judged: &[(usize, LinearPolicy, SteeredJudgement)]) -> String {
     let mut out = String::from(
-        "iteration,walks,misses,falls,short_turns_in_place,speed_err_mps,yaw_rate_err_deg_s,heading_err_deg,cross_track_m,score\n",
+        "iteration,walks,misses,falls,short_turns_in_place,speed_err_mps,yaw_rate_err_deg_s,heading_err_deg,cross_track_m,score,stopped_after_walks\n",
     );
+    let or_blank = |v: Option<f64>, digits: usize| v.map_or(String::new(), |v| format!("{v:.digits$}"));
     for (iteration, _, j) in judged {
         let (misses, score) = j.rank_key();
         out += &format!(
-            "{iteration},{},{misses},{},{},{:.4},{:.2},{:.2},{:.3},{score:.4}\n",
-            j.walks, j.falls, j.short_turns, j.speed_err_mps, j.yaw_rate_err_deg_s, j.heading_err_deg, j.cross_track_m
+            "{iteration},{},{misses},{},{},{},{},{},{},{score:.4},{}\n",
+            j.walks,
+            j.falls,
+            j.short_turns,
+            or_blank(j.speed_err_mps, 4),
+            or_blank(j.yaw_rate_err_deg_s, 2),
+            or_blank(j.heading_err_deg, 2),
+            or_blank(j.cross_track_m, 3),
+            if j.stopped { j.walks.to_string() } else { String::new() },
         );
     }
     out
@@ -273,8 +320,11 @@ mod tests {
         assert_eq!(walks(&[7], &[]).iter().filter(|x| x.0 == Kind::InPlace).count(), 1);
         // A fall ranks below any tracking error.
         let fell = SteeredJudgement { falls: 1, ..Default::default() };
-        let slow = SteeredJudgement { speed_err_mps: 1.0, yaw_rate_err_deg_s: 50.0, ..Default::default() };
+        let slow = SteeredJudgement { speed_err_mps: Some(1.0), yaw_rate_err_deg_s: Some(50.0), ..Default::default() };
         assert!(slow.rank_key() < fell.rank_key());
+        // A candidate that stopped ranks by what it walked: the rest could only add.
+        let more = SteeredJudgement { heading_err_deg: Some(2.0), cross_track_m: Some(0.1), ..slow };
+        assert!(slow.rank_key() < more.rank_key());
         assert_eq!(median(vec![3.0, 1.0, 2.0, 10.0]), 2.5);
     }
 }
