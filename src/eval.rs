@@ -467,7 +467,8 @@ pub enum PathEnd {
 /// Walks `controller` along `waypoints` at `speed_mps` (the pair) on `scenario`: each step the
 /// line-of-sight guidance ([`crate::steer::Waypoints::guide`]) sets a heading to hold,
 /// from the trunk's position (the simulator's, as a position fix such as motion capture
-/// would give a real robot) and the robot's own estimated yaw. The walk lasts `seconds`,
+/// would give a real robot) and the robot's own estimated yaw, and slows towards a turn
+/// ([`crate::steer::approach_speed_mps`]). The walk lasts `seconds`,
 /// stepping in place once past the last waypoint, or ends there (`end`).
 pub fn evaluate_waypoints(
     robot: &RobotConfig,
@@ -487,6 +488,8 @@ pub fn evaluate_waypoints(
     let mut leg = Some(0);
     let mut finished_s = None;
     let mut following = Vec::new();
+    // The robot's estimated yaw (rad), as of the last step.
+    let mut yaw_rad = 0.0;
     let mut step = |env: &mut Env, obs: &[f64; OBS_DIM]| {
         let p = env.world().body_state().position_m - start;
         if let Some(l) = leg {
@@ -494,6 +497,7 @@ pub fn evaluate_waypoints(
             match waypoints.guide(l, p.x, p.y) {
                 Some((heading_rad, next)) => {
                     leg = Some(next);
+                    let speed_mps = crate::steer::approach_speed_mps(speed_mps, heading_rad - yaw_rad);
                     env.set_command(Command::Heading { speed_mps, heading_rad });
                 }
                 None => {
@@ -505,6 +509,7 @@ pub fn evaluate_waypoints(
         }
         let mut step = env.step(&controller.act(obs));
         step.done |= end == PathEnd::AtLastPoint && finished_s.is_some();
+        yaw_rad = step.info.est_euler.yaw_rad;
         step
     };
     let how = Walk { sim: &sim, scenario, seconds, name: &name, started, keep_trace: true };

@@ -424,6 +424,21 @@ impl Waypoints {
         self.points.windows(2).map(|w| segment_distance(w[0], w[1], (x, y)).0).fold(f64::INFINITY, f64::min)
     }
 
+    /// The point `s_m` along the path from the start of segment `leg` (m), past its end
+    /// onto the next segments; the last point beyond the path's end.
+    fn along_from(&self, leg: usize, s_m: f64) -> (f64, f64) {
+        let mut s = s_m;
+        for w in self.points.windows(2).skip(leg) {
+            let (a, b) = (w[0], w[1]);
+            let len = (b.0 - a.0).hypot(b.1 - a.1);
+            if s <= len && len > 0.0 {
+                return (a.0 + (b.0 - a.0) * s / len, a.1 + (b.1 - a.1) * s / len);
+            }
+            s -= len;
+        }
+        self.points.last().copied().unwrap_or_default()
+    }
+
     /// Guidance from (x, y) on segment `leg` (from point `leg` to `leg + 1`): the heading
     /// to walk (rad) and the segment to follow next (moves on when the segment's end is
     /// within [`REACHED_M`] or passed); `None` when the last point is reached.
@@ -442,13 +457,19 @@ impl Waypoints {
                 }
                 continue;
             }
-            // Line of sight: aim at the point LOOKAHEAD_M further along the segment.
-            let u = ((b.0 - a.0) / len, (b.1 - a.1) / len);
-            let s = (along.max(0.0) + LOOKAHEAD_M).min(len);
-            let target = (a.0 + u.0 * s, a.1 + u.1 * s);
+            // Line of sight: aim at the point LOOKAHEAD_M further along the path (into
+            // the next segments when this one ends sooner; at most its last point).
+            let target = self.along_from(leg, along.max(0.0) + LOOKAHEAD_M);
             return Some(((target.1 - y).atan2(target.0 - x), leg));
         }
     }
+}
+
+/// The speed (m/s) to walk towards a heading `err_rad` off the robot's yaw: `speed_mps`
+/// times the cosine of the error, and none from 90° off on, so that at a corner the robot
+/// turns nearly on the spot instead of overshooting it.
+pub fn approach_speed_mps(speed_mps: f64, err_rad: f64) -> f64 {
+    speed_mps * wrap(err_rad).cos().max(0.0)
 }
 
 /// Distance from `p` to the segment a–b, the position along it of p's foot (m from a,
@@ -478,6 +499,11 @@ mod waypoint_tests {
         assert_eq!(leg, 1);
         assert!((h - std::f64::consts::FRAC_PI_2).abs() < 0.2, "{h}");
         assert_eq!(w.guide(3, 0.0, 0.05), None);
+        // Towards a corner it slows: full speed on the heading, none at 90° and past it.
+        let v = |deg: f64| approach_speed_mps(0.2, deg.to_radians());
+        assert_eq!(v(0.0), 0.2);
+        assert!((v(60.0) - 0.1).abs() < 1e-12 && (v(-60.0 + 360.0) - 0.1).abs() < 1e-12);
+        assert_eq!((v(90.5), v(-135.0), v(180.0)), (0.0, 0.0, 0.0));
         let e = Waypoints::parse("eight").unwrap();
         assert!((e.length_m() - 2.0 * std::f64::consts::TAU * 0.75).abs() < 0.1);
         assert!(Waypoints::parse("1,x").unwrap_err().contains("`x` is not a distance"));
