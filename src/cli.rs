@@ -349,8 +349,8 @@ pub struct EvalArgs {
     pub commands: Option<spotdog::steer::Schedule>,
     /// Walk a path: `square` (1.5 m sides), `eight` (two 0.75 m circles) or X,Y points
     /// (m, from the start; x ahead, y left) separated by `;`, at --speed (default the
-    /// gait's own), until the last point, for at most twice the path's time at that speed
-    /// plus 10 s (or --seconds, if longer).
+    /// gait's own), to the last point, then holding its place there: twice the path's time
+    /// at that speed plus 10 s in all (or --seconds, if longer).
     #[arg(long, value_name = "PATH", value_parser = parse_waypoints, conflicts_with_all = ["commands", "turn_rate", "heading_hold", "onboard", "grid"])]
     pub waypoints: Option<spotdog::steer::Waypoints>,
     /// For a steered walk: draw commanded against actual speed and yaw rate, and the path

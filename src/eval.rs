@@ -145,6 +145,9 @@ pub struct PathFollowing {
     pub length_m: f64,
     /// Time to the last waypoint (s), if reached.
     pub finished_s: Option<f64>,
+    /// The trunk's distance from the last waypoint at the walk's end (m), if reached:
+    /// past it the walk holds its place ([`crate::steer::PlaceHold`]).
+    pub end_offset_m: Option<f64>,
 }
 
 /// How a steered walk followed its commands. The speed and the yaw rate are averaged
@@ -458,7 +461,7 @@ pub fn evaluate_steered(
 /// Where a waypoint walk ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PathEnd {
-    /// At its time limit: past the last point it steps in place.
+    /// At its time limit: past the last point it holds its place there.
     AtTimeLimit,
     /// At the last point (or at the time limit, if it never gets there).
     AtLastPoint,
@@ -469,7 +472,7 @@ pub enum PathEnd {
 /// from the trunk's position (the simulator's, as a position fix such as motion capture
 /// would give a real robot) and the robot's own estimated yaw, and slows towards a turn
 /// ([`crate::steer::approach_speed_mps`]). The walk lasts `seconds`,
-/// stepping in place once past the last waypoint, or ends there (`end`).
+/// holding its place once past the last waypoint, or ends there (`end`).
 pub fn evaluate_waypoints(
     robot: &RobotConfig,
     sim: &SimConfig,
@@ -490,8 +493,17 @@ pub fn evaluate_waypoints(
     let mut following = Vec::new();
     // The robot's estimated yaw (rad), as of the last step.
     let mut yaw_rad = 0.0;
+    let mut end_offset_m = None;
+    let last = waypoints.points.last().copied().unwrap_or_default();
+    let mut hold = crate::steer::PlaceHold::default();
     let mut step = |env: &mut Env, obs: &[f64; OBS_DIM]| {
         let p = env.world().body_state().position_m - start;
+        if finished_s.is_some() {
+            end_offset_m = Some((p.x - last.0).hypot(p.y - last.1));
+            if let Some(c) = hold.command(waypoints, (p.x, p.y), speed_mps, yaw_rad) {
+                env.set_command(c);
+            }
+        }
         if let Some(l) = leg {
             following.push(waypoints.cross_track_m(p.x, p.y));
             match waypoints.guide(l, p.x, p.y) {
@@ -503,7 +515,11 @@ pub fn evaluate_waypoints(
                 None => {
                     leg = None;
                     finished_s = Some(env.control_steps() as f64 * dt_s);
-                    env.set_command(Command::Velocity { speed_mps: 0.0, yaw_rate_rad_s: 0.0 });
+                    end_offset_m = Some((p.x - last.0).hypot(p.y - last.1));
+                    // A walk that ends here takes its last step in place.
+                    let held =
+                        hold.command(waypoints, (p.x, p.y), speed_mps, yaw_rad).filter(|_| end == PathEnd::AtTimeLimit);
+                    env.set_command(held.unwrap_or(Command::Velocity { speed_mps: 0.0, yaw_rate_rad_s: 0.0 }));
                 }
             }
         }
@@ -532,6 +548,7 @@ pub fn evaluate_waypoints(
         cross_track_rms_m: rms,
         length_m: waypoints.length_m(),
         finished_s,
+        end_offset_m,
     });
     if !keep_trace {
         out.trace.clear();
@@ -926,7 +943,11 @@ pub fn trace_csv(trace: &[StepInfo]) -> Result<Vec<u8>, csv::Error> {
 pub fn summary(m: &Metrics) -> String {
     let mut s = walk_summary(m);
     if let Some(p) = &m.path {
-        let done = p.finished_s.map_or_else(|| "not finished".to_string(), |t| format!("finished in {t:.1} s"));
+        let done = match (p.finished_s, p.end_offset_m) {
+            (Some(t), Some(off)) => format!("finished in {t:.1} s, {off:.2} m from the last point at the end"),
+            (Some(t), None) => format!("finished in {t:.1} s"),
+            _ => "not finished".to_string(),
+        };
         s += &format!(
             "\n  waypoints     {} of {} reached ({done}) on a {:.1} m path; cross-track error max {:.3} m rms {:.3} m",
             p.reached, p.waypoints, p.length_m, p.cross_track_max_m, p.cross_track_rms_m

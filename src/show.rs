@@ -104,6 +104,17 @@ pub fn train_summary(s: &TrainSummary) -> Vec<String> {
             dir.choose_csv().display()
         ));
     }
+    if !s.choice_times.is_empty() {
+        let parts: Vec<String> = s
+            .choice_times
+            .iter()
+            .map(|c| {
+                let kind = if c.steered { "steered, " } else { "" };
+                format!("{:.0} s ({kind}iterations {}-{})", c.seconds, c.iterations.0, c.iterations.1)
+            })
+            .collect();
+        lines.push(format!("the choices on held-out walks took {}; {:.0} s in all", parts.join(", "), s.wall_s));
+    }
     lines
 }
 

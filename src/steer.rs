@@ -465,6 +465,51 @@ impl Waypoints {
     }
 }
 
+/// Past its last point a waypoint walk holds its place there ([`PlaceHold`]): it walks
+/// back to the point once this far from it (m)...
+pub const HOLD_LEAVE_M: f64 = REACHED_M;
+/// ...until this near (m).
+pub const HOLD_BACK_M: f64 = 0.05;
+/// The speed per metre from the point (1/s), up to the path's.
+pub const HOLD_GAIN_PER_S: f64 = 1.0;
+
+/// Holds a robot at the last point of its path: stepping in place alone, a robot on a
+/// slope slides downhill. Near the point it keeps the heading of the path's last segment
+/// and steps forwards or backwards along it towards the point ([`HOLD_GAIN_PER_S`]);
+/// once farther than [`HOLD_LEAVE_M`] it walks back to it, facing it or facing away
+/// (then backwards), whichever is the smaller turn, until within [`HOLD_BACK_M`]. The
+/// legs are planar, so a sideways offset takes a turn to correct.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PlaceHold {
+    returning: bool,
+}
+
+impl PlaceHold {
+    /// The command from (x, y) with estimated yaw `yaw_rad`, at up to `speed_mps`; `None`
+    /// for a path of fewer than 2 points.
+    pub fn command(&mut self, path: &Waypoints, (x, y): (f64, f64), speed_mps: f64, yaw_rad: f64) -> Option<Command> {
+        let n = path.points.len();
+        let (a, b) = (*path.points.get(n.checked_sub(2)?)?, *path.points.get(n - 1)?);
+        let (dx, dy) = (b.0 - x, b.1 - y);
+        let (dist, speed) = (dx.hypot(dy), speed_mps.abs());
+        self.returning = if self.returning { dist > HOLD_BACK_M } else { dist > HOLD_LEAVE_M };
+        if self.returning {
+            let bearing = dy.atan2(dx);
+            let err = wrap(bearing - yaw_rad);
+            let (heading_rad, sign) = if err.abs() <= std::f64::consts::FRAC_PI_2 {
+                (bearing, 1.0)
+            } else {
+                (wrap(bearing + std::f64::consts::PI), -1.0)
+            };
+            let v = sign * (HOLD_GAIN_PER_S * dist).min(speed) * err.cos().abs();
+            return Some(Command::Heading { speed_mps: v, heading_rad });
+        }
+        let heading_rad = (b.1 - a.1).atan2(b.0 - a.0);
+        let along_m = dx * heading_rad.cos() + dy * heading_rad.sin();
+        Some(Command::Heading { speed_mps: (HOLD_GAIN_PER_S * along_m).clamp(-speed, speed), heading_rad })
+    }
+}
+
 /// The speed (m/s) to walk towards a heading `err_rad` off the robot's yaw: `speed_mps`
 /// times the cosine of the error, and none from 90° off on, so that at a corner the robot
 /// turns nearly on the spot instead of overshooting it.
@@ -499,6 +544,25 @@ mod waypoint_tests {
         assert_eq!(leg, 1);
         assert!((h - std::f64::consts::FRAC_PI_2).abs() < 0.2, "{h}");
         assert_eq!(w.guide(3, 0.0, 0.05), None);
+        // Past the end it holds the last point: facing along the last side (down -y),
+        // stepping on when short of it and back when past it...
+        let mut hold = PlaceHold::default();
+        let mut at = |x: f64, y: f64, yaw: f64| match hold.command(&w, (x, y), 0.2, yaw) {
+            Some(Command::Heading { speed_mps, heading_rad }) => (speed_mps, heading_rad),
+            other => panic!("{other:?}"),
+        };
+        let down = -std::f64::consts::FRAC_PI_2;
+        let (v, h) = at(0.0, 0.1, down);
+        assert!((h - down).abs() < 1e-12 && (v - 0.1).abs() < 1e-12, "{v} {h}");
+        assert!(at(0.0, -0.1, down).0 < 0.0);
+        // ...and from farther than it leaves for, back to it the shorter way round: facing
+        // it (the point ahead, along +x) or backwards (the point behind), until near it.
+        let (v, h) = at(-0.5, 0.0, 0.2);
+        assert!(h.abs() < 1e-12 && v > 0.0, "{v} {h}");
+        let (v, h) = at(0.5, 0.0, 0.2);
+        assert!(h.abs() < 1e-12 && v < 0.0, "{v} {h}");
+        assert!(at(0.1, 0.0, 0.0).1.abs() < 1e-12, "still returning at 0.1 m");
+        assert_eq!(at(0.02, 0.0, 0.0).1, down, "back at the point");
         // Towards a corner it slows: full speed on the heading, none at 90° and past it.
         let v = |deg: f64| approach_speed_mps(0.2, deg.to_radians());
         assert_eq!(v(0.0), 0.2);

@@ -107,5 +107,12 @@ fn it_walks_a_square_on_hills() {
     let finished_s = p.finished_s.unwrap();
     assert!(m.completed() && (m.walked_s - 45.0).abs() < 1e-9, "{m:?}");
     assert!(ended.completed() && ended.walked_s > finished_s && ended.walked_s < finished_s + 0.05, "{ended:?}");
-    assert_eq!(ended.path, m.path);
+    let at_end = |p: &eval::PathFollowing| eval::PathFollowing { end_offset_m: None, ..p.clone() };
+    assert_eq!(ended.path.as_ref().map(at_end), m.path.as_ref().map(at_end));
+    // Past the last point it holds its place there (stepping in place alone, it slides
+    // downhill), and an ended walk is where it got to the point.
+    let held_m = p.end_offset_m.unwrap();
+    assert!(held_m < spotdog::steer::HOLD_LEAVE_M + 0.05, "{held_m} m from the last point at the end");
+    let arrived_m = ended.path.and_then(|p| p.end_offset_m).unwrap();
+    assert!(arrived_m < spotdog::steer::REACHED_M, "{arrived_m} m");
 }

@@ -462,6 +462,11 @@ fn a_steer_stage_that_chooses_ships_its_best_iteration_on_held_out_steered_walks
     let (chosen, _) = summary.chosen.clone().expect("the run chose");
     assert!([4, 5].contains(&chosen), "{chosen}");
     assert!(summary.steered_choice);
+    // The summary says how long each choice took: the second and third stages' among
+    // their iterations, each at the next stage's start, then the steered one.
+    let times: Vec<((usize, usize), bool)> = summary.choice_times.iter().map(|c| (c.iterations, c.steered)).collect();
+    assert_eq!(times, [((2, 3), false), ((4, 5), false), ((6, 7), true)]);
+    assert!(summary.choice_times.iter().all(|c| c.seconds > 0.0 && c.seconds < summary.wall_s));
     // Every candidate's judgement, and the one with the lowest score (falls and short
     // turns first, a tie to the earlier) is what ships. The latest is walked first and to
     // the end; an earlier one stops once it ranks below it (blank: not walked).

@@ -97,6 +97,30 @@ pub struct TrainSummary {
     pub carried_to: Option<usize>,
     /// True when `carried_to` was chosen on held-out steered walks (`choose_steered`).
     pub steered_choice: bool,
+    /// The choices on held-out walks this process made, in order: how long each took.
+    pub choice_times: Vec<ChoiceTime>,
+    /// This process's wall-clock time (s), from its start to its choice of the policy
+    /// to ship.
+    pub wall_s: f64,
+}
+
+/// How long one choice on held-out walks took.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChoiceTime {
+    /// The first and the last candidate iteration.
+    pub iterations: (usize, usize),
+    /// True for the choice on held-out steered walks (`choose_steered`).
+    pub steered: bool,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+impl ChoiceTime {
+    fn of(candidates: &[usize], steered: bool, since: Instant) -> Self {
+        let first = candidates.first().copied().unwrap_or(0);
+        let last = candidates.last().copied().unwrap_or(first);
+        Self { iterations: (first, last), steered, seconds: since.elapsed().as_secs_f64() }
+    }
 }
 
 /// What the log keeps of one evaluation walk.
@@ -747,6 +771,8 @@ pub fn run_on(
     let mut made_choice: Option<(Vec<(usize, Judge)>, Choice)> = None;
     // The held-out walks straight up that read no cross slope, for the next choice.
     let mut known = crate::claims::Known::default();
+    let mut choice_times: Vec<ChoiceTime> = Vec::new();
+    let candidate_its = |c: &[(usize, Judge)]| c.iter().map(|(i, _)| *i).collect::<Vec<_>>();
     while st.iteration < total {
         if cluster.share(root.then(|| stop.load(Ordering::SeqCst))) {
             interrupted = true;
@@ -758,7 +784,9 @@ pub fn run_on(
         if stage.start == Start::Chosen && it == stage_start(setup, si) {
             // The last judging stage's held-out walks choose where it stops.
             let candidates = judged_before(setup, si);
+            let since = Instant::now();
             let chosen = choose_on(setup, dir, &candidates, cluster, &mut known)?;
+            choice_times.push(ChoiceTime::of(&candidate_its(&candidates), false, since));
             st.policy = chosen.1.clone();
             made_choice = Some((candidates, chosen));
         }
@@ -803,12 +831,22 @@ pub fn run_on(
             let candidates = judged_in(setup, si);
             let (iteration, policy, judgement) = match made_choice.take() {
                 Some((judged, choice)) if judged == candidates => choice,
-                _ => choose_on(setup, dir, &candidates, cluster, &mut known)?,
+                _ => {
+                    let since = Instant::now();
+                    let choice = choose_on(setup, dir, &candidates, cluster, &mut known)?;
+                    choice_times.push(ChoiceTime::of(&candidate_its(&candidates), false, since));
+                    choice
+                }
             };
             let carried = shipped_after(setup, si);
             let steered_choice = carried.then(|| steered_candidates(setup)).filter(|c| !c.is_empty());
             let steered = match &steered_choice {
-                Some(c) => Some(steered::choose_steered(setup, dir, c, cluster)?),
+                Some(c) => {
+                    let since = Instant::now();
+                    let choice = steered::choose_steered(setup, dir, c, cluster)?;
+                    choice_times.push(ChoiceTime::of(c, true, since));
+                    Some(choice)
+                }
                 None => None,
             };
             let (shipped_at, shipped) = match &steered {
@@ -834,6 +872,8 @@ pub fn run_on(
         chosen,
         carried_to,
         steered_choice: steered_to,
+        choice_times,
+        wall_s: started.elapsed().as_secs_f64(),
     })
 }
 
