@@ -498,12 +498,6 @@ pub fn evaluate_waypoints(
     let mut hold = crate::steer::PlaceHold::default();
     let mut step = |env: &mut Env, obs: &[f64; OBS_DIM]| {
         let p = env.world().body_state().position_m - start;
-        if finished_s.is_some() {
-            end_offset_m = Some((p.x - last.0).hypot(p.y - last.1));
-            if let Some(c) = hold.command(waypoints, (p.x, p.y), speed_mps, yaw_rad) {
-                env.set_command(c);
-            }
-        }
         if let Some(l) = leg {
             following.push(waypoints.cross_track_m(p.x, p.y));
             match waypoints.guide(l, p.x, p.y) {
@@ -515,13 +509,14 @@ pub fn evaluate_waypoints(
                 None => {
                     leg = None;
                     finished_s = Some(env.control_steps() as f64 * dt_s);
-                    end_offset_m = Some((p.x - last.0).hypot(p.y - last.1));
-                    // A walk that ends here takes its last step in place.
-                    let held =
-                        hold.command(waypoints, (p.x, p.y), speed_mps, yaw_rad).filter(|_| end == PathEnd::AtTimeLimit);
-                    env.set_command(held.unwrap_or(Command::Velocity { speed_mps: 0.0, yaw_rate_rad_s: 0.0 }));
                 }
             }
+        }
+        if finished_s.is_some() {
+            end_offset_m = Some((p.x - last.0).hypot(p.y - last.1));
+            // A walk that ends at the last point takes its last step there in place.
+            let held = hold.command(waypoints, (p.x, p.y), speed_mps, yaw_rad).filter(|_| end == PathEnd::AtTimeLimit);
+            env.set_command(held.unwrap_or(Command::Velocity { speed_mps: 0.0, yaw_rate_rad_s: 0.0 }));
         }
         let mut step = env.step(&controller.act(obs));
         step.done |= end == PathEnd::AtLastPoint && finished_s.is_some();

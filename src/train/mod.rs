@@ -115,12 +115,20 @@ pub struct ChoiceTime {
     pub seconds: f64,
 }
 
-impl ChoiceTime {
-    fn of(candidates: &[usize], steered: bool, since: Instant) -> Self {
-        let first = candidates.first().copied().unwrap_or(0);
-        let last = candidates.last().copied().unwrap_or(first);
-        Self { iterations: (first, last), steered, seconds: since.elapsed().as_secs_f64() }
-    }
+/// `choose()`, its time among `candidates` added to `times`.
+fn timed<T>(
+    times: &mut Vec<ChoiceTime>,
+    candidates: impl IntoIterator<Item = usize>,
+    steered: bool,
+    choose: impl FnOnce() -> Result<T, TrainError>,
+) -> Result<T, TrainError> {
+    let since = Instant::now();
+    let out = choose()?;
+    let its: Vec<usize> = candidates.into_iter().collect();
+    let first = its.first().copied().unwrap_or(0);
+    let iterations = (first, its.last().copied().unwrap_or(first));
+    times.push(ChoiceTime { iterations, steered, seconds: since.elapsed().as_secs_f64() });
+    Ok(out)
 }
 
 /// What the log keeps of one evaluation walk.
@@ -772,7 +780,6 @@ pub fn run_on(
     // The held-out walks straight up that read no cross slope, for the next choice.
     let mut known = crate::claims::Known::default();
     let mut choice_times: Vec<ChoiceTime> = Vec::new();
-    let candidate_its = |c: &[(usize, Judge)]| c.iter().map(|(i, _)| *i).collect::<Vec<_>>();
     while st.iteration < total {
         if cluster.share(root.then(|| stop.load(Ordering::SeqCst))) {
             interrupted = true;
@@ -784,9 +791,9 @@ pub fn run_on(
         if stage.start == Start::Chosen && it == stage_start(setup, si) {
             // The last judging stage's held-out walks choose where it stops.
             let candidates = judged_before(setup, si);
-            let since = Instant::now();
-            let chosen = choose_on(setup, dir, &candidates, cluster, &mut known)?;
-            choice_times.push(ChoiceTime::of(&candidate_its(&candidates), false, since));
+            let its = candidates.iter().map(|c| c.0);
+            let chosen =
+                timed(&mut choice_times, its, false, || choose_on(setup, dir, &candidates, cluster, &mut known))?;
             st.policy = chosen.1.clone();
             made_choice = Some((candidates, chosen));
         }
@@ -831,22 +838,16 @@ pub fn run_on(
             let candidates = judged_in(setup, si);
             let (iteration, policy, judgement) = match made_choice.take() {
                 Some((judged, choice)) if judged == candidates => choice,
-                _ => {
-                    let since = Instant::now();
-                    let choice = choose_on(setup, dir, &candidates, cluster, &mut known)?;
-                    choice_times.push(ChoiceTime::of(&candidate_its(&candidates), false, since));
-                    choice
-                }
+                _ => timed(&mut choice_times, candidates.iter().map(|c| c.0), false, || {
+                    choose_on(setup, dir, &candidates, cluster, &mut known)
+                })?,
             };
             let carried = shipped_after(setup, si);
             let steered_choice = carried.then(|| steered_candidates(setup)).filter(|c| !c.is_empty());
             let steered = match &steered_choice {
-                Some(c) => {
-                    let since = Instant::now();
-                    let choice = steered::choose_steered(setup, dir, c, cluster)?;
-                    choice_times.push(ChoiceTime::of(c, true, since));
-                    Some(choice)
-                }
+                Some(c) => Some(timed(&mut choice_times, c.iter().copied(), true, || {
+                    steered::choose_steered(setup, dir, c, cluster)
+                })?),
                 None => None,
             };
             let (shipped_at, shipped) = match &steered {

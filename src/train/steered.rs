@@ -218,7 +218,7 @@ pub(super) fn judge(
             Kind::Hold => j.heading_err_deg = med(|r| r.4),
             Kind::Square => j.cross_track_m = med(|r| r.5),
         }
-        let below = best.is_some_and(|b| j.rank_key().partial_cmp(&b) == Some(std::cmp::Ordering::Greater));
+        let below = best.is_some_and(|b| j.rank_key() > b);
         if below && n + 1 < kinds.len() {
             j.stopped = true;
             break;
@@ -265,9 +265,7 @@ fn choose(
         let (policy, _) = policy::load(&run.history(iteration))?;
         let bound = best.map(|b| judged[b].2.rank_key());
         let j = cluster.install(|| judge(setup, &policy, (&seeds, &hills), bound))?;
-        let wins = bound.is_none_or(|b| {
-            matches!(j.rank_key().partial_cmp(&b), Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal))
-        });
+        let wins = bound.is_none_or(|b| j.rank_key() <= b);
         if !j.stopped && wins {
             best = Some(judged.len());
         }
