@@ -340,7 +340,8 @@ pub struct EvalArgs {
     #[arg(long, value_name = "DEG/S", allow_negative_numbers = true, value_parser = parse_rate, conflicts_with_all = ["commands", "heading_hold", "grid"])]
     pub turn_rate: Option<f64>,
     /// Steer the walk: turn to this heading and hold it (deg from the start direction,
-    /// left +), with the estimated yaw.
+    /// left +), with the estimated yaw. A steered walk starts with a stand that calibrates
+    /// the gyro (the robot file's [steer] gyro_calibration_s).
     #[arg(long, value_name = "DEG", allow_negative_numbers = true, value_parser = parse_heading, conflicts_with_all = ["commands", "grid"])]
     pub heading_hold: Option<f64>,
     /// Steer the walk by a schedule: TIME:SPEED,RATE entries separated by `;` (s, m/s,

@@ -206,15 +206,50 @@ impl Env {
             recording,
             steering: None,
         };
-        let settle_steps = (SETTLE_S / env.world.dt_s()).round() as usize;
-        for _ in 0..settle_steps {
-            env.physics_step(&[stand; LEGS]);
-        }
-        let phi = env.observed_attitude();
-        env.history = [phi; 3];
-        env.prev_position = env.world.body_state().position_m;
-        env.start_y_m = env.prev_position.y;
+        env.settle(&[stand; LEGS]);
         Ok(env)
+    }
+
+    /// Calibrates the gyro as a robot's firmware does at power-up: the robot stands still
+    /// for `stand_s` while the gyro's readings are averaged, and from then on that mean
+    /// (its zero-rate offset: the bias, to within the noise's average) is taken off every
+    /// reading. Then the estimator starts afresh on the next (calibrated) sample, the robot
+    /// stands another [`SETTLE_S`] as after [`Env::new`], and the walk starts from there:
+    /// its yaw, position and recording (first sample and settling ticks) begin anew.
+    /// Nothing happens for `stand_s` ≤ 0 or after the first step; a second calibration
+    /// refines the first.
+    pub fn calibrate_gyro(&mut self, stand_s: f64) {
+        let n = (stand_s / self.world.dt_s()).round();
+        if n.is_nan() || n < 1.0 || self.control_steps > 0 {
+            return;
+        }
+        let stand = [self.world.robot.stand_angles(); LEGS];
+        let mut sum = Vector3::zeros();
+        for _ in 0..n as usize {
+            sum += self.physics_step(&stand).imu.gyro_rad_s;
+        }
+        self.imu.set_gyro_offset(self.imu.gyro_offset() + sum / n);
+        let first = self.physics_step(&stand);
+        self.estimator =
+            Estimator::new(&self.robot_cfg, &self.sim, *self.world.robot.five_bar(), &first.imu.accel_mps2);
+        if let Some(r) = &mut self.recording {
+            r.first = Some(first);
+            r.ticks.clear();
+        }
+        self.settle(&stand);
+    }
+
+    /// Stands the robot for [`SETTLE_S`] and starts the walk's history, position and
+    /// sideways reference from there.
+    fn settle(&mut self, stand: &[JointAngles; LEGS]) {
+        let settle_steps = (SETTLE_S / self.world.dt_s()).round() as usize;
+        for _ in 0..settle_steps {
+            self.physics_step(stand);
+        }
+        let phi = self.observed_attitude();
+        self.history = [phi; 3];
+        self.prev_position = self.world.body_state().position_m;
+        self.start_y_m = self.prev_position.y;
     }
 
     /// Steers the walk from the next step on: each step's nominal stride lengths come

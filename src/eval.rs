@@ -439,6 +439,7 @@ pub fn evaluate_steered(
     keep_trace: bool,
 ) -> Result<Outcome, KinematicsError> {
     let (sim, started, mut env) = walk_env(robot, sim, scenario, seconds)?;
+    env.calibrate_gyro(robot.steer.gyro_calibration_s);
     let first = schedule.at(0.0).unwrap_or(crate::steer::Command::Velocity { speed_mps: 0.0, yaw_rate_rad_s: 0.0 });
     env.set_steering(Some(crate::steer::Steering::new(&robot.steer, &robot.gait, first)));
     let dt_s = sim.control_dt_s();
@@ -484,6 +485,7 @@ pub fn evaluate_waypoints(
 ) -> Result<Outcome, KinematicsError> {
     use crate::steer::{Command, Steering};
     let (sim, started, mut env) = walk_env(robot, sim, scenario, seconds)?;
+    env.calibrate_gyro(robot.steer.gyro_calibration_s);
     let start = env.world().body_state().position_m;
     env.set_steering(Some(Steering::new(&robot.steer, &robot.gait, Command::Heading { speed_mps, heading_rad: 0.0 })));
     let dt_s = sim.control_dt_s();
@@ -590,6 +592,9 @@ pub fn evaluate_onboard(
     let dt_s = sim.control_dt_s();
     let started = Instant::now();
     let mut env = Env::recording(robot, &sim, scenario)?;
+    if schedule.is_some() {
+        env.calibrate_gyro(robot.steer.gyro_calibration_s);
+    }
     let settle = env.take_recording();
     let first = settle.first.ok_or_else(|| OnboardError::Program {
         program: name.to_string(),

@@ -47,6 +47,11 @@ pub struct SteerConfig {
     /// Time constant of the low-pass filter on the measured speed (s): the trot swings it
     /// within a step.
     pub filter_s: f64,
+    /// A steered walk starts with the robot standing still this long while the gyro's
+    /// zero-rate offset is averaged, then taken off every reading (s; 0: none), as the
+    /// robot's firmware does at power-up: the heading hold's yaw drifts by what is left
+    /// of the gyro's bias ([`crate::env::Env::calibrate_gyro`]).
+    pub gyro_calibration_s: f64,
 }
 
 impl Default for SteerConfig {
@@ -62,6 +67,7 @@ impl Default for SteerConfig {
             heading_err_ki: 0.5,
             heading_kp: 1.5,
             filter_s: 0.2,
+            gyro_calibration_s: 1.5,
         }
     }
 }

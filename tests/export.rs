@@ -66,6 +66,7 @@ fn record(setup: &Setup, policy: &LinearPolicy, sc: Scenario) -> Recording {
 fn record_steered(setup: &Setup, policy: &LinearPolicy, sc: Scenario, schedule: Option<&Schedule>) -> Recording {
     let mut env = Env::recording(&setup.robot, &setup.sim, sc).unwrap();
     if let Some(s) = schedule {
+        env.calibrate_gyro(setup.robot.steer.gyro_calibration_s);
         env.set_steering(Some(Steering::new(&setup.robot.steer, &setup.robot.gait, s.at(0.0).unwrap())));
     }
     let mut obs = env.observation();

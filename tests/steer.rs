@@ -63,6 +63,33 @@ fn heading_hold_keeps_a_traverse_straight() {
 }
 
 #[test]
+fn the_gyro_calibration_takes_a_large_bias_off_the_heading_hold() {
+    // A gyro whose zero-rate offset is 25 times the sim config's: calibrated at rest
+    // before the walk (the default), the hold on flat ground stays within 5°; without the
+    // calibration, the estimated yaw drifts away with the bias and the true heading with it.
+    let mut setup = Setup::builtin();
+    setup.sim.sensors.gyro_bias_rad_s = 0.05;
+    let hold = Schedule(vec![(0.0, Command::Heading { speed_mps: 0.2, heading_rad: 0.0 })]);
+    let scenario = Scenario { terrain: TerrainKind::Plane, slope_rad: 0.0, heading_rad: 0.0, seed: 3 };
+    let walk = |robot: &spotdog::config::RobotConfig| {
+        let mut c = PolicyController { policy: policy::shipped().0 };
+        eval::evaluate_steered(robot, &setup.sim, scenario, 15.0, &mut c, &hold, false).unwrap().metrics
+    };
+    let calibrated = walk(&setup.robot);
+    let mut raw = setup.robot.clone();
+    raw.steer.gyro_calibration_s = 0.0;
+    let uncalibrated = walk(&raw);
+    let err = |m: &Metrics| m.tracking.as_ref().and_then(|t| t.heading_max_err_deg).unwrap_or(f64::INFINITY);
+    assert!(
+        calibrated.completed() && err(&calibrated) < 5.0,
+        "calibrated: {}, {}°",
+        calibrated.outcome,
+        err(&calibrated)
+    );
+    assert!(err(&uncalibrated) > 10.0, "uncalibrated: {}°, calibrated {}°", err(&uncalibrated), err(&calibrated));
+}
+
+#[test]
 fn the_command_line_steers_and_names_bad_schedules() {
     let (ok, out, err) = common::spotdog(&["eval", "--seconds", "4", "--speed", "0.15", "--turn-rate", "20"]);
     assert!(ok, "{err}");

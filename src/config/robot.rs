@@ -351,6 +351,7 @@ impl Validate for RobotConfig {
         check.within("steer.max_speed_mps", st.max_speed_mps, 0.0, 2.0);
         check.within("steer.max_yaw_rate_deg_s", st.max_yaw_rate_deg_s, 0.0, 360.0);
         check.within("steer.track_m", st.track_m, 0.01, 2.0);
+        check.within("steer.gyro_calibration_s", st.gyro_calibration_s, 0.0, 60.0);
         check.within("steer.speed_ki", st.speed_ki, 0.0, 50.0);
         check.within("steer.stride_speed_ratio", st.stride_speed_ratio, 0.2, 5.0);
         check.within("steer.heading_err_kp", st.heading_err_kp, 0.0, 50.0);

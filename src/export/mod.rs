@@ -265,6 +265,11 @@ fn steer_section(p: &mut Params, robot: &RobotConfig, sim: &SimConfig) -> Result
     p.scalar("SPOTDOG_STEER_HEADING_ERR_KI", c.heading_err_ki, "integral gain on that lag (1/s^2)")?;
     p.scalar("SPOTDOG_STEER_HEADING_KP", c.heading_kp, "heading hold: yaw rate per rad still to go (1/s)")?;
     p.scalar(
+        "SPOTDOG_GYRO_CALIBRATION_S",
+        c.gyro_calibration_s,
+        "robot_main.c averages the gyro at rest this long and takes it off every reading",
+    )?;
+    p.scalar(
         "SPOTDOG_OWN_SPEED_MPS",
         robot.gait.own_speed_mps(),
         "the gait's own speed: nominal step * frequency / duty",

@@ -17,7 +17,8 @@
  *
  * Before the first walk: mount the IMU with its axes on the trunk's (x forward, y left,
  * z up) or set IMU_AXES below; calibrate the servos (docs/real-robot.md, "Calibration")
- * and export again; hold the robot in the air for the first run.
+ * and export again; hold the robot in the air for the first run. At power-up keep it
+ * still for SPOTDOG_GYRO_CALIBRATION_S while the gyro calibrates.
  */
 #include <stdint.h>
 
@@ -105,20 +106,51 @@ static int mpu_init(void) {
     return err;
 }
 
-/* The IMU into the sample, in the trunk frame; the servo angles are the last commanded
- * ones (hobby servos report none) and the foot switches as wired. */
-static int read_sample(spotdog_sample *s, const spotdog_command *last) {
+/* The gyro's zero-rate offset (rad/s, IMU axes), measured at rest by calibrate_gyro(). */
+static double gyro_offset[3];
+
+/* The gyro in rad/s (IMU axes) and the accelerometer in m/s^2. */
+static int read_imu(double raw_a[3], double raw_g[3]) {
     uint8_t b[14];
-    double raw_a[3], raw_g[3];
     int i;
     if (board_i2c_read(MPU_ADDR, 0x3B, b, sizeof b)) return 1; /* ACCEL_XOUT_H .. GYRO_ZOUT_L */
     for (i = 0; i < 3; i++) {
         raw_a[i] = (int16_t)((b[2 * i] << 8) | b[2 * i + 1]) * ACCEL_MPS2_PER_LSB;
         raw_g[i] = (int16_t)((b[8 + 2 * i] << 8) | b[9 + 2 * i]) * GYRO_RAD_S_PER_LSB;
     }
+    return 0;
+}
+
+/* Averages the gyro for SPOTDOG_GYRO_CALIBRATION_S at the controller's tick while the
+ * robot is at rest: an MPU-6050's zero-rate offset is up to ±20 °/s, which the attitude
+ * filter's integral would take tens of seconds to learn and the yaw (which nothing else
+ * corrects) would never lose. The simulator's steered walks do the same before they start. */
+static int calibrate_gyro(void) {
+    const uint32_t tick_us = (uint32_t)(SPOTDOG_DT_S * 1e6 + 0.5);
+    long n = (long)(SPOTDOG_GYRO_CALIBRATION_S / SPOTDOG_DT_S + 0.5), k;
+    double raw_a[3], raw_g[3], sum[3] = {0.0, 0.0, 0.0};
+    uint32_t next = board_micros();
+    int i;
+    for (k = 0; k < n; k++) {
+        while ((int32_t)(board_micros() - next) < 0) {
+        }
+        next += tick_us;
+        if (read_imu(raw_a, raw_g)) return 1;
+        for (i = 0; i < 3; i++) sum[i] += raw_g[i];
+    }
+    for (i = 0; i < 3; i++) gyro_offset[i] = n > 0 ? sum[i] / (double)n : 0.0;
+    return 0;
+}
+
+/* The IMU into the sample, in the trunk frame; the servo angles are the last commanded
+ * ones (hobby servos report none) and the foot switches as wired. */
+static int read_sample(spotdog_sample *s, const spotdog_command *last) {
+    double raw_a[3], raw_g[3];
+    int i;
+    if (read_imu(raw_a, raw_g)) return 1;
     for (i = 0; i < 3; i++) {
         s->accel_mps2[i] = (spotdog_real)(IMU_SIGN[i] * raw_a[IMU_AXIS[i]]);
-        s->gyro_rad_s[i] = (spotdog_real)(IMU_SIGN[i] * raw_g[IMU_AXIS[i]]);
+        s->gyro_rad_s[i] = (spotdog_real)(IMU_SIGN[i] * (raw_g[IMU_AXIS[i]] - gyro_offset[IMU_AXIS[i]]));
     }
     for (i = 0; i < SPOTDOG_SERVOS; i++) s->servo_rad[i] = last->servo_rad[i];
     for (i = 0; i < SPOTDOG_LEGS; i++) s->contact[i] = CONTACTS ? board_foot_switch(i) != 0 : 0;
@@ -140,6 +172,7 @@ int robot_main(void) {
         cmd.servo_rad[i] = (spotdog_real)(i % 2 == 0 ? SPOTDOG_STAND_THETA1_RAD : SPOTDOG_STAND_THETA2_RAD);
     }
     wait_us(200000); /* the robot at rest */
+    if (calibrate_gyro()) return 1; /* still at rest: set it down or hold it still */
     if (read_sample(&sample, &cmd)) return 1;
     spotdog_init(&state, &sample, &cmd);
     if (pca9685_pulses(cmd.pulse_us)) return 1;

@@ -27,6 +27,8 @@ pub struct Imu {
     gyro_noise: Normal<f64>,
     accel_noise: Normal<f64>,
     gyro_bias: Vector3<f64>,
+    /// What the robot's calibration at rest took off every gyro reading (rad/s).
+    gyro_offset: Vector3<f64>,
     accel_bias: Vector3<f64>,
     gravity_mps2: f64,
     prev_linvel: Option<Vector3<f64>>,
@@ -51,6 +53,7 @@ impl Imu {
             gyro_noise: normal(cfg.gyro_noise_rad_s),
             accel_noise: normal(cfg.accel_noise_mps2),
             gyro_bias,
+            gyro_offset: Vector3::zeros(),
             accel_bias,
             gravity_mps2,
             prev_linvel: None,
@@ -75,9 +78,20 @@ impl Imu {
         let gyro_noise = Vector3::from_fn(|_, _| gn.sample(rng));
         let accel_noise = Vector3::from_fn(|_, _| an.sample(rng));
         ImuReading {
-            gyro_rad_s: gyro + self.gyro_bias + gyro_noise,
+            gyro_rad_s: gyro + self.gyro_bias + gyro_noise - self.gyro_offset,
             accel_mps2: specific + self.accel_bias + accel_noise,
         }
+    }
+
+    /// From now on, takes `offset_rad_s` off every gyro reading: what a robot's firmware
+    /// does with the zero-rate offset it measured at rest ([`crate::env::Env::calibrate_gyro`]).
+    pub fn set_gyro_offset(&mut self, offset_rad_s: Vector3<f64>) {
+        self.gyro_offset = offset_rad_s;
+    }
+
+    /// What is taken off every gyro reading (rad/s; zero until [`Imu::set_gyro_offset`]).
+    pub fn gyro_offset(&self) -> Vector3<f64> {
+        self.gyro_offset
     }
 
     /// The encoders' view of the servo angles: quantised to the configured resolution.

@@ -224,6 +224,7 @@ impl Walker {
         sim.episode.steps = usize::MAX / 4;
         let mut env = Env::new(&opts.setup.robot, &sim, scenario(scene))?;
         let robot = &opts.setup.robot;
+        env.calibrate_gyro(robot.steer.gyro_calibration_s);
         env.set_steering(Some(Steering::new(&robot.steer, &robot.gait, commands.command())));
         let obs = env.observation();
         let terrain =
