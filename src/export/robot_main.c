@@ -69,6 +69,16 @@ static void wait_us(uint32_t us) {
     }
 }
 
+/* The controller's tick (µs). */
+#define TICK_US ((uint32_t)(SPOTDOG_DT_S * 1e6 + 0.5))
+
+/* Waits for the tick due at *next, then moves *next on by one tick. */
+static void wait_tick(uint32_t *next) {
+    while ((int32_t)(board_micros() - *next) < 0) {
+    }
+    *next += TICK_US;
+}
+
 static int pca9685_init(void) {
     /* prescale = round(osc / (4096 · rate)) − 1, written while asleep. */
     double prescale = PCA9685_OSC_HZ / (4096.0 * SERVO_FRAME_HZ) - 1.0;
@@ -126,15 +136,12 @@ static int read_imu(double raw_a[3], double raw_g[3]) {
  * filter's integral would take tens of seconds to learn and the yaw (which nothing else
  * corrects) would never lose. The simulator's steered walks do the same before they start. */
 static int calibrate_gyro(void) {
-    const uint32_t tick_us = (uint32_t)(SPOTDOG_DT_S * 1e6 + 0.5);
     long n = (long)(SPOTDOG_GYRO_CALIBRATION_S / SPOTDOG_DT_S + 0.5), k;
     double raw_a[3], raw_g[3], sum[3] = {0.0, 0.0, 0.0};
     uint32_t next = board_micros();
     int i;
     for (k = 0; k < n; k++) {
-        while ((int32_t)(board_micros() - next) < 0) {
-        }
-        next += tick_us;
+        wait_tick(&next);
         if (read_imu(raw_a, raw_g)) return 1;
         for (i = 0; i < 3; i++) sum[i] += raw_g[i];
     }
@@ -162,7 +169,6 @@ int robot_main(void) {
     static spotdog_state state;
     static spotdog_command cmd;
     spotdog_sample sample;
-    const uint32_t tick_us = (uint32_t)(SPOTDOG_DT_S * 1e6 + 0.5);
     const uint32_t frame_us = 1000000u / SERVO_FRAME_HZ;
     uint32_t next, last_frame;
     int i;
@@ -176,12 +182,10 @@ int robot_main(void) {
     if (read_sample(&sample, &cmd)) return 1;
     spotdog_init(&state, &sample, &cmd);
     if (pca9685_pulses(cmd.pulse_us)) return 1;
-    next = board_micros() + tick_us;
+    next = board_micros() + TICK_US;
     last_frame = board_micros();
     for (;;) {
-        while ((int32_t)(board_micros() - next) < 0) {
-        }
-        next += tick_us;
+        wait_tick(&next);
         if (read_sample(&sample, &cmd)) return 1;
         spotdog_step(&state, &sample, &cmd);
         /* The servo reads one pulse per frame: send the newest command once per frame. */
