@@ -17,6 +17,11 @@ pub const FORMAT: &str = "spotdog-policy-1";
 const STEADY_CROSS_SLOPE_COLUMNS: [usize; 4] = [0, 3, 6, 9];
 /// The column of `cross_slope_roll_t`.
 const CROSS_SLOPE_ROLL_COLUMN: usize = PAPER_DIM;
+/// The columns a robot standing still on a slope reads as the slope's pitch along its
+/// heading: `pitch_t-2`, `pitch_t-1`, `pitch_t` and `slope_pitch_t`.
+const STEADY_SLOPE_PITCH_COLUMNS: [usize; 4] = [1, 4, 7, 10];
+/// The column of `command_turn_x_slope_pitch_t` (the `turn` layout's last).
+const TURN_X_SLOPE_PITCH_COLUMN: usize = OBS_DIM - 1;
 
 /// Running mean and variance of the paper's observation components (Welford), for V2-t.
 /// The `cross-slope` components are scaled by constants instead ([`crate::obs`]).
@@ -246,6 +251,32 @@ impl LinearPolicy {
         for a in 0..ACTION_DIM {
             let per_rad: f64 = STEADY_CROSS_SLOPE_COLUMNS.iter().map(|&i| self.w[a][i] / std(i)).sum();
             self.w[a][CROSS_SLOPE_ROLL_COLUMN] = -crate::obs::CROSS_SLOPE_SCALE_RAD * per_rad;
+        }
+        true
+    }
+
+    /// Sets the `command_turn_x_slope_pitch_t` column so that, turning at 0.5 rad/s (28.6°/s,
+    /// `command_turn_t` = 1) either way, the columns that read a steady slope pitch (the
+    /// pitch at t−2, t−1 and t, which a robot standing on the slope reads as the slope's
+    /// pitch along its heading, and the slope pitch) together with it answer one as they
+    /// answer flat ground, and at slower turns in proportion: per action row, the column
+    /// is −[`crate::obs::TURN_SLOPE_PITCH_SCALE_RAD`] × Σ W / σ over those columns (σ the
+    /// normaliser's standard deviation; 1 without one). Walking straight, the slope pitch
+    /// is the slope's steady pitch along the heading, which the fall-line stages train the
+    /// policy on (uphill); turning, it sweeps from uphill to downhill and back once a turn,
+    /// through readings none of those walks had, and averages to flat ground's. The column
+    /// reads zero unless the walk turns, so every other walk is unchanged; the other
+    /// columns are left as they are, and a mirror-symmetric W stays exactly symmetric
+    /// (the pitch and the product both keep their sign in the mirror). Returns false (and
+    /// changes nothing) for a layout without the turn components.
+    pub fn cancel_turn_slope_pitch(&mut self) -> bool {
+        if self.layout.dim() <= TURN_X_SLOPE_PITCH_COLUMN {
+            return false;
+        }
+        let std = |i: usize| self.normalizer.as_ref().map_or(1.0, |n| n.std(i));
+        for a in 0..ACTION_DIM {
+            let per_rad: f64 = STEADY_SLOPE_PITCH_COLUMNS.iter().map(|&i| self.w[a][i] / std(i)).sum();
+            self.w[a][TURN_X_SLOPE_PITCH_COLUMN] = -crate::obs::TURN_SLOPE_PITCH_SCALE_RAD * per_rad;
         }
         true
     }
@@ -549,6 +580,35 @@ mod tests {
         assert!((0..ACTION_DIM).all(|r| paper.w[r][..PAPER_DIM] == p.w[r][..PAPER_DIM]));
     }
 
+    /// A mirror-symmetric W over `layout` (weights sin(k · `step`) · 0.2, mirror images
+    /// made equal), the columns `zero` cleared, and a normaliser that has seen 50 states,
+    /// component i of the k-th `state(i, k)`.
+    fn symmetric_with_stats(
+        layout: ObsLayout,
+        step: f64,
+        zero: std::ops::Range<usize>,
+        state: impl Fn(usize, usize) -> f64,
+    ) -> LinearPolicy {
+        let mut p = LinearPolicy::zeros_with(layout, true);
+        let mut theta: Vec<f64> = (0..p.num_params()).map(|k| (k as f64 * step).sin() * 0.2).collect();
+        for (k, (partner, sign)) in p.mirror_pairs().into_iter().enumerate() {
+            if partner < k {
+                theta[k] = sign * theta[partner];
+            } else if partner == k && sign < 0.0 {
+                theta[k] = 0.0;
+            }
+        }
+        p.set_flat(&theta);
+        for row in &mut p.w {
+            row[zero.clone()].fill(0.0);
+        }
+        let n = p.normalizer.as_mut().unwrap();
+        for k in 0..50 {
+            n.push(&std::array::from_fn(|i| state(i, k)));
+        }
+        p
+    }
+
     #[test]
     fn cancelling_the_cross_slope_makes_a_steady_traverse_act_as_the_dead_bands_edge() {
         use crate::obs::{CROSS_SLOPE_DEADBAND_RAD, OBS_NAMES};
@@ -560,23 +620,9 @@ mod tests {
         assert_eq!(OBS_NAMES[CROSS_SLOPE_ROLL_COLUMN], "cross_slope_roll_t");
         // A mirror-symmetric W over the command layout, the cross-slope columns zero (as
         // a fall-line stage leaves them), and a normaliser that has seen some states.
-        let mut p = LinearPolicy::zeros_with(ObsLayout::Command, true);
-        let mut theta: Vec<f64> = (0..p.num_params()).map(|k| (k as f64 * 0.61).sin() * 0.2).collect();
-        for (k, (partner, sign)) in p.mirror_pairs().into_iter().enumerate() {
-            if partner < k {
-                theta[k] = sign * theta[partner];
-            } else if partner == k && sign < 0.0 {
-                theta[k] = 0.0;
-            }
-        }
-        p.set_flat(&theta);
-        for row in &mut p.w {
-            row[PAPER_DIM..crate::obs::CROSS_SLOPE_DIM].fill(0.0);
-        }
-        let n = p.normalizer.as_mut().unwrap();
-        for k in 0..50 {
-            n.push(&std::array::from_fn(|i| ((i * 7 + k * 3) as f64 * 0.9).sin() * 0.05 * (1 + i % 3) as f64));
-        }
+        let mut p = symmetric_with_stats(ObsLayout::Command, 0.61, PAPER_DIM..crate::obs::CROSS_SLOPE_DIM, |i, k| {
+            ((i * 7 + k * 3) as f64 * 0.9).sin() * 0.05 * (1 + i % 3) as f64
+        });
         let standing = |sr: f64| {
             let e = Euler { roll_rad: sr, pitch_rad: 0.0, yaw_rad: 0.0 };
             crate::onboard::observation_of(&[e, e, e], (sr, 0.0), [0.0, 0.0])
@@ -616,6 +662,70 @@ mod tests {
         }
         // The paper's layout has no such column.
         assert!(!LinearPolicy::zeros(true).cancel_cross_slope());
+    }
+
+    #[test]
+    fn cancelling_the_turns_slope_pitch_makes_a_full_turn_answer_a_slope_as_flat_ground() {
+        use crate::obs::{OBS_NAMES, command, command_turn};
+        use crate::sim::Euler;
+        assert_eq!(
+            STEADY_SLOPE_PITCH_COLUMNS.map(|i| OBS_NAMES[i]),
+            ["pitch_t-2", "pitch_t-1", "pitch_t", "slope_pitch_t"]
+        );
+        assert_eq!(OBS_NAMES[TURN_X_SLOPE_PITCH_COLUMN], "command_turn_x_slope_pitch_t");
+        // A mirror-symmetric W over the turn layout, the turn columns zero (as the stages
+        // before a steered one leave them), and a normaliser that has seen some states.
+        let mut p = symmetric_with_stats(ObsLayout::Turn, 0.37, OBS_DIM - 2..OBS_DIM, |i, k| {
+            ((i * 5 + k * 3) as f64 * 0.7).sin() * 0.05 * (1 + i % 3) as f64 - 0.1
+        });
+        // Standing on a slope of pitch `sp` along the heading, commanded to turn at `rate`.
+        let standing = |sp: f64, rate: f64| {
+            let e = Euler { roll_rad: 0.0, pitch_rad: sp, yaw_rad: 0.0 };
+            let s = crate::onboard::observation_of(&[e, e, e], (0.0, sp), command(Some((0.15, rate)), 0.34));
+            assert_eq!(s[OBS_DIM - 2..], command_turn(command(Some((0.15, rate)), 0.34), sp));
+            s
+        };
+        let before = p.clone();
+        assert!(p.cancel_turn_slope_pitch());
+        for rate in [0.5, -0.5] {
+            let flat = p.act(&standing(0.0, rate));
+            for sp in [-0.19, -0.1, 0.05, 0.19] {
+                let a = p.act(&standing(sp, rate));
+                for r in 0..ACTION_DIM {
+                    assert!((a[r] - flat[r]).abs() < 1e-12, "slope pitch {sp}, rate {rate}: action {r}");
+                }
+                // Without the cancellation the slope moves the action.
+                let moved = before.act(&standing(sp, rate));
+                assert!((0..ACTION_DIM).any(|r| (moved[r] - flat[r]).abs() > 1e-3), "slope pitch {sp}");
+                // At half the rate, half of the slope's answer is left.
+                let (half, half_flat, whole) = (
+                    p.act(&standing(sp, rate / 2.0)),
+                    p.act(&standing(0.0, rate / 2.0)),
+                    before.act(&standing(sp, 0.0)),
+                );
+                let whole_flat = before.act(&standing(0.0, 0.0));
+                for r in 0..ACTION_DIM {
+                    let left = (half[r] - half_flat[r]) - 0.5 * (whole[r] - whole_flat[r]);
+                    assert!(left.abs() < 1e-12, "slope pitch {sp}, half rate: action {r} by {left}");
+                }
+            }
+        }
+        // Not turning, the policy acts as before, to the bit, steered or not; only the one
+        // column changed, and W is as symmetric as it was.
+        for sp in [0.0, -0.1, 0.15] {
+            assert_eq!(p.act(&standing(sp, 0.0)), before.act(&standing(sp, 0.0)));
+        }
+        for (r, (row, was)) in p.w.iter().zip(&before.w).enumerate() {
+            for c in (0..OBS_DIM).filter(|&c| c != TURN_X_SLOPE_PITCH_COLUMN) {
+                assert_eq!(row[c].to_bits(), was[c].to_bits(), "w[{r}][{c}]");
+            }
+        }
+        let flat = p.flat();
+        for (k, (partner, sign)) in p.mirror_pairs().into_iter().enumerate() {
+            assert_eq!(flat[k], sign * flat[partner], "parameter {k}");
+        }
+        // The layouts before it have no such column.
+        assert!(!LinearPolicy::zeros_with(ObsLayout::Command, true).cancel_turn_slope_pitch());
     }
 
     #[test]

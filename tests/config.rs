@@ -330,6 +330,32 @@ fn cancelling_the_cross_slope_needs_the_cross_slope_components() {
 }
 
 #[test]
+fn cancelling_the_turns_slope_pitch_needs_the_turn_components_and_for_candidates_a_steered_choice() {
+    let cancel = |when: &'static str| {
+        move |t: &str| {
+            t.replace(
+                "slopes_deg = [9.0, 10.0, 11.0]",
+                &format!("slopes_deg = [9.0, 10.0, 11.0]\ncancel_turn_slope_pitch = \"{when}\""),
+            )
+        }
+    };
+    let turn = |t: String| t.replace("init_std = 0.0", "init_std = 0.0\nobservation = \"turn\"");
+    refused_run_file(cancel("start"), &["stage[1].cancel_turn_slope_pitch", "start", "turn"]);
+    let command = |t: &str| cancel("start")(t).replace("init_std = 0.0", "init_std = 0.0\nobservation = \"command\"");
+    refused_run_file(command, &["stage[1].cancel_turn_slope_pitch", "ars.observation = \"turn\""]);
+    refused_run_file(
+        |t| turn(cancel("candidates")(t)),
+        &["stage[1].cancel_turn_slope_pitch", "candidates", "choose_steered"],
+    );
+    refused_run_file(|t| turn(cancel("always")(t)), &["cancel_turn_slope_pitch", "always", "candidates"]);
+    let ok = run_file_with(|t| turn(cancel("start")(t))).unwrap();
+    assert_eq!(ok.stage[1].cancel_turn_slope_pitch, spotdog::config::TurnCancel::Start);
+    assert_eq!(ok.stage[0].cancel_turn_slope_pitch, spotdog::config::TurnCancel::None);
+    assert!(!run_file_with(|t| t.to_string()).unwrap().to_toml().contains("cancel_turn_slope_pitch"));
+    assert!(ok.to_toml().contains("cancel_turn_slope_pitch = \"start\""));
+}
+
+#[test]
 fn a_speed_floor_out_of_range_is_refused_by_name_and_left_out_it_is_not_written() {
     fn shaping(floor: &'static str) -> impl Fn(&str) -> String {
         move |t: &str| format!("{t}\n[shaping]\nexcess_from_share = 0.75\nw_excess_per_deg2 = 10.0\n{floor}")

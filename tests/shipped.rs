@@ -76,7 +76,7 @@ fn the_shipped_policy_treats_left_and_right_alike_and_its_cross_slope_columns_le
     // alone, to the bit. (Its fourth stage's command columns read zero on any walk that is
     // not steered: the next test.)
     let (shipped, _) = policy::shipped();
-    assert_eq!(shipped.layout, spotdog::obs::ObsLayout::Command);
+    assert_eq!(shipped.layout, spotdog::obs::ObsLayout::Turn);
     let theta = shipped.flat();
     for (k, (partner, sign)) in shipped.mirror_pairs().into_iter().enumerate() {
         assert_eq!(theta[k], sign * theta[partner], "parameter {k} and its mirror image {partner}");
@@ -207,16 +207,24 @@ fn a_choice_stops_walking_a_candidate_that_can_no_longer_win_and_judges_the_othe
 
 #[test]
 fn the_shipped_policys_command_columns_are_trained_and_leave_unsteered_walks_alone() {
-    // The default run's last stage trains only the four command columns, which read zero
-    // unless the walk is steered: every unsteered walk is the across stage's choice's, to
-    // the bit, and a steered one is not.
+    // The default run's last stage trains only the four command columns, and the run
+    // ships its steered choice with the turn's answer to a steady slope pitch cancelled in
+    // one of the two turn columns; all six read zero unless the walk is steered: every
+    // unsteered walk is the across stage's choice's, to the bit, and a steered one is not.
     let (shipped, _) = policy::shipped();
     let theta = shipped.flat();
-    assert!(theta[180..].iter().any(|v| *v != 0.0), "the command columns are trained");
+    assert!(theta[180..228].iter().any(|v| *v != 0.0), "the command columns are trained");
     let mut choice = shipped.clone();
     let mut zeroed = theta.clone();
     zeroed[180..].iter_mut().for_each(|v| *v = 0.0);
     choice.set_flat(&zeroed);
+    let mut cancelled = choice.clone();
+    assert!(cancelled.cancel_turn_slope_pitch());
+    let turn = (spotdog::obs::OBS_DIM - 2, spotdog::obs::OBS_DIM - 1);
+    for a in 0..12 {
+        assert_eq!(shipped.w[a][turn.0], 0.0, "command_turn_t, action {a}");
+        assert_eq!(shipped.w[a][turn.1].to_bits(), cancelled.w[a][turn.1].to_bits(), "the cancellation, action {a}");
+    }
     let (robot, sim) = (RobotConfig::default_robot(), SimConfig::default_sim());
     let walk = |p: &policy::LinearPolicy, terrain, heading_deg: f64, steer: bool| {
         let scenario =

@@ -203,24 +203,39 @@ fn a_cross_slope_run_trains_the_paper_block_as_a_paper_run_until_a_stage_adds_th
     assert!(text.contains("\"cross_slope_x_roll_t\"]"), "{text}");
 }
 
+/// Trains `setup` (two stages) and returns its summary and the policies its second stage
+/// starts from and ends with.
+fn the_second_stage(
+    setup: &spotdog::config::Setup,
+) -> (train::TrainSummary, policy::LinearPolicy, policy::LinearPolicy) {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = train_in(setup, dir.path(), 2, None);
+    let load = |i: usize| policy::load(&dir.path().join(format!("history/iteration_{i:04}.toml"))).unwrap().0;
+    let first = setup.stage[0].iterations;
+    (summary, load(first), load(first + setup.stage[1].iterations))
+}
+
+/// The smoke run under V2-t reading `layout`, its first stage training the paper's columns.
+fn paper_first(layout: spotdog::obs::ObsLayout) -> Setup {
+    let mut setup = smoke();
+    setup.ars.algorithm = Algorithm::V2t;
+    setup.ars.observation = layout;
+    setup.stage[0].train_observations = spotdog::obs::ObsLayout::Paper.names().iter().map(|s| s.to_string()).collect();
+    setup
+}
+
 #[test]
 fn a_stage_that_cancels_the_cross_slope_starts_from_its_start_with_that_column_set() {
     // Stage 2 starts by cancelling the steady cross slope and trains the other three
     // cross-slope columns: its cross_slope_roll_t column is the cancellation of stage 1's
     // last policy, to the bit, the paper block is untouched and the fall line walks alike.
-    let mut setup = smoke();
-    setup.ars.algorithm = Algorithm::V2t;
-    setup.ars.observation = spotdog::obs::ObsLayout::CrossSlope;
-    setup.stage[0].train_observations = spotdog::obs::ObsLayout::Paper.names().iter().map(|s| s.to_string()).collect();
+    let mut setup = paper_first(spotdog::obs::ObsLayout::CrossSlope);
     setup.stage[1].headings_deg = vec![90.0, 270.0];
     setup.stage[1].cancel_cross_slope = true;
     setup.stage[1].train_observations =
         ["cross_slope_t", "cross_slope_x_yaw_t", "cross_slope_x_roll_t"].map(String::from).to_vec();
-    let dir = tempfile::tempdir().unwrap();
-    let summary = train_in(&setup, dir.path(), 2, None);
+    let (summary, before, after) = the_second_stage(&setup);
     let first = setup.stage[0].iterations;
-    let load = |i: usize| policy::load(&dir.path().join(format!("history/iteration_{i:04}.toml"))).unwrap().0;
-    let (before, after) = (load(first), load(setup.stage[0].iterations + setup.stage[1].iterations));
     let mut cancelled = before.clone();
     assert!(cancelled.cancel_cross_slope());
     let column = spotdog::env::OBS_NAMES.iter().position(|n| *n == "cross_slope_roll_t").unwrap();
@@ -229,6 +244,35 @@ fn a_stage_that_cancels_the_cross_slope_starts_from_its_start_with_that_column_s
         assert_eq!(after.w[a][column].to_bits(), cancelled.w[a][column].to_bits(), "action {a}");
         assert_eq!(after.w[a][..11], before.w[a][..11], "the paper block, action {a}");
     }
+    assert!(summary.log[first + 1..].iter().all(|r| r.eval_mean == summary.log[first].eval_mean));
+}
+
+#[test]
+fn a_stage_that_cancels_the_turns_slope_pitch_starts_from_its_start_with_that_column_set() {
+    // Stage 2 starts by cancelling the turn's answer to a steady slope pitch and trains the
+    // two command columns: its command_turn_x_slope_pitch_t column is the cancellation of
+    // stage 1's last policy, to the bit, and every other column but the two trained is
+    // untouched, so an unsteered walk walks alike.
+    let mut setup = paper_first(spotdog::obs::ObsLayout::Turn);
+    setup.stage[1].cancel_turn_slope_pitch = spotdog::config::TurnCancel::Start;
+    setup.stage[1].commands = true;
+    setup.commands = Some(spotdog::config::CommandsConfig { change_s: [0.5, 1.0], ..Default::default() });
+    setup.stage[1].train_observations = ["command_speed_t", "command_yaw_rate_t"].map(String::from).to_vec();
+    let (summary, before, after) = the_second_stage(&setup);
+    let first = setup.stage[0].iterations;
+    let mut cancelled = before.clone();
+    assert!(cancelled.cancel_turn_slope_pitch());
+    let column = |name: &str| spotdog::env::OBS_NAMES.iter().position(|n| *n == name).unwrap();
+    let (product, speed, rate) =
+        (column("command_turn_x_slope_pitch_t"), column("command_speed_t"), column("command_yaw_rate_t"));
+    assert!((0..12).any(|a| cancelled.w[a][product] != 0.0) && (0..12).all(|a| before.w[a][product] == 0.0));
+    for a in 0..12 {
+        assert_eq!(after.w[a][product].to_bits(), cancelled.w[a][product].to_bits(), "action {a}");
+        for c in (0..spotdog::env::OBS_NAMES.len()).filter(|&c| c != product && c != speed && c != rate) {
+            assert_eq!(after.w[a][c].to_bits(), before.w[a][c].to_bits(), "w[{a}][{c}]");
+        }
+    }
+    assert!((0..12).any(|a| after.w[a][speed] != 0.0 || after.w[a][rate] != 0.0), "the command columns trained");
     assert!(summary.log[first + 1..].iter().all(|r| r.eval_mean == summary.log[first].eval_mean));
 }
 
@@ -442,17 +486,19 @@ fn a_stage_that_starts_from_the_chosen_policy_takes_the_last_judging_stages_choi
 
 #[test]
 fn a_steer_stage_that_chooses_ships_its_best_iteration_on_held_out_steered_walks() {
-    // The choosing run as a command run, with a last stage that trains the command
-    // columns on steered rollouts from the third stage's choice and ships the best of
-    // its iterations (6 and 7) on the held-out steered walks.
+    // The choosing run as a turn run, with a last stage that trains the command columns
+    // on steered rollouts from the third stage's choice and ships the best of its
+    // iterations (6 and 7) on the held-out steered walks, each judged and shipped with
+    // the turn's answer to a steady slope pitch cancelled.
     let mut setup = choosing();
-    setup.ars.observation = spotdog::obs::ObsLayout::Command;
+    setup.ars.observation = spotdog::obs::ObsLayout::Turn;
     let mut steer = setup.stage[1].clone();
     steer.name = "steer".into();
     steer.choose = spotdog::config::Judge::None;
     steer.start = spotdog::config::Start::Chosen;
     steer.commands = true;
     steer.choose_steered = true;
+    steer.cancel_turn_slope_pitch = spotdog::config::TurnCancel::Candidates;
     steer.choose_every = Some(1);
     steer.train_observations = ["command_speed_t", "command_yaw_rate_t"].map(String::from).to_vec();
     setup.stage.push(steer);
@@ -492,9 +538,16 @@ fn a_steer_stage_that_chooses_ships_its_best_iteration_on_held_out_steered_walks
         assert!(key(&rows[0]) > key(&rows[1]), "a candidate stops only once it ranks below the best: {csv}");
     }
     assert_eq!(summary.carried_to, Some(best), "{csv}");
-    let flat = |i: usize| policy::load(&RunDir::new(dir.path()).history(i)).unwrap().0.flat();
+    // The stage trained without the cancellation (its history's turn columns are zero);
+    // what ships is the best iteration with it.
+    let history = |i: usize| policy::load(&RunDir::new(dir.path()).history(i)).unwrap().0;
+    let product = spotdog::obs::OBS_DIM - 1;
+    assert!([6, 7].iter().all(|&i| (0..12).all(|a| history(i).w[a][product] == 0.0)));
+    let mut cancelled = history(best);
+    assert!(cancelled.cancel_turn_slope_pitch());
+    assert!((0..12).any(|a| cancelled.w[a][product] != 0.0));
     let (shipped, prov) = policy::load(&RunDir::new(dir.path()).selected()).unwrap();
-    assert_eq!((shipped.flat(), prov.iteration), (flat(best), best));
+    assert_eq!((shipped.flat(), prov.iteration), (cancelled.flat(), best));
     // Unsteered, the shipped policy is the third stage's choice: only the command
     // columns moved.
     let (chosen_policy, _) = policy::load(&RunDir::new(dir.path()).history(chosen)).unwrap();

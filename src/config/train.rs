@@ -137,6 +137,16 @@ pub struct StageConfig {
     /// written configs. Needs an observation with the cross-slope components.
     #[serde(default, skip_serializing_if = "is_false")]
     pub cancel_cross_slope: bool,
+    /// Set the policy's `command_turn_x_slope_pitch_t` column so that a turn at 0.5 rad/s
+    /// (28.6°/s) answers a steady slope pitch as flat ground, and a slower turn in
+    /// proportion ([`crate::policy::LinearPolicy::cancel_turn_slope_pitch`]): turning, the
+    /// slope pitch along the heading sweeps through readings the fall-line stages never
+    /// trained on. `start`: before the stage's first iteration, so that it trains with the
+    /// column set; `candidates`: the stage trains without it, and its steered choice
+    /// (`choose_steered`) judges and ships each candidate with it. `none` (the default) is
+    /// left out of written configs. Needs the `turn` observation.
+    #[serde(default, skip_serializing_if = "TurnCancel::is_none")]
+    pub cancel_turn_slope_pitch: TurnCancel,
     /// Ship the best of this stage's policies on held-out steered walks (turns in place
     /// on 5°, turns at ±30°/s on 5° and 11°, a heading held across 11°, the square on
     /// hills; on `[choose] seeds` and `hills_seeds`), judged every `choose_every`
@@ -239,6 +249,28 @@ pub enum Judge {
 impl Judge {
     fn is_none(&self) -> bool {
         *self == Judge::None
+    }
+}
+
+/// When a stage cancels the turn's answer to a steady slope pitch (`cancel_turn_slope_pitch`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum TurnCancel {
+    /// Never.
+    #[default]
+    #[serde(rename = "none")]
+    None,
+    /// Before the stage's first iteration: the stage trains with it.
+    #[serde(rename = "start")]
+    Start,
+    /// In each candidate of the stage's steered choice, judged and shipped with it; the
+    /// stage trains without it.
+    #[serde(rename = "candidates")]
+    Candidates,
+}
+
+impl TurnCancel {
+    fn is_none(&self) -> bool {
+        *self == TurnCancel::None
     }
 }
 
@@ -664,6 +696,20 @@ impl StageConfig {
                 &format!("stage[{i}].cancel_cross_slope"),
                 "true",
                 "needs the cross-slope components (ars.observation = \"cross-slope\" or \"command\")",
+            );
+        }
+        if self.cancel_turn_slope_pitch != TurnCancel::None && observation.dim() < crate::obs::OBS_DIM {
+            check.fail(
+                &format!("stage[{i}].cancel_turn_slope_pitch"),
+                format!("{:?}", self.cancel_turn_slope_pitch).to_lowercase(),
+                "needs the turn components (ars.observation = \"turn\")",
+            );
+        }
+        if self.cancel_turn_slope_pitch == TurnCancel::Candidates && !self.choose_steered {
+            check.fail(
+                &format!("stage[{i}].cancel_turn_slope_pitch"),
+                "candidates",
+                "needs a steered choice (choose_steered = true) to judge the candidates",
             );
         }
         if self.choose_every == Some(0) {

@@ -800,6 +800,9 @@ pub fn run_on(
         if stage.cancel_cross_slope && it == stage_start(setup, si) {
             st.policy.cancel_cross_slope();
         }
+        if stage.cancel_turn_slope_pitch == crate::config::TurnCancel::Start && it == stage_start(setup, si) {
+            st.policy.cancel_turn_slope_pitch();
+        }
         trained = true;
         let trained = trained_components(stage);
         // Perturb, roll out θ ± νδ, update θ (Algorithm 1).

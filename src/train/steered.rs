@@ -261,8 +261,17 @@ fn choose(
     // Latest first, each against the best walked to the end so far (a tie to the earlier).
     let mut judged: Vec<(usize, LinearPolicy, SteeredJudgement)> = Vec::new();
     let mut best: Option<usize> = None;
+    // A stage that cancels the turn's answer to a steady slope pitch in its candidates
+    // judges and ships them so.
+    let cancel = setup
+        .stage
+        .iter()
+        .any(|s| s.choose_steered && s.cancel_turn_slope_pitch == crate::config::TurnCancel::Candidates);
     for &iteration in candidates.iter().rev() {
-        let (policy, _) = policy::load(&run.history(iteration))?;
+        let (mut policy, _) = policy::load(&run.history(iteration))?;
+        if cancel {
+            policy.cancel_turn_slope_pitch();
+        }
         let bound = best.map(|b| judged[b].2.rank_key());
         let j = cluster.install(|| judge(setup, &policy, (&seeds, &hills), bound))?;
         let wins = bound.is_none_or(|b| j.rank_key() <= b);
