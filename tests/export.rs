@@ -220,9 +220,9 @@ fn exported_double_gives_the_same_servo_targets_to_the_bit() {
     let dir = tempfile::tempdir().unwrap();
     let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
     let exe_gait = build(&setup, &policy, &prov, dir.path(), &["-DSPOTDOG_CONTACTS_FROM_GAIT=1"], "gait");
-    // The shipped policy reads the command observation: the C computes it too.
+    // The shipped policy reads the turn observation: the C computes it too.
     let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
-    assert!(params.contains("#define SPOTDOG_OBS_DIM 19"), "{params}");
+    assert!(params.contains("#define SPOTDOG_OBS_DIM 21"), "{params}");
     let (mut ticks, mut exact) = (0, 0);
     for sc in scenarios() {
         let rec = record(&setup, &policy, sc);
