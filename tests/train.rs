@@ -538,14 +538,16 @@ fn a_steer_stage_that_chooses_ships_its_best_iteration_on_held_out_steered_walks
         assert!(key(&rows[0]) > key(&rows[1]), "a candidate stops only once it ranks below the best: {csv}");
     }
     assert_eq!(summary.carried_to, Some(best), "{csv}");
-    // The stage trained without the cancellation (its history's turn columns are zero);
-    // what ships is the best iteration with it.
+    // The stage trained without the cancellation (its history's turn-times-slope-pitch
+    // column is the one of the choice it started from); what ships is the best iteration
+    // with it.
     let history = |i: usize| policy::load(&RunDir::new(dir.path()).history(i)).unwrap().0;
     let product = spotdog::obs::OBS_DIM - 1;
-    assert!([6, 7].iter().all(|&i| (0..12).all(|a| history(i).w[a][product] == 0.0)));
+    let start = history(chosen);
+    assert!([6, 7].iter().all(|&i| (0..12).all(|a| history(i).w[a][product] == start.w[a][product])));
     let mut cancelled = history(best);
     assert!(cancelled.cancel_turn_slope_pitch());
-    assert!((0..12).any(|a| cancelled.w[a][product] != 0.0));
+    assert!((0..12).any(|a| cancelled.w[a][product] != history(best).w[a][product]));
     let (shipped, prov) = policy::load(&RunDir::new(dir.path()).selected()).unwrap();
     assert_eq!((shipped.flat(), prov.iteration), (cancelled.flat(), best));
     // Unsteered, the shipped policy is the third stage's choice: only the command
