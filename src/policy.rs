@@ -244,15 +244,7 @@ impl LinearPolicy {
     /// columns are left as they are, and a mirror-symmetric W stays exactly symmetric.
     /// Returns false (and changes nothing) for a layout without the cross-slope components.
     pub fn cancel_cross_slope(&mut self) -> bool {
-        if self.layout.dim() < crate::obs::CROSS_SLOPE_DIM {
-            return false;
-        }
-        let std = |i: usize| self.normalizer.as_ref().map_or(1.0, |n| n.std(i));
-        for a in 0..ACTION_DIM {
-            let per_rad: f64 = STEADY_CROSS_SLOPE_COLUMNS.iter().map(|&i| self.w[a][i] / std(i)).sum();
-            self.w[a][CROSS_SLOPE_ROLL_COLUMN] = -crate::obs::CROSS_SLOPE_SCALE_RAD * per_rad;
-        }
-        true
+        self.cancel_steady(&STEADY_CROSS_SLOPE_COLUMNS, CROSS_SLOPE_ROLL_COLUMN, crate::obs::CROSS_SLOPE_SCALE_RAD)
     }
 
     /// Sets the `command_turn_x_slope_pitch_t` column so that, turning at 0.5 rad/s (28.6°/s,
@@ -270,13 +262,25 @@ impl LinearPolicy {
     /// (the pitch and the product both keep their sign in the mirror). Returns false (and
     /// changes nothing) for a layout without the turn components.
     pub fn cancel_turn_slope_pitch(&mut self) -> bool {
-        if self.layout.dim() <= TURN_X_SLOPE_PITCH_COLUMN {
+        self.cancel_steady(
+            &STEADY_SLOPE_PITCH_COLUMNS,
+            TURN_X_SLOPE_PITCH_COLUMN,
+            crate::obs::TURN_SLOPE_PITCH_SCALE_RAD,
+        )
+    }
+
+    /// Per action row, sets `column` to −`scale_rad` × Σ W / σ over the `steady` columns
+    /// (σ the normaliser's standard deviation; 1 without one): a component that reads a
+    /// steady slope as `scale_rad` per unit then cancels their answer to it. False (and
+    /// nothing changed) when the layout has no `column`.
+    fn cancel_steady(&mut self, steady: &[usize], column: usize, scale_rad: f64) -> bool {
+        if self.layout.dim() <= column {
             return false;
         }
         let std = |i: usize| self.normalizer.as_ref().map_or(1.0, |n| n.std(i));
         for a in 0..ACTION_DIM {
-            let per_rad: f64 = STEADY_SLOPE_PITCH_COLUMNS.iter().map(|&i| self.w[a][i] / std(i)).sum();
-            self.w[a][TURN_X_SLOPE_PITCH_COLUMN] = -crate::obs::TURN_SLOPE_PITCH_SCALE_RAD * per_rad;
+            let per_rad: f64 = steady.iter().map(|&i| self.w[a][i] / std(i)).sum();
+            self.w[a][column] = -scale_rad * per_rad;
         }
         true
     }

@@ -797,11 +797,13 @@ pub fn run_on(
             st.policy = chosen.1.clone();
             made_choice = Some((candidates, chosen));
         }
-        if stage.cancel_cross_slope && it == stage_start(setup, si) {
-            st.policy.cancel_cross_slope();
-        }
-        if stage.cancel_turn_slope_pitch == crate::config::TurnCancel::Start && it == stage_start(setup, si) {
-            st.policy.cancel_turn_slope_pitch();
+        if it == stage_start(setup, si) {
+            if stage.cancel_cross_slope {
+                st.policy.cancel_cross_slope();
+            }
+            if stage.cancel_turn_slope_pitch == crate::config::TurnCancel::Start {
+                st.policy.cancel_turn_slope_pitch();
+            }
         }
         trained = true;
         let trained = trained_components(stage);

@@ -262,11 +262,8 @@ fn choose(
     let mut judged: Vec<(usize, LinearPolicy, SteeredJudgement)> = Vec::new();
     let mut best: Option<usize> = None;
     // A stage that cancels the turn's answer to a steady slope pitch in its candidates
-    // judges and ships them so.
-    let cancel = setup
-        .stage
-        .iter()
-        .any(|s| s.choose_steered && s.cancel_turn_slope_pitch == crate::config::TurnCancel::Candidates);
+    // judges and ships them so (the steered choice is the last stage's).
+    let cancel = setup.stage.last().is_some_and(|s| s.cancel_turn_slope_pitch == crate::config::TurnCancel::Candidates);
     for &iteration in candidates.iter().rev() {
         let (mut policy, _) = policy::load(&run.history(iteration))?;
         if cancel {
