@@ -353,6 +353,7 @@ impl Env {
         let measured = self.steering.is_some().then(|| Measured {
             speed_mps: self.estimator.forward_speed_mps(),
             yaw_rad: self.observed_attitude().yaw_rad,
+            slope_pitch_rad: self.observed_slope().1,
         });
         let dt_s = self.sim.control_dt_s();
         let map = match (&mut self.steering, measured) {

@@ -258,7 +258,11 @@ impl ServoController for Onboard {
         let walked = self.ticks - settle;
         if walked.is_multiple_of(self.sim.substeps_per_control()) {
             let attitude = estimator.attitude();
-            let measured = Measured { speed_mps: estimator.forward_speed_mps(), yaw_rad: attitude.yaw_rad };
+            let measured = Measured {
+                speed_mps: estimator.forward_speed_mps(),
+                yaw_rad: attitude.yaw_rad,
+                slope_pitch_rad: estimator.slope().1,
+            };
             let phi = policy_attitude(attitude, self.steering.as_ref());
             self.history = if walked == 0 { [phi; 3] } else { [self.history[1], self.history[2], phi] };
             let action = self.policy.act(&self.observation());

@@ -37,6 +37,13 @@ pub struct SteerConfig {
     /// The walked speed per stride speed (L · f / duty) on flat ground, measured: the
     /// feed-forward from a speed to the strides divides by it.
     pub stride_speed_ratio: f64,
+    /// Speed the walk loses per radian of slope pitch up its heading (m/s per rad; 0 =
+    /// none): on a slope the feet slip downhill in stance, so the trot walks slower up and
+    /// faster down by about the same amount at every speed. The feed-forward adds this
+    /// times the estimated slope pitch along the heading (the support-plane estimate) to
+    /// the side speeds, so a turn on a slope keeps its speed while its heading sweeps
+    /// from uphill to downhill.
+    pub slope_speed_mps_per_rad: f64,
     /// Yaw rate per radian of the yaw's lag behind the reference heading (1/s).
     pub heading_err_kp: f64,
     /// Integral gain on that lag (1/s²): trims slope and slip out of the turn.
@@ -63,6 +70,7 @@ impl Default for SteerConfig {
             track_m: 0.3,
             speed_ki: 0.0,
             stride_speed_ratio: 1.1,
+            slope_speed_mps_per_rad: 0.25,
             heading_err_kp: 2.0,
             heading_err_ki: 0.5,
             heading_kp: 1.5,
@@ -122,6 +130,8 @@ pub struct Measured {
     pub speed_mps: Option<f64>,
     /// Estimated yaw (rad).
     pub yaw_rad: f64,
+    /// Estimated slope pitch along the heading (rad, nose up negative: walking uphill).
+    pub slope_pitch_rad: f64,
 }
 
 /// What the steering asked for in a step (for traces and metrics).
@@ -229,7 +239,7 @@ impl Steering {
         }
         let lag = wrap(reference - m.yaw_rad);
         self.heading_int = (self.heading_int + c.heading_err_ki * lag * dt_s).clamp(-w_max, w_max);
-        let u_v = (speed + self.speed_int) / c.stride_speed_ratio;
+        let u_v = (speed + self.speed_int - c.slope_speed_mps_per_rad * m.slope_pitch_rad) / c.stride_speed_ratio;
         let u_w = yaw_rate_cmd + c.heading_err_kp * lag + self.heading_int;
         std::array::from_fn(|leg| {
             let side = if LEG_NAMES[leg].ends_with('R') { 1.0 } else { -1.0 };
@@ -308,7 +318,7 @@ mod tests {
         let g = gait();
         let per = g.duty_factor / g.frequency_hz / cfg.stride_speed_ratio;
         let mut s = Steering::new(&cfg, &g, Command::Velocity { speed_mps: 0.2, yaw_rate_rad_s: 0.0 });
-        let m = Measured { speed_mps: Some(0.2), yaw_rad: 0.0 };
+        let m = Measured { speed_mps: Some(0.2), yaw_rad: 0.0, slope_pitch_rad: 0.0 };
         let l = s.update(&m, 0.02);
         assert!(l.iter().all(|x| (x - 0.2 * per).abs() < 1e-12), "{l:?}");
         // Turning in place: left strides backwards, right forwards.
@@ -320,6 +330,28 @@ mod tests {
     }
 
     #[test]
+    fn uphill_the_strides_lengthen_and_downhill_shorten_by_the_slope_feed_forward() {
+        let cfg = SteerConfig { heading_err_kp: 0.0, heading_err_ki: 0.0, ..SteerConfig::default() };
+        let g = gait();
+        let per = g.duty_factor / g.frequency_hz / cfg.stride_speed_ratio;
+        let at = |slope_pitch_rad: f64| {
+            let mut s = Steering::new(&cfg, &g, Command::Velocity { speed_mps: 0.2, yaw_rate_rad_s: 0.0 });
+            s.update(&Measured { speed_mps: None, yaw_rad: 0.0, slope_pitch_rad }, 0.02)
+        };
+        let (flat, up, down) = (at(0.0), at(-0.19), at(0.19));
+        let extra = cfg.slope_speed_mps_per_rad * 0.19 * per;
+        assert!(extra > 0.0);
+        for leg in 0..LEGS {
+            assert!((up[leg] - flat[leg] - extra).abs() < 1e-12, "{up:?} against {flat:?}");
+            assert!((flat[leg] - down[leg] - extra).abs() < 1e-12, "{down:?} against {flat:?}");
+        }
+        // Off, a slope changes nothing.
+        let off = SteerConfig { slope_speed_mps_per_rad: 0.0, ..cfg.clone() };
+        let mut s = Steering::new(&off, &g, Command::Velocity { speed_mps: 0.2, yaw_rate_rad_s: 0.0 });
+        assert_eq!(s.update(&Measured { speed_mps: None, yaw_rad: 0.0, slope_pitch_rad: -0.19 }, 0.02), flat);
+    }
+
+    #[test]
     fn commands_are_clipped_to_the_limits() {
         let cfg = SteerConfig::default();
         let mut s = Steering::new(&cfg, &gait(), Command::Velocity { speed_mps: 9.0, yaw_rate_rad_s: -9.0 });
@@ -327,7 +359,7 @@ mod tests {
             s.command(),
             Command::Velocity { speed_mps: cfg.max_speed_mps, yaw_rate_rad_s: -cfg.max_yaw_rate_deg_s.to_radians() }
         );
-        let l = s.update(&Measured { speed_mps: None, yaw_rad: 0.0 }, 0.02);
+        let l = s.update(&Measured { speed_mps: None, yaw_rad: 0.0, slope_pitch_rad: 0.0 }, 0.02);
         assert!(l.iter().all(|x| x.abs() <= gait().step_length_m.max));
     }
 
@@ -335,7 +367,7 @@ mod tests {
     fn heading_hold_turns_towards_the_heading_the_short_way() {
         let cfg = SteerConfig::default();
         let mut s = Steering::new(&cfg, &gait(), Command::Heading { speed_mps: 0.2, heading_rad: 170f64.to_radians() });
-        s.update(&Measured { speed_mps: Some(0.2), yaw_rad: -170f64.to_radians() }, 0.02);
+        s.update(&Measured { speed_mps: Some(0.2), yaw_rad: -170f64.to_radians(), slope_pitch_rad: 0.0 }, 0.02);
         // 20° to go from the reference (the yaw at the start), clockwise (through ±180°).
         assert!(s.commanded().yaw_rate_rad_s < 0.0, "{:?}", s.commanded());
     }

@@ -38,6 +38,27 @@ fn it_walks_at_the_commanded_speed() {
 }
 
 #[test]
+fn it_keeps_the_commanded_speed_up_and_down_a_steep_slope() {
+    // The feet slip downhill in stance: without the slope feed-forward the shipped policy
+    // walked 0.06 m/s up and 0.15 m/s down 11° at 0.1 m/s commanded.
+    for heading in [0.0, 180.0] {
+        let m = steered(11.0, heading, 8.0, &velocity(0.1, 0.0));
+        let t = m.tracking.clone().unwrap();
+        assert!(!m.fell, "{heading}°: {}", m.outcome);
+        assert!(t.speed_rms_err_mps < 0.025, "{heading}°: rms error {} m/s", t.speed_rms_err_mps);
+    }
+    // Off, the uphill walk is that much slower.
+    let mut setup = Setup::builtin();
+    setup.robot.steer.slope_speed_mps_per_rad = 0.0;
+    let scenario = Scenario { terrain: TerrainKind::Plane, slope_rad: 11f64.to_radians(), heading_rad: 0.0, seed: 1 };
+    let mut c = PolicyController { policy: policy::shipped().0 };
+    let off = eval::evaluate_steered(&setup.robot, &setup.sim, scenario, 8.0, &mut c, &velocity(0.1, 0.0), false)
+        .unwrap()
+        .metrics;
+    assert!(off.tracking.unwrap().speed_rms_err_mps > 0.03, "without the feed-forward");
+}
+
+#[test]
 fn it_turns_a_full_circle_in_place() {
     let m = steered(0.0, 0.0, 14.0, &velocity(0.0, 30.0));
     let t = m.tracking.clone().unwrap();

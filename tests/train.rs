@@ -523,16 +523,16 @@ fn a_steer_stage_that_chooses_ships_its_best_iteration_on_held_out_steered_walks
         .map(|l| l.split(',').map(|v| if v.is_empty() { f64::NAN } else { v.parse::<f64>().unwrap() }).collect())
         .collect();
     assert_eq!(rows.iter().map(|r| r[0] as usize).collect::<Vec<_>>(), [6, 7], "{csv}");
-    let whole = |r: &Vec<f64>| r[10].is_nan();
+    let whole = |r: &Vec<f64>| r[11].is_nan();
     assert!(whole(&rows[1]), "{csv}");
     for r in &rows {
-        // One turn in place, 16 turns, two heading holds (one seed each) and the square
-        // (one field), or as many as it walked before it stopped.
-        assert!(if whole(r) { r[1] == 20.0 } else { r[1] == r[10] && r[1] < 20.0 }, "{csv}");
+        // One turn in place, 16 turns, 4 straight walks, two heading holds (one seed each)
+        // and the square (one field), or as many as it walked before it stopped.
+        assert!(if whole(r) { r[1] == 24.0 } else { r[1] == r[11] && r[1] < 24.0 }, "{csv}");
         // The misses are the falls and the short turns in place.
         assert_eq!(r[2], r[3] + r[4], "{csv}");
     }
-    let key = |r: &Vec<f64>| (r[2], r[9]);
+    let key = |r: &Vec<f64>| (r[2], r[10]);
     let best = if whole(&rows[0]) && key(&rows[0]) <= key(&rows[1]) { 6 } else { 7 };
     if !whole(&rows[0]) {
         assert!(key(&rows[0]) > key(&rows[1]), "a candidate stops only once it ranks below the best: {csv}");

@@ -354,6 +354,7 @@ impl Validate for RobotConfig {
         check.within("steer.gyro_calibration_s", st.gyro_calibration_s, 0.0, 60.0);
         check.within("steer.speed_ki", st.speed_ki, 0.0, 50.0);
         check.within("steer.stride_speed_ratio", st.stride_speed_ratio, 0.2, 5.0);
+        check.within("steer.slope_speed_mps_per_rad", st.slope_speed_mps_per_rad, -5.0, 5.0);
         check.within("steer.heading_err_kp", st.heading_err_kp, 0.0, 50.0);
         check.within("steer.heading_err_ki", st.heading_err_ki, 0.0, 50.0);
         check.within("steer.heading_kp", st.heading_kp, 0.0, 50.0);

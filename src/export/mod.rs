@@ -257,6 +257,11 @@ fn steer_section(p: &mut Params, robot: &RobotConfig, sim: &SimConfig) -> Result
     )?;
     p.scalar("SPOTDOG_STEER_STRIDE_SPEED_RATIO", c.stride_speed_ratio, "walked speed per stride speed")?;
     p.scalar(
+        "SPOTDOG_STEER_SLOPE_SPEED_MPS_PER_RAD",
+        c.slope_speed_mps_per_rad,
+        "speed the walk loses per rad of slope pitch up its heading, added back (m/s per rad)",
+    )?;
+    p.scalar(
         "SPOTDOG_STEER_STRIDE_PER_MPS_S",
         robot.gait.duty_factor / robot.gait.frequency_hz,
         "step length per side speed: duty / frequency (s)",

@@ -448,8 +448,8 @@ static int steer_set(spotdog_state *s, int mode, real speed_mps, real arg) {
     return 1;
 }
 
-/* One control period: each leg's nominal step length from the command, the estimated yaw
- * and (with leg odometry) the estimated forward speed. */
+/* One control period: each leg's nominal step length from the command, the estimated yaw,
+ * the estimated slope pitch and (with leg odometry) the estimated forward speed. */
 static void steer_update(spotdog_state *s, real yaw) {
     const real dt = K(SPOTDOG_CONTROL_DT_S), w_max = K(SPOTDOG_STEER_MAX_YAW_RATE_RAD_S);
     const real max_step = RANGES[0][2];
@@ -475,7 +475,8 @@ static void steer_update(spotdog_state *s, real yaw) {
 #endif
     lag = steer_wrap(reference - yaw);
     s->heading_int_rad_s = clamp(s->heading_int_rad_s + K(SPOTDOG_STEER_HEADING_ERR_KI) * lag * dt, -w_max, w_max);
-    u_v = (speed + s->speed_int_mps) / K(SPOTDOG_STEER_STRIDE_SPEED_RATIO);
+    /* the slope feed-forward: the trot slips downhill, so it walks slower up, faster down */
+    u_v = (speed + s->speed_int_mps - K(SPOTDOG_STEER_SLOPE_SPEED_MPS_PER_RAD) * s->slope_pitch_rad) / K(SPOTDOG_STEER_STRIDE_SPEED_RATIO);
     u_w = rate + K(SPOTDOG_STEER_HEADING_ERR_KP) * lag + s->heading_int_rad_s;
     for (i = 0; i < SPOTDOG_LEGS; i++) {
         real side = (i == 1 || i == 3) ? K(1.0) : K(-1.0); /* FR and RR: the right side */

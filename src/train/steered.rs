@@ -1,10 +1,13 @@
 //! The run's own choice among the iterations of a steering stage (`choose_steered`): every
 //! candidate walks the same held-out steered walks — turns in place on 5°, turns at
-//! ±30°/s on 5° and 11°, a heading held across 11° and the square on hills — and the run
-//! ships the one that falls least and turns in place all the way round most often, then
-//! follows best: the sum of its median speed and yaw-rate errors, its median largest
-//! heading error and its median largest cross-track error, each as a share of what the
-//! steering should keep it within (0.03 m/s, 5°/s, 5°, 0.15 m). The candidates are walked
+//! ±30°/s on 5° and 11°, straight walks at a slow speed on 11°, a heading held across 11°
+//! and the square on hills — and the run ships the one that falls least and turns in
+//! place all the way round most often, then follows best: the sum of its median speed and
+//! yaw-rate errors while turning, its median speed error walking straight, its median
+//! largest heading error and its median largest cross-track error, each as a share of
+//! what the steering should keep it within (0.03 m/s, 5°/s, 0.03 m/s, 5°, 0.15 m). The
+//! straight walks keep a candidate from buying its turns' speed with a speed it walks too
+//! fast at every command. The candidates are walked
 //! latest first, each kind of walk in turn, and one stops as soon as it ranks below the
 //! best walked to the end (the walks it skips could only add to its misses and errors), so
 //! the choice is the one walking them all would make. Such a stage trains only
@@ -35,6 +38,10 @@ const IN_PLACE: (f64, f64, f64, usize) = (5.0, 30.0, 14.0, 8);
 const TURN: (f64, f64, f64) = (0.15, 30.0, 10.0);
 const TURN_SLOPES_DEG: [f64; 2] = [5.0, 11.0];
 const TURN_HEADINGS_DEG: [f64; 4] = [0.0, 90.0, 180.0, 270.0];
+/// The straight walks: this speed (m/s, well below the gait's own, where the speed
+/// command reads most) for this long (s) on this slope (deg) at the turns' headings, on
+/// the first held-out sensor seed.
+const STRAIGHT: (f64, f64, f64) = (0.1, 10.0, 11.0);
 /// The scales of the tracking score: the speed (m/s) and yaw-rate (deg/s) errors a
 /// steered walk should stay within.
 const SPEED_SCALE_MPS: f64 = 0.03;
@@ -59,6 +66,8 @@ pub(super) struct SteeredJudgement {
     pub speed_err_mps: Option<f64>,
     /// Median over the turns while walking of the RMS yaw-rate error (deg/s).
     pub yaw_rate_err_deg_s: Option<f64>,
+    /// Median over the straight walks of the RMS speed error (m/s).
+    pub straight_speed_err_mps: Option<f64>,
     /// Median over the heading holds of the largest heading error (deg).
     pub heading_err_deg: Option<f64>,
     /// Median over the squares of the largest cross-track error (m; infinite for one not
@@ -80,6 +89,7 @@ impl SteeredJudgement {
             self.falls + self.short_turns,
             share(self.speed_err_mps, SPEED_SCALE_MPS)
                 + share(self.yaw_rate_err_deg_s, YAW_RATE_SCALE_DEG_S)
+                + share(self.straight_speed_err_mps, SPEED_SCALE_MPS)
                 + share(self.heading_err_deg, HOLD.5)
                 + share(self.cross_track_m, SQUARE.2),
         )
@@ -91,11 +101,12 @@ impl SteeredJudgement {
 enum Kind {
     InPlace,
     Turn,
+    Straight,
     Hold,
     Square,
 }
 
-const ORDER: [Kind; 4] = [Kind::InPlace, Kind::Turn, Kind::Hold, Kind::Square];
+const ORDER: [Kind; 5] = [Kind::InPlace, Kind::Turn, Kind::Straight, Kind::Hold, Kind::Square];
 
 /// One held-out steered walk: what it is, the scenario, how long (s) and the command.
 type Walk = (Kind, Scenario, f64, Command);
@@ -123,6 +134,11 @@ fn walks(seeds: &[u64], hills: &[u64]) -> Vec<Walk> {
                 out.push((Kind::Turn, plane(slope, heading, first), seconds, c));
             }
         }
+    }
+    let (speed, seconds, slope) = STRAIGHT;
+    for heading in TURN_HEADINGS_DEG {
+        let c = Command::Velocity { speed_mps: speed, yaw_rate_rad_s: 0.0 };
+        out.push((Kind::Straight, plane(slope, heading, first), seconds, c));
     }
     let (slope, headings, speed, seconds, n, _) = HOLD;
     for &seed in seeds.iter().take(n) {
@@ -215,6 +231,7 @@ pub(super) fn judge(
         match kind {
             Kind::InPlace => j.short_turns = r.iter().filter(|r| r.0 || r.1 < 360.0).count(),
             Kind::Turn => (j.speed_err_mps, j.yaw_rate_err_deg_s) = (med(|r| r.2), med(|r| r.3)),
+            Kind::Straight => j.straight_speed_err_mps = med(|r| r.2),
             Kind::Hold => j.heading_err_deg = med(|r| r.4),
             Kind::Square => j.cross_track_m = med(|r| r.5),
         }
@@ -288,18 +305,19 @@ fn choose(
 
 fn csv(judged: &[(usize, LinearPolicy, SteeredJudgement)]) -> String {
     let mut out = String::from(
-        "iteration,walks,misses,falls,short_turns_in_place,speed_err_mps,yaw_rate_err_deg_s,heading_err_deg,cross_track_m,score,stopped_after_walks\n",
+        "iteration,walks,misses,falls,short_turns_in_place,speed_err_mps,yaw_rate_err_deg_s,straight_speed_err_mps,heading_err_deg,cross_track_m,score,stopped_after_walks\n",
     );
     let or_blank = |v: Option<f64>, digits: usize| v.map_or(String::new(), |v| format!("{v:.digits$}"));
     for (iteration, _, j) in judged {
         let (misses, score) = j.rank_key();
         out += &format!(
-            "{iteration},{},{misses},{},{},{},{},{},{},{score:.4},{}\n",
+            "{iteration},{},{misses},{},{},{},{},{},{},{},{score:.4},{}\n",
             j.walks,
             j.falls,
             j.short_turns,
             or_blank(j.speed_err_mps, 4),
             or_blank(j.yaw_rate_err_deg_s, 2),
+            or_blank(j.straight_speed_err_mps, 4),
             or_blank(j.heading_err_deg, 2),
             or_blank(j.cross_track_m, 3),
             if j.stopped { j.walks.to_string() } else { String::new() },
@@ -318,6 +336,8 @@ mod tests {
         let n = |k: Kind| w.iter().filter(|x| x.0 == k).count();
         assert_eq!(n(Kind::InPlace), IN_PLACE.3);
         assert_eq!(n(Kind::Turn), 2 * TURN_SLOPES_DEG.len() * TURN_HEADINGS_DEG.len());
+        assert_eq!(n(Kind::Straight), TURN_HEADINGS_DEG.len());
+        assert!(w.iter().filter(|x| x.0 == Kind::Straight).all(|x| x.3.speed_mps() == STRAIGHT.0));
         assert_eq!((n(Kind::Hold), n(Kind::Square)), (2 * HOLD.4, 1));
         assert!(w.iter().all(|x| x.1.seed >= 101));
         // Fewer seeds than the turns in place ask for: as many as there are.
