@@ -11,7 +11,10 @@ use spotdog::sim::terrain::TerrainKind;
 use spotdog::steer::{Command, Schedule};
 
 fn steered(slope_deg: f64, heading_deg: f64, seconds: f64, schedule: &Schedule) -> Metrics {
-    let setup = Setup::builtin();
+    steered_on(&Setup::builtin(), slope_deg, heading_deg, seconds, schedule)
+}
+
+fn steered_on(setup: &Setup, slope_deg: f64, heading_deg: f64, seconds: f64, schedule: &Schedule) -> Metrics {
     let scenario = Scenario {
         terrain: TerrainKind::Plane,
         slope_rad: slope_deg.to_radians(),
@@ -50,11 +53,7 @@ fn it_keeps_the_commanded_speed_up_and_down_a_steep_slope() {
     // Off, the uphill walk is that much slower.
     let mut setup = Setup::builtin();
     setup.robot.steer.slope_speed_mps_per_rad = 0.0;
-    let scenario = Scenario { terrain: TerrainKind::Plane, slope_rad: 11f64.to_radians(), heading_rad: 0.0, seed: 1 };
-    let mut c = PolicyController { policy: policy::shipped().0 };
-    let off = eval::evaluate_steered(&setup.robot, &setup.sim, scenario, 8.0, &mut c, &velocity(0.1, 0.0), false)
-        .unwrap()
-        .metrics;
+    let off = steered_on(&setup, 11.0, 0.0, 8.0, &velocity(0.1, 0.0));
     assert!(off.tracking.unwrap().speed_rms_err_mps > 0.03, "without the feed-forward");
 }
 
