@@ -483,3 +483,32 @@ fn hobby_servo_randomize_ranges_are_checked_against_the_robot_files_limits() {
     );
     refused_run_file(add("supply_ohm = [0.5, 0.1]"), &["randomize.supply_ohm", "low <= high"]);
 }
+
+#[test]
+fn a_stage_with_step_size_end_decays_its_step_linearly_and_leaves_the_others_alone() {
+    let decaying = |t: &str| {
+        t.replacen(
+            "name = \"gentle\"\niterations = 40\n",
+            "name = \"gentle\"\niterations = 40\nstep_size = 0.03\nstep_size_end = 0.01\n",
+            1,
+        )
+    };
+    let s = run_file_with(decaying).unwrap();
+    let at = |it: usize| config::step_size_of(&s.stage, s.ars.step_size, it);
+    // Iterations 0..40 are the first stage: 0.03 at its first, 0.01 at its last.
+    assert!((at(0) - 0.03).abs() < 1e-15, "{}", at(0));
+    assert!((at(39) - 0.01).abs() < 1e-15, "{}", at(39));
+    assert!((at(13) - (0.03 - 0.02 * 13.0 / 39.0)).abs() < 1e-15, "{}", at(13));
+    assert!((1..40).all(|i| at(i) < at(i - 1)), "the step never grows within the stage");
+    // The second stage has no step of its own: the run's, throughout and past the end.
+    assert!([40, 100, 199, 250].iter().all(|&i| at(i) == 0.02));
+    // Left out, nothing decays, and the resolved config does not name it (older runs keep
+    // their hash).
+    let plain = run_file_with(|t| t.to_string()).unwrap();
+    assert!((0..200).all(|i| config::step_size_of(&plain.stage, 0.02, i) == 0.02));
+    assert!(!plain.to_toml().contains("step_size_end") && s.to_toml().contains("step_size_end = 0.01"));
+    refused_run_file(
+        |t| decaying(t).replace("step_size_end = 0.01", "step_size_end = -0.01"),
+        &["stage[0].step_size_end", "-0.01", "positive"],
+    );
+}

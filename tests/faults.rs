@@ -214,6 +214,30 @@ fn extending_a_run_with_each_write_point_failing_changes_nothing_or_extends_it()
 }
 
 #[test]
+fn a_run_whose_last_stage_decays_its_step_is_not_extended_and_stays_as_it_was() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = tiny_config(dir.path());
+    let text = std::fs::read_to_string(&config).unwrap();
+    let decaying = text.replacen(
+        "name = \"steep\"\niterations = 2\n",
+        "name = \"steep\"\niterations = 2\nstep_size_end = 0.01\n",
+        1,
+    );
+    assert_ne!(decaying, text, "the tiny run's last stage is `steep`, 2 iterations");
+    std::fs::write(&config, decaying).unwrap();
+    let run = dir.path().join("run");
+    let out = spotdog(&["train", "--config", s(&config), "--out", s(&run)], None);
+    assert!(out.ok, "{}", out.stderr);
+    let before = snapshot(&run);
+    let out = spotdog(&["train", "--resume", s(&run), "--iterations", "4"], None);
+    assert!(!out.ok, "a decaying last stage was extended");
+    for needle in ["step_size_end", "\"steep\"", "--iterations 4", s(&run)] {
+        assert!(out.stderr.contains(needle), "the refusal lacks `{needle}`: {}", out.stderr);
+    }
+    assert_same(&snapshot(&run), &before, "refused extension");
+}
+
+#[test]
 fn one_shot_commands_with_each_write_point_failing_change_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let run = trained(dir.path(), "run");

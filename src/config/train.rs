@@ -125,6 +125,12 @@ pub struct StageConfig {
     /// in a run lets the policy settle instead of hopping between iterations.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step_size: Option<f64>,
+    /// The ARS step size at this stage's last iteration (absent: no decay): the step goes
+    /// linearly from the stage's `step_size` (or `ars.step_size`) at its first iteration
+    /// to this at its last, so the stage searches at the full step and settles at the
+    /// small one, where its choice judges it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_size_end: Option<f64>,
     /// Steer a share of this stage's rollouts by speed and yaw-rate commands
     /// (`[commands]`); false (the default) is left out of written configs.
     #[serde(default, skip_serializing_if = "is_false")]
@@ -593,6 +599,20 @@ pub fn stage_of(stages: &[StageConfig], it: usize) -> usize {
     stages.len().saturating_sub(1)
 }
 
+/// The ARS step size of iteration `it` (0-based) of `stages`, whose default is
+/// `ars_step_size`: the stage's `step_size`, going linearly to its `step_size_end` over
+/// its iterations when it has one (past the curriculum, the last stage's end).
+pub fn step_size_of(stages: &[StageConfig], ars_step_size: f64, it: usize) -> f64 {
+    let si = stage_of(stages, it);
+    let Some(s) = stages.get(si) else { return ars_step_size };
+    let start = s.step_size.unwrap_or(ars_step_size);
+    let Some(end) = s.step_size_end else { return start };
+    let first: usize = stages[..si].iter().map(|s| s.iterations).sum();
+    let span = s.iterations.saturating_sub(1).max(1) as f64;
+    let t = ((it - first.min(it)) as f64 / span).min(1.0);
+    start + (end - start) * t
+}
+
 fn check_slopes(check: &mut Checker, key: &str, slopes: &[f64]) {
     if slopes.is_empty() {
         check.fail(key, "[]", "needs at least one slope");
@@ -690,6 +710,9 @@ impl StageConfig {
         }
         if let Some(a) = self.step_size {
             check.positive(&format!("stage[{i}].step_size"), a);
+        }
+        if let Some(a) = self.step_size_end {
+            check.positive(&format!("stage[{i}].step_size_end"), a);
         }
         if self.cancel_cross_slope && observation.is_paper() {
             check.fail(

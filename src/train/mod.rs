@@ -655,6 +655,14 @@ pub fn extend(setup: &Setup, dir: &Path, total: usize) -> Result<Setup, TrainErr
             dir.display()
         )));
     }
+    if let Some(last) = setup.stage.last().filter(|s| s.step_size_end.is_some()) {
+        return Err(TrainError::RunDir(format!(
+            "{}: its last stage ({:?}) decays its step size to step_size_end over its iterations, so a longer \
+             stage would have taken other steps; train a new run with --iterations {total}",
+            dir.display(),
+            last.name
+        )));
+    }
     let mut longer = setup.clone();
     longer.extended_from.push(setup.hash());
     let mut t = longer.settings();
@@ -967,7 +975,7 @@ fn explore(
         iteration: it as u64,
         directions: setup.ars.directions,
         top: setup.ars.top_directions,
-        step_size: setup.stage[stage_of(&setup.stage, it)].step_size.unwrap_or(setup.ars.step_size),
+        step_size: crate::config::step_size_of(&setup.stage, setup.ars.step_size, it),
         noise: setup.ars.noise,
         mask: mask.as_deref(),
         mirror: pairs.as_deref(),
