@@ -609,7 +609,7 @@ pub fn step_size_of(stages: &[StageConfig], ars_step_size: f64, it: usize) -> f6
     let Some(end) = s.step_size_end else { return start };
     let first: usize = stages[..si].iter().map(|s| s.iterations).sum();
     let span = s.iterations.saturating_sub(1).max(1) as f64;
-    let t = ((it - first.min(it)) as f64 / span).min(1.0);
+    let t = (it.saturating_sub(first) as f64 / span).min(1.0);
     start + (end - start) * t
 }
 
