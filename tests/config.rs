@@ -512,3 +512,26 @@ fn a_stage_with_step_size_end_decays_its_step_linearly_and_leaves_the_others_alo
         &["stage[0].step_size_end", "-0.01", "positive"],
     );
 }
+
+#[test]
+fn a_stage_that_starts_from_an_earlier_one_must_name_one_and_start_from_nothing_else() {
+    let again = |t: &str, from: &str| {
+        format!(
+            "{t}\n[[stage]]\nname = \"steep-again\"\niterations = 10\nslopes_deg = [9.0, 11.0]\nheadings_deg = [0.0]\nstart_from = \"{from}\"\n"
+        )
+    };
+    let s = run_file_with(|t| again(t, "gentle")).unwrap();
+    assert_eq!(s.stage[2].start_from.as_deref(), Some("gentle"));
+    assert!(s.to_toml().contains("start_from = \"gentle\""));
+    // Left out, the resolved config does not name it (older runs keep their hash).
+    assert!(!run_file_with(|t| t.to_string()).unwrap().to_toml().contains("start_from"));
+    refused_run_file(|t| again(t, "stairs"), &["stage[2].start_from", "\"stairs\"", "earlier stage", "gentle, steep"]);
+    refused_run_file(
+        |t| again(t, "steep-again"),
+        &["stage[2].start_from", "\"steep-again\"", "earlier stage", "gentle, steep"],
+    );
+    refused_run_file(
+        |t| again(t, "gentle").replace("start_from", "start = \"chosen\"\nstart_from"),
+        &["stage[2].start_from", "start = \"chosen\""],
+    );
+}

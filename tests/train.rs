@@ -601,3 +601,49 @@ fn a_run_that_chooses_writes_the_policy_it_ships_and_every_judgement() {
     }
     assert_eq!(log_without_time(again.path()), log_without_time(dir.path()));
 }
+
+/// The choosing run's first two stages with a second attempt at the second: a stage that
+/// starts from where the first stage ended and is judged alike.
+fn two_attempts(first_attempt_slopes_deg: Vec<f64>) -> Setup {
+    let mut setup = choosing();
+    setup.stage.truncate(2);
+    setup.stage[1].slopes_deg = first_attempt_slopes_deg;
+    let mut again = smoke().stage[1].clone();
+    again.name = "steep-again".into();
+    again.choose = spotdog::config::Judge::FallLine;
+    again.start_from = Some(setup.stage[0].name.clone());
+    setup.stage.push(again);
+    setup
+}
+
+#[test]
+fn a_second_attempt_at_a_stage_starts_where_the_named_stage_ended_and_is_chosen_among_with_the_first() {
+    // Iterations 2-3 are the first attempt, 4-5 the second, from iteration 1's policy.
+    let (a, b) = (two_attempts(vec![9.0, 11.0]), two_attempts(vec![5.0]));
+    let (da, db) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let (sa, _) = (train_in(&a, da.path(), 2, None), train_in(&b, db.path(), 1, None));
+    let at = |d: &std::path::Path, i: usize| policy::load(&RunDir::new(d).history(i)).unwrap().0;
+    // The first attempts differ (other slopes); the second attempts are alike to the
+    // bit (W and normaliser): they depend on where the first stage ended, not on the
+    // attempt before them.
+    assert_ne!(at(da.path(), 3), at(db.path(), 3));
+    for i in [4, 5] {
+        assert_eq!(at(da.path(), i), at(db.path(), i), "iteration {i}");
+    }
+    let count = |i: usize| at(da.path(), i).normalizer.unwrap().count;
+    assert!(count(1) < count(4) && count(4) < count(3), "{} {} {}", count(1), count(4), count(3));
+    // The run's choice is the best of both attempts' candidates by their judgements.
+    let csv = read(da.path(), "choose.csv");
+    let rows: Vec<Vec<String>> = csv.lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect();
+    let iterations: Vec<usize> = rows.iter().map(|r| r[0].parse().unwrap()).collect();
+    assert_eq!(iterations, [2, 3, 4, 5], "{csv}");
+    let key = |r: &Vec<String>| (r[2].parse::<usize>().unwrap(), r[5].parse::<f64>().unwrap());
+    // A candidate stopped after some walks (it could no longer win) is not a choice.
+    let best = rows
+        .iter()
+        .filter(|r| r.last().is_some_and(|s| s.is_empty()))
+        .reduce(|x, y| if key(y) < key(x) { y } else { x })
+        .unwrap();
+    let (chosen, _) = sa.chosen.expect("the run chose");
+    assert_eq!(chosen, best[0].parse::<usize>().unwrap(), "{csv}");
+}

@@ -121,6 +121,13 @@ pub struct StageConfig {
     /// stage before it judged: its held-out walks choose where it stops).
     #[serde(default, skip_serializing_if = "Start::is_previous")]
     pub start: Start,
+    /// Start this stage from the policy an earlier stage (named) ended with, its W and its
+    /// normaliser, instead of the one the stage just before ended with: a second attempt
+    /// at a stage, from the same start and with other exploration noise (the noise is
+    /// keyed on the iteration). Judged alike, the attempts' candidates are chosen among
+    /// together ([`ChooseConfig`]). Absent (the default): not written to the resolved config.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_from: Option<String>,
     /// The ARS step size α of this stage (absent: `ars.step_size`). A smaller step late
     /// in a run lets the policy settle instead of hopping between iterations.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -769,6 +776,25 @@ impl TrainSettings {
             }
             if s.choose_steered && self.choose.is_none() {
                 check.fail(&format!("stage[{i}].choose_steered"), "true", "needs a [choose] section (its seeds)");
+            }
+            if let Some(from) = &s.start_from {
+                if s.start == Start::Chosen {
+                    check.fail(
+                        &format!("stage[{i}].start_from"),
+                        format!("{from:?}"),
+                        "cannot be set with start = \"chosen\": a stage starts from one policy",
+                    );
+                } else if !self.stage[..i].iter().any(|e| &e.name == from) {
+                    let earlier: Vec<&str> = self.stage[..i].iter().map(|e| e.name.as_str()).collect();
+                    check.fail(
+                        &format!("stage[{i}].start_from"),
+                        format!("{from:?}"),
+                        format!(
+                            "must name an earlier stage: {}",
+                            if earlier.is_empty() { "none".into() } else { earlier.join(", ") }
+                        ),
+                    );
+                }
             }
             if s.start == Start::Chosen && !self.stage[..i].iter().any(|e| e.choose != Judge::None) {
                 check.fail(

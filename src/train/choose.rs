@@ -44,8 +44,23 @@ pub(super) fn every_into(setup: &Setup, si: usize, c: &crate::config::ChooseConf
 /// had it ended there. (Not from the best of every earlier stage: a policy judged on the
 /// fall line alone would tie with a later one that kept the fall line and passed the walks
 /// across, and a tie goes to the earlier.)
+///
+/// With it, the candidates of every earlier stage that judges alike, back to one that
+/// judges otherwise: attempts at the same stage (`start_from`) are chosen among together.
 pub(super) fn judged_before(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
-    (0..si).rev().map(|s| judged_in(setup, s)).find(|j| !j.is_empty()).unwrap_or_default()
+    (0..si).rev().find(|&s| !judged_in(setup, s).is_empty()).map_or_else(Vec::new, |s| judged_with(setup, s))
+}
+
+/// The candidates of stage `si` (a judging one) and of every earlier stage that judges
+/// as it does, back to the first that judges otherwise, in iteration order.
+pub(super) fn judged_with(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
+    let judge = setup.stage[si].choose;
+    let first =
+        (0..si).rev().find(|&s| !matches!(setup.stage[s].choose, Judge::None) && setup.stage[s].choose != judge);
+    (first.map_or(0, |f| f + 1)..=si)
+        .filter(|&s| setup.stage[s].choose == judge)
+        .flat_map(|s| judged_in(setup, s))
+        .collect()
 }
 
 /// The best of the candidates (iterations of the run's `history/`, each with how it is

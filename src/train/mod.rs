@@ -21,7 +21,7 @@ use crate::sim::terrain::TerrainKind;
 
 mod choose;
 mod steered;
-use choose::{choose_on, judged_before, judged_in, stage_start};
+use choose::{choose_on, judged_before, judged_with, stage_start};
 
 /// Salts of the keyed draws of a direction's scenario.
 const SALT_SLOPE: u64 = 1;
@@ -805,6 +805,26 @@ pub fn run_on(
             st.policy = chosen.1.clone();
             made_choice = Some((candidates, chosen));
         }
+        if let Some(from) = stage.start_from.as_deref().filter(|_| it == stage_start(setup, si)) {
+            // Another attempt from where an earlier stage ended (its policy in history/).
+            let end = (0..si)
+                .find(|&s| setup.stage[s].name == from)
+                .map(|s| stage_start(setup, s) + setup.stage[s].iterations);
+            let Some(end) = end else {
+                return Err(TrainError::RunDir(format!(
+                    "stage {:?}: start_from {from:?} names no earlier stage",
+                    stage.name
+                )));
+            };
+            let loaded = root.then(|| policy::load(&RunDir::new(dir).history(end)).map(|(p, _)| p));
+            let failed = loaded.as_ref().and_then(|r| r.as_ref().err().map(|e| e.to_string()));
+            match cluster.share(loaded.map(Result::ok)) {
+                Some(p) => st.policy = p,
+                None => {
+                    return Err(TrainError::RunDir(failed.unwrap_or_else(|| "rank 0 could not load the start".into())));
+                }
+            }
+        }
         if it == stage_start(setup, si) {
             if stage.cancel_cross_slope {
                 st.policy.cancel_cross_slope();
@@ -848,7 +868,7 @@ pub fn run_on(
     if let Some(si) = last_judged.filter(|_| !interrupted && st.iteration >= total) {
         let selected = RunDir::new(dir).selected();
         if trained || !cluster.share(root.then(|| selected.exists())) {
-            let candidates = judged_in(setup, si);
+            let candidates = judged_with(setup, si);
             let (iteration, policy, judgement) = match made_choice.take() {
                 Some((judged, choice)) if judged == candidates => choice,
                 _ => timed(&mut choice_times, candidates.iter().map(|c| c.0), false, || {
