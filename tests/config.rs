@@ -514,7 +514,7 @@ fn a_stage_with_step_size_end_decays_its_step_linearly_and_leaves_the_others_alo
 }
 
 #[test]
-fn a_stage_that_starts_from_an_earlier_one_must_name_one_and_start_from_nothing_else() {
+fn a_stage_that_starts_from_an_earlier_one_must_name_one_it_can_start_from() {
     let again = |t: &str, from: &str| {
         format!(
             "{t}\n[[stage]]\nname = \"steep-again\"\niterations = 10\nslopes_deg = [9.0, 11.0]\nheadings_deg = [0.0]\nstart_from = \"{from}\"\n"
@@ -530,8 +530,16 @@ fn a_stage_that_starts_from_an_earlier_one_must_name_one_and_start_from_nothing_
         |t| again(t, "steep-again"),
         &["stage[2].start_from", "\"steep-again\"", "earlier stage", "gentle, steep"],
     );
+    // With start = "chosen": the choice among a choosing stage's candidates.
+    let chosen = |t: &str, from: &str| {
+        let judged = t.replace("name = \"steep\"\n", "name = \"steep\"\nchoose = \"fall-line\"\n");
+        again(&judged, from).replace("start_from", "start = \"chosen\"\nstart_from")
+            + "\n[choose]\nseeds = \"101-120\"\ngrid_seed = 101\nhills_seeds = \"101-110\"\nevery = 5\n"
+    };
+    let s = run_file_with(|t| chosen(t, "steep")).unwrap();
+    assert_eq!((s.stage[2].start, s.stage[2].start_from.as_deref()), (config::Start::Chosen, Some("steep")));
     refused_run_file(
-        |t| again(t, "gentle").replace("start_from", "start = \"chosen\"\nstart_from"),
-        &["stage[2].start_from", "start = \"chosen\""],
+        |t| chosen(t, "gentle"),
+        &["stage[2].start_from", "\"gentle\"", "stage that judges its policies", ": steep"],
     );
 }

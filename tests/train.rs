@@ -633,17 +633,59 @@ fn a_second_attempt_at_a_stage_starts_where_the_named_stage_ended_and_is_chosen_
     let count = |i: usize| at(da.path(), i).normalizer.unwrap().count;
     assert!(count(1) < count(4) && count(4) < count(3), "{} {} {}", count(1), count(4), count(3));
     // The run's choice is the best of both attempts' candidates by their judgements.
-    let csv = read(da.path(), "choose.csv");
-    let rows: Vec<Vec<String>> = csv.lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect();
-    let iterations: Vec<usize> = rows.iter().map(|r| r[0].parse().unwrap()).collect();
-    assert_eq!(iterations, [2, 3, 4, 5], "{csv}");
-    let key = |r: &Vec<String>| (r[2].parse::<usize>().unwrap(), r[5].parse::<f64>().unwrap());
-    // A candidate stopped after some walks (it could no longer win) is not a choice.
-    let best = rows
+    let (iterations, best) = best_in_choose_csv(da.path(), 0);
+    assert_eq!(iterations, [2, 3, 4, 5]);
+    let (chosen, _) = sa.chosen.expect("the run chose");
+    assert_eq!(chosen, best);
+}
+
+/// The iterations `choose.csv` judged, and the best of them after the first `skip` by the
+/// judgements it lists (misses straight up, beyond and of steadiness, then the score; a
+/// tie to the earlier; a candidate stopped after some walks is not a choice).
+fn best_in_choose_csv(dir: &std::path::Path, skip: usize) -> (Vec<usize>, usize) {
+    let csv = read(dir, "choose.csv");
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let key = |r: &[&str]| {
+        let n = |k: usize| r[k].parse::<usize>().unwrap();
+        (n(2), n(3), n(4), r[5].parse::<f64>().unwrap())
+    };
+    let best = rows[skip..]
         .iter()
         .filter(|r| r.last().is_some_and(|s| s.is_empty()))
         .reduce(|x, y| if key(y) < key(x) { y } else { x })
         .unwrap();
+    (rows.iter().map(|r| r[0].parse().unwrap()).collect(), best[0].parse().unwrap())
+}
+
+/// The choosing run with a second attempt at its third stage from the same start: the
+/// second stage's choice.
+fn two_traverses(first_attempt_headings_deg: Vec<f64>) -> Setup {
+    let mut setup = choosing();
+    setup.stage[2].headings_deg = first_attempt_headings_deg;
+    let mut again = setup.stage[2].clone();
+    again.name = "across-again".into();
+    again.headings_deg = vec![90.0, 270.0];
+    again.start_from = Some(setup.stage[1].name.clone());
+    setup.stage.push(again);
+    setup
+}
+
+#[test]
+fn a_second_attempt_from_a_stages_choice_starts_from_it_again_and_is_chosen_among_with_the_first() {
+    // Iterations 2-3 are judged on the fall line, 4-5 (the first traverse) and 6-7 (the
+    // second, from the same choice) on every heading.
+    let (a, b) = (two_traverses(vec![90.0, 270.0]), two_traverses(vec![45.0]));
+    let (da, db) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let (sa, _) = (train_in(&a, da.path(), 2, None), train_in(&b, db.path(), 1, None));
+    let at = |d: &std::path::Path, i: usize| policy::load(&RunDir::new(d).history(i)).unwrap().0;
+    assert_ne!(at(da.path(), 5), at(db.path(), 5));
+    for i in [6, 7] {
+        assert_eq!(at(da.path(), i), at(db.path(), i), "iteration {i}");
+        // The fall line of the second stage's choice, as in the first traverse.
+        assert_eq!(at(da.path(), i).flat()[..132], at(da.path(), 4).flat()[..132], "iteration {i}");
+    }
+    let (iterations, best) = best_in_choose_csv(da.path(), 2);
+    assert_eq!(iterations, [2, 3, 4, 5, 6, 7]);
     let (chosen, _) = sa.chosen.expect("the run chose");
-    assert_eq!(chosen, best[0].parse::<usize>().unwrap(), "{csv}");
+    assert_eq!(chosen, best);
 }

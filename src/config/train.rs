@@ -122,10 +122,12 @@ pub struct StageConfig {
     #[serde(default, skip_serializing_if = "Start::is_previous")]
     pub start: Start,
     /// Start this stage from the policy an earlier stage (named) ended with, its W and its
-    /// normaliser, instead of the one the stage just before ended with: a second attempt
-    /// at a stage, from the same start and with other exploration noise (the noise is
-    /// keyed on the iteration). Judged alike, the attempts' candidates are chosen among
-    /// together ([`ChooseConfig`]). Absent (the default): not written to the resolved config.
+    /// normaliser, instead of the one the stage just before ended with; with `start =
+    /// "chosen"`, from the choice among that stage's candidates (a choosing stage's) instead
+    /// of the last choosing stage's. A second attempt at a stage, from the same start and
+    /// with other exploration noise (the noise is keyed on the iteration). Judged alike,
+    /// the attempts' candidates are chosen among together ([`ChooseConfig`]). Absent (the
+    /// default): not written to the resolved config.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_from: Option<String>,
     /// The ARS step size α of this stage (absent: `ars.step_size`). A smaller step late
@@ -778,19 +780,20 @@ impl TrainSettings {
                 check.fail(&format!("stage[{i}].choose_steered"), "true", "needs a [choose] section (its seeds)");
             }
             if let Some(from) = &s.start_from {
-                if s.start == Start::Chosen {
-                    check.fail(
-                        &format!("stage[{i}].start_from"),
-                        format!("{from:?}"),
-                        "cannot be set with start = \"chosen\": a stage starts from one policy",
-                    );
-                } else if !self.stage[..i].iter().any(|e| &e.name == from) {
-                    let earlier: Vec<&str> = self.stage[..i].iter().map(|e| e.name.as_str()).collect();
+                // With start = "chosen", the choice among a choosing stage's candidates.
+                let chosen = s.start == Start::Chosen;
+                let earlier: Vec<&str> = self.stage[..i]
+                    .iter()
+                    .filter(|e| !chosen || e.choose != Judge::None)
+                    .map(|e| e.name.as_str())
+                    .collect();
+                if !earlier.contains(&from.as_str()) {
                     check.fail(
                         &format!("stage[{i}].start_from"),
                         format!("{from:?}"),
                         format!(
-                            "must name an earlier stage: {}",
+                            "must name an earlier {}: {}",
+                            if chosen { "stage that judges its policies (start = \"chosen\")" } else { "stage" },
                             if earlier.is_empty() { "none".into() } else { earlier.join(", ") }
                         ),
                     );

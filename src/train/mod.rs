@@ -797,15 +797,19 @@ pub fn run_on(
         let si = stage_of(&setup.stage, it);
         let stage = &setup.stage[si];
         if stage.start == Start::Chosen && it == stage_start(setup, si) {
-            // The last judging stage's held-out walks choose where it stops.
-            let candidates = judged_before(setup, si);
+            // The last judging stage's held-out walks choose where it stops (or those of
+            // the stage named by start_from, with those judged alike before it).
+            let named = stage.start_from.as_deref().and_then(|from| (0..si).find(|&s| setup.stage[s].name == from));
+            let candidates = named.map_or_else(|| judged_before(setup, si), |s| judged_with(setup, s));
             let its = candidates.iter().map(|c| c.0);
             let chosen =
                 timed(&mut choice_times, its, false, || choose_on(setup, dir, &candidates, cluster, &mut known))?;
             st.policy = chosen.1.clone();
             made_choice = Some((candidates, chosen));
         }
-        if let Some(from) = stage.start_from.as_deref().filter(|_| it == stage_start(setup, si)) {
+        if let Some(from) =
+            stage.start_from.as_deref().filter(|_| stage.start != Start::Chosen && it == stage_start(setup, si))
+        {
             // Another attempt from where an earlier stage ended (its policy in history/).
             let end = (0..si)
                 .find(|&s| setup.stage[s].name == from)
