@@ -17,6 +17,11 @@ pub(super) fn stage_start(setup: &Setup, si: usize) -> usize {
     setup.stage[..si].iter().map(|s| s.iterations).sum()
 }
 
+/// The index of the stage named `name` before stage `si` (a `start_from`'s).
+pub(super) fn earlier_stage(setup: &Setup, si: usize, name: &str) -> Option<usize> {
+    (0..si).find(|&s| setup.stage[s].name == name)
+}
+
 /// The policies (by iteration: the policy after that many updates) stage `si` has judged:
 /// every `choose_every` (absent: `[choose] every`) iterations into the stage, and its last.
 pub(super) fn judged_in(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {

@@ -21,7 +21,7 @@ use crate::sim::terrain::TerrainKind;
 
 mod choose;
 mod steered;
-use choose::{choose_on, judged_before, judged_with, stage_start};
+use choose::{choose_on, earlier_stage, judged_before, judged_with, stage_start};
 
 /// Salts of the keyed draws of a direction's scenario.
 const SALT_SLOPE: u64 = 1;
@@ -799,7 +799,7 @@ pub fn run_on(
         if stage.start == Start::Chosen && it == stage_start(setup, si) {
             // The last judging stage's held-out walks choose where it stops (or those of
             // the stage named by start_from, with those judged alike before it).
-            let named = stage.start_from.as_deref().and_then(|from| (0..si).find(|&s| setup.stage[s].name == from));
+            let named = stage.start_from.as_deref().and_then(|from| earlier_stage(setup, si, from));
             let candidates = named.map_or_else(|| judged_before(setup, si), |s| judged_with(setup, s));
             let its = candidates.iter().map(|c| c.0);
             let chosen =
@@ -811,9 +811,7 @@ pub fn run_on(
             stage.start_from.as_deref().filter(|_| stage.start != Start::Chosen && it == stage_start(setup, si))
         {
             // Another attempt from where an earlier stage ended (its policy in history/).
-            let end = (0..si)
-                .find(|&s| setup.stage[s].name == from)
-                .map(|s| stage_start(setup, s) + setup.stage[s].iterations);
+            let end = earlier_stage(setup, si, from).map(|s| stage_start(setup, s) + setup.stage[s].iterations);
             let Some(end) = end else {
                 return Err(TrainError::RunDir(format!(
                     "stage {:?}: start_from {from:?} names no earlier stage",
