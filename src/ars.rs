@@ -2,7 +2,8 @@
 //!
 //! One iteration: draw N directions δ_k ~ N(0, I) from a counter-based generator keyed on
 //! (seed, iteration, k); roll out θ ± νδ_k (in parallel, results kept in direction order);
-//! rank the directions by max(r+, r−) with a stable sort (ties by index); take the top b;
+//! rank the directions by max(r+, r−) (or, with [`Rank::Spread`], by |r+ − r−|) with a
+//! stable sort (ties by index); take the top b;
 //! σ_R is the standard deviation of those 2b returns; θ += α/(b·σ_R) Σ (r+ − r−) δ_k.
 //! Nothing depends on which thread (or MPI rank, see [`Cluster`]) ran which rollout, so
 //! the result is bit-identical whatever the thread and rank count.
@@ -12,6 +13,36 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::cluster::{Cluster, Wire};
+
+/// How an iteration picks its top b directions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Rank {
+    /// By max(r+, r−), the paper's (and Mania et al.'s): the directions with the best
+    /// rollouts. When each direction walks its own slope, heading and randomised robot,
+    /// those lean toward the directions that walked the easiest ground.
+    #[default]
+    Max,
+    /// By |r+ − r−|: the directions whose two sides differ most, wherever they walked.
+    /// A direction's pair shares its ground and robot, so the difference is the
+    /// perturbation's effect there, not the ground's.
+    Spread,
+}
+
+impl Rank {
+    /// True for the paper's ranking (left out of written configs so their hash stays).
+    pub fn is_max(&self) -> bool {
+        *self == Self::Max
+    }
+
+    /// The score a direction is ranked by (higher first).
+    fn score(self, r_plus: f64, r_minus: f64) -> f64 {
+        match self {
+            Self::Max => r_plus.max(r_minus),
+            Self::Spread => (r_plus - r_minus).abs(),
+        }
+    }
+}
 
 /// The perturbation δ of direction `k` at iteration `iteration` (dimension `dim`): a pure
 /// function of (seed, iteration, k), so any rollout can be reproduced from three integers.
@@ -72,12 +103,14 @@ pub fn update(
     r_minus: &[f64],
     step_size: f64,
     top: usize,
+    rank: Rank,
 ) -> (f64, f64) {
     let n = deltas.len();
     let top = top.clamp(1, n.max(1));
     let mut order: Vec<usize> = (0..n).collect();
+    let score = |k: usize| rank.score(r_plus[k], r_minus[k]);
     // Stable: equal scores keep index order.
-    order.sort_by(|&a, &b| r_plus[b].max(r_minus[b]).total_cmp(&r_plus[a].max(r_minus[a])));
+    order.sort_by(|&a, &b| score(b).total_cmp(&score(a)));
     let chosen = &order[..top.min(n)];
     let selected: Vec<f64> = chosen.iter().flat_map(|&k| [r_plus[k], r_minus[k]]).collect();
     let mean = selected.iter().sum::<f64>() / selected.len().max(1) as f64;
@@ -128,6 +161,8 @@ pub struct Step<'a> {
     pub directions: usize,
     /// Top directions b used in the update.
     pub top: usize,
+    /// How the top b are picked.
+    pub rank: Rank,
     /// Step size α.
     pub step_size: f64,
     /// Exploration noise ν.
@@ -195,7 +230,7 @@ where
         r_minus.push(rm);
         extras.push((xp, xm));
     }
-    let (sigma_r, update_norm) = update(theta, &deltas, &r_plus, &r_minus, step.step_size, step.top);
+    let (sigma_r, update_norm) = update(theta, &deltas, &r_plus, &r_minus, step.step_size, step.top, step.rank);
     Ok((stats(r_plus, r_minus, sigma_r, update_norm), extras))
 }
 
@@ -228,7 +263,7 @@ mod tests {
     fn equal_returns_leave_theta_unchanged() {
         let mut theta = vec![1.0, 2.0];
         let deltas = vec![vec![1.0, 0.0], vec![0.0, 1.0]];
-        let (sigma, norm) = update(&mut theta, &deltas, &[3.0, 3.0], &[3.0, 3.0], 0.1, 2);
+        let (sigma, norm) = update(&mut theta, &deltas, &[3.0, 3.0], &[3.0, 3.0], 0.1, 2, Rank::Max);
         assert_eq!((sigma, norm), (0.0, 0.0));
         assert_eq!(theta, vec![1.0, 2.0]);
     }
@@ -239,7 +274,7 @@ mod tests {
         let deltas = vec![vec![1.0, 0.0], vec![0.0, 1.0], vec![1.0, 1.0]];
         // Direction 2 has the lowest max(r+, r−) and is dropped with b = 2.
         let (rp, rm) = ([4.0, 1.0, 0.5], [2.0, 3.0, 0.4]);
-        let (sigma, _) = update(&mut theta, &deltas, &rp, &rm, 0.5, 2);
+        let (sigma, _) = update(&mut theta, &deltas, &rp, &rm, 0.5, 2, Rank::Max);
         let sel = [4.0f64, 2.0, 1.0, 3.0];
         let m = sel.iter().sum::<f64>() / 4.0;
         let s = (sel.iter().map(|r| (r - m).powi(2)).sum::<f64>() / 4.0).sqrt();
@@ -252,8 +287,23 @@ mod tests {
     fn ties_are_broken_by_index() {
         let mut a = vec![0.0; 2];
         let deltas = vec![vec![1.0, 0.0], vec![0.0, 1.0]];
-        update(&mut a, &deltas, &[1.0, 1.0], &[0.0, 0.5], 1.0, 1);
+        update(&mut a, &deltas, &[1.0, 1.0], &[0.0, 0.5], 1.0, 1, Rank::Max);
         // Both score 1.0; direction 0 wins the tie.
         assert!(a[0] > 0.0 && a[1] == 0.0, "{a:?}");
+    }
+
+    #[test]
+    fn the_spread_ranking_keeps_the_directions_whose_sides_differ_most() {
+        let deltas = vec![vec![1.0, 0.0], vec![0.0, 1.0]];
+        // Direction 0 walked easy ground (both sides high, alike); direction 1 hard ground
+        // where its sign mattered.
+        let (rp, rm) = ([10.0, 2.0], [9.9, 5.0]);
+        let mut by_max = vec![0.0; 2];
+        update(&mut by_max, &deltas, &rp, &rm, 1.0, 1, Rank::Max);
+        assert!(by_max[0] > 0.0 && by_max[1] == 0.0, "{by_max:?}");
+        let mut by_spread = vec![0.0; 2];
+        update(&mut by_spread, &deltas, &rp, &rm, 1.0, 1, Rank::Spread);
+        // Away from the side that did worse.
+        assert!(by_spread[0] == 0.0 && by_spread[1] < 0.0, "{by_spread:?}");
     }
 }

@@ -11,7 +11,17 @@ use spotdog::policy;
 
 /// One step of the toy problems below: 8 directions, the top 4, α = ν = 0.05.
 fn step_on_toy(iteration: u64, mask: Option<&[bool]>) -> ars::Step<'_> {
-    ars::Step { seed: 5, iteration, directions: 8, top: 4, step_size: 0.05, noise: 0.05, mask, mirror: None }
+    ars::Step {
+        seed: 5,
+        iteration,
+        directions: 8,
+        top: 4,
+        rank: ars::Rank::Max,
+        step_size: 0.05,
+        noise: 0.05,
+        mask,
+        mirror: None,
+    }
 }
 
 #[test]

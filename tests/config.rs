@@ -192,6 +192,10 @@ fn bad_training_configs_are_refused_by_name() {
     );
     refused_run_file(|t| t.replace("robot = \"robot.toml\"", "robot = \"nowhere.toml\""), &["nowhere.toml"]);
     refused_run_file(|t| t.replace("algorithm = \"v2-t\"", "algorithm = \"v3\""), &["algorithm", "v3"]);
+    refused_run_file(
+        |t| t.replace("noise = 0.03", "noise = 0.03\nrank = \"best\""),
+        &["rank", "best", "max", "spread"],
+    );
     // The default run file ends with its [randomize] table: replace it.
     fn without_randomize(t: &str) -> &str {
         t.split("\n[randomize]").next().unwrap_or(t)

@@ -689,3 +689,26 @@ fn a_second_attempt_from_a_stages_choice_starts_from_it_again_and_is_chosen_amon
     let (chosen, _) = sa.chosen.expect("the run chose");
     assert_eq!(chosen, best);
 }
+
+#[test]
+fn a_stage_that_ranks_by_spread_trains_as_the_paper_until_it_and_its_run_file_says_so() {
+    let mut paper = smoke();
+    (paper.ars.directions, paper.ars.top_directions) = (4, 2);
+    let mut spread = paper.clone();
+    spread.stage[1].rank = Some(spotdog::ars::Rank::Spread);
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    train_in(&paper, a.path(), 1, None);
+    train_in(&spread, b.path(), 2, None);
+    let w = |dir: &std::path::Path, i: usize| {
+        policy::load(&dir.join(format!("history/iteration_{i:04}.toml"))).unwrap().0.flat()
+    };
+    let first = paper.stage[0].iterations;
+    assert_eq!(w(a.path(), first), w(b.path(), first), "the first stage ranks as the paper in both");
+    let last = first + paper.stage[1].iterations;
+    assert_ne!(w(a.path(), last), w(b.path(), last), "the spread kept other directions");
+    // The run file says how the stage ranked, and a resumed run reads it back; the
+    // paper's ranking is not written, so the default run's hash stays.
+    assert_eq!(Setup::load_resolved(&b.path().join("config.toml")).unwrap().stage[1].rank, spread.stage[1].rank);
+    let names_rank = |dir: &std::path::Path| read(dir, "config.toml").lines().any(|l| l.starts_with("rank ="));
+    assert!(names_rank(b.path()) && !names_rank(a.path()));
+}

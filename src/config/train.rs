@@ -66,6 +66,12 @@ pub struct ArsConfig {
     /// too. Empty (the default) is left out of written configs so their hash stays.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub frozen: Vec<String>,
+    /// How each iteration picks its top b directions: `max` (the paper's: by max(r+, r−),
+    /// the default, left out of written configs so their hash stays) or `spread` (by
+    /// |r+ − r−|, so that a direction on steep ground or a heavy robot counts as much as
+    /// one on easy ground; see [`crate::ars::Rank`]).
+    #[serde(default, skip_serializing_if = "crate::ars::Rank::is_max")]
+    pub rank: crate::ars::Rank,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -140,6 +146,9 @@ pub struct StageConfig {
     /// small one, where its choice judges it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step_size_end: Option<f64>,
+    /// How this stage's iterations pick their top b directions (absent: `ars.rank`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rank: Option<crate::ars::Rank>,
     /// Steer a share of this stage's rollouts by speed and yaw-rate commands
     /// (`[commands]`); false (the default) is left out of written configs.
     #[serde(default, skip_serializing_if = "is_false")]

@@ -997,6 +997,7 @@ fn explore(
         iteration: it as u64,
         directions: setup.ars.directions,
         top: setup.ars.top_directions,
+        rank: setup.stage[stage_of(&setup.stage, it)].rank.unwrap_or(setup.ars.rank),
         step_size: crate::config::step_size_of(&setup.stage, setup.ars.step_size, it),
         noise: setup.ars.noise,
         mask: mask.as_deref(),
