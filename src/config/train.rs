@@ -68,8 +68,8 @@ pub struct ArsConfig {
     pub frozen: Vec<String>,
     /// How each iteration picks its top b directions: `max` (the paper's: by max(r+, r−),
     /// the default, left out of written configs so their hash stays) or `spread` (by
-    /// |r+ − r−|, so that a direction on steep ground or a heavy robot counts as much as
-    /// one on easy ground; see [`crate::ars::Rank`]).
+    /// |r+ − r−|, so that a direction on steep ground or with a heavy robot is kept as
+    /// readily as one on easy ground; see [`crate::ars::Rank`]).
     #[serde(default, skip_serializing_if = "crate::ars::Rank::is_max")]
     pub rank: crate::ars::Rank,
 }
