@@ -13,34 +13,13 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::cluster::{Cluster, Wire};
+use crate::config::Rank;
 
-/// How an iteration picks its top b directions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Rank {
-    /// By max(r+, r−), the paper's (and Mania et al.'s): the directions with the best
-    /// rollouts. When each direction walks its own slope, heading and randomised robot,
-    /// those lean toward the directions that walked the easiest ground.
-    #[default]
-    Max,
-    /// By |r+ − r−|: the directions whose two sides differ most, wherever they walked.
-    /// A direction's pair shares its ground and robot, so the difference is the
-    /// perturbation's effect there, not the ground's.
-    Spread,
-}
-
-impl Rank {
-    /// True for the paper's ranking (left out of written configs so their hash stays).
-    pub fn is_max(&self) -> bool {
-        *self == Self::Max
-    }
-
-    /// The score a direction is ranked by (higher first).
-    fn score(self, r_plus: f64, r_minus: f64) -> f64 {
-        match self {
-            Self::Max => r_plus.max(r_minus),
-            Self::Spread => (r_plus - r_minus).abs(),
-        }
+/// The score `rank` ranks a direction by (higher first).
+fn score(rank: Rank, r_plus: f64, r_minus: f64) -> f64 {
+    match rank {
+        Rank::Max => r_plus.max(r_minus),
+        Rank::Spread => (r_plus - r_minus).abs(),
     }
 }
 
@@ -108,7 +87,7 @@ pub fn update(
     let n = deltas.len();
     let top = top.clamp(1, n.max(1));
     let mut order: Vec<usize> = (0..n).collect();
-    let score = |k: usize| rank.score(r_plus[k], r_minus[k]);
+    let score = |k: usize| score(rank, r_plus[k], r_minus[k]);
     // Stable: equal scores keep index order.
     order.sort_by(|&a, &b| score(b).total_cmp(&score(a)));
     let chosen = &order[..top.min(n)];

@@ -16,7 +16,7 @@ fn step_on_toy(iteration: u64, mask: Option<&[bool]>) -> ars::Step<'_> {
         iteration,
         directions: 8,
         top: 4,
-        rank: ars::Rank::Max,
+        rank: spotdog::config::Rank::Max,
         step_size: 0.05,
         noise: 0.05,
         mask,

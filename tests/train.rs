@@ -695,7 +695,7 @@ fn a_stage_that_ranks_by_spread_trains_as_the_paper_until_it_and_its_run_file_sa
     let mut paper = smoke();
     (paper.ars.directions, paper.ars.top_directions) = (4, 2);
     let mut spread = paper.clone();
-    spread.stage[1].rank = Some(spotdog::ars::Rank::Spread);
+    spread.stage[1].rank = Some(spotdog::config::Rank::Spread);
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     train_in(&paper, a.path(), 1, None);
     train_in(&spread, b.path(), 2, None);

@@ -20,6 +20,28 @@ pub enum Algorithm {
     V2t,
 }
 
+/// How an ARS iteration picks its top b directions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Rank {
+    /// By max(r+, r−), the paper's (and Mania et al.'s): the directions with the best
+    /// rollouts. When each direction walks its own slope, heading and randomised robot,
+    /// those lean toward the directions that walked the easiest ground.
+    #[default]
+    Max,
+    /// By |r+ − r−|: the directions whose two sides differ most, wherever they walked.
+    /// A direction's pair shares its ground and robot, so the difference is the
+    /// perturbation's effect there, not the ground's.
+    Spread,
+}
+
+impl Rank {
+    /// True for the paper's ranking (left out of written configs so their hash stays).
+    pub fn is_max(&self) -> bool {
+        *self == Self::Max
+    }
+}
+
 impl std::fmt::Display for Algorithm {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
@@ -69,9 +91,9 @@ pub struct ArsConfig {
     /// How each iteration picks its top b directions: `max` (the paper's: by max(r+, r−),
     /// the default, left out of written configs so their hash stays) or `spread` (by
     /// |r+ − r−|, so that a direction on steep ground or with a heavy robot is kept as
-    /// readily as one on easy ground; see [`crate::ars::Rank`]).
-    #[serde(default, skip_serializing_if = "crate::ars::Rank::is_max")]
-    pub rank: crate::ars::Rank,
+    /// readily as one on easy ground; see [`Rank`]).
+    #[serde(default, skip_serializing_if = "Rank::is_max")]
+    pub rank: Rank,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -148,7 +170,7 @@ pub struct StageConfig {
     pub step_size_end: Option<f64>,
     /// How this stage's iterations pick their top b directions (absent: `ars.rank`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rank: Option<crate::ars::Rank>,
+    pub rank: Option<Rank>,
     /// Steer a share of this stage's rollouts by speed and yaw-rate commands
     /// (`[commands]`); false (the default) is left out of written configs.
     #[serde(default, skip_serializing_if = "is_false")]
