@@ -992,19 +992,20 @@ fn explore(
     };
     let mask: Option<Vec<bool>> =
         (trained.is_some() || !frozen.is_empty()).then(|| (0..theta.len()).map(searched).collect());
+    let stage = &setup.stage[stage_of(&setup.stage, it)];
     let step = ars::Step {
         seed: setup.seed,
         iteration: it as u64,
         directions: setup.ars.directions,
         top: setup.ars.top_directions,
-        rank: setup.stage[stage_of(&setup.stage, it)].rank.unwrap_or(setup.ars.rank),
+        rank: stage.rank.unwrap_or(setup.ars.rank),
         step_size: crate::config::step_size_of(&setup.stage, setup.ars.step_size, it),
         noise: setup.ars.noise,
         mask: mask.as_deref(),
         mirror: pairs.as_deref(),
     };
     let base: &LinearPolicy = policy;
-    let stage = setup.stage[stage_of(&setup.stage, it)].name.as_str();
+    let stage = stage.name.as_str();
     let result = ars::iterate(&mut theta, &step, cluster, |perturbed, k| {
         let mut p = base.clone();
         p.set_flat(perturbed);
