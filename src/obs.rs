@@ -2,15 +2,19 @@
 //! `cross-slope` layout four more that are zero on the fall line, for the `command`
 //! layout four more that carry a steering command (two of them its yaw rate times the
 //! slope across) and are zero without one, and for the `turn` layout two more that carry
-//! how fast it turns, alone and times the slope pitch, also zero without one (the
-//! controller puts them together: [`crate::onboard::observation_of`]).
+//! how fast it turns, alone and times the slope pitch, also zero without one, and for the
+//! `steep` layout two more that carry how steep the slope is past 8.5°, alone and times
+//! the pitch relative to the slope, zero on gentler slopes (the controller puts them
+//! together: [`crate::onboard::observation_of`]).
 //!
 //! The environment always computes all [`OBS_DIM`] components; a policy reads the first
 //! [`ObsLayout::dim`] of them. The paper's components come first, so a `paper` policy sees
 //! exactly what it always saw.
 
 /// Number of observation components the environment computes (the largest layout).
-pub const OBS_DIM: usize = 21;
+pub const OBS_DIM: usize = 23;
+/// Number of components of the `turn` layout.
+pub const TURN_DIM: usize = 21;
 /// Number of components of the `command` layout.
 pub const COMMAND_DIM: usize = 19;
 /// Number of components of the `cross-slope` layout.
@@ -43,14 +47,18 @@ pub const OBS_NAMES: [&str; OBS_DIM] = [
     "command_yaw_rate_x_cross_slope_roll_t",
     "command_turn_t",
     "command_turn_x_slope_pitch_t",
+    "steep_t",
+    "steep_x_pitch_t",
 ];
 
 /// How each observation component changes when the world is mirrored left for right (y
 /// to −y): roll, yaw, the yaw rate and everything signed across the robot change sign,
 /// pitch, the speed, the even cross-slope magnitude and the yaw rate times the signed slope
-/// roll, how fast it turns (either way) and that times the slope pitch do not.
+/// roll, how fast it turns (either way) and that times the slope pitch, and the steepness
+/// and that times the pitch do not.
 pub const OBS_MIRROR_SIGN: [f64; OBS_DIM] = [
-    -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, 1.0, 1.0,
+    -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, 1.0,
+    1.0, 1.0, 1.0,
 ];
 
 /// Scale of `command_speed_t`: (commanded speed − the gait's own speed) / this (m/s).
@@ -61,6 +69,16 @@ pub const COMMAND_YAW_RATE_SCALE_RAD_S: f64 = 0.5;
 
 /// Scale of the slope pitch in `command_turn_x_slope_pitch_t` (rad; 5.7°).
 pub const TURN_SLOPE_PITCH_SCALE_RAD: f64 = 0.1;
+
+/// Where `steep_t` starts: a slope pitch estimate of at most this (rad, 8.48°) reads as
+/// zero. Walking straight up 5° or 7° the estimate stays well under it, so there both
+/// steepness components are exactly zero and a policy walks as it did without them.
+pub const STEEP_FROM_RAD: f64 = 0.148;
+/// Scale of `steep_t`: (|slope pitch| − [`STEEP_FROM_RAD`]) / this (rad), so 11° uphill
+/// reads 1.5.
+pub const STEEP_SCALE_RAD: f64 = 0.03;
+/// Scale of the pitch relative to the slope in `steep_x_pitch_t` (rad).
+pub const STEEP_PITCH_SCALE_RAD: f64 = 0.05;
 
 /// Dead band of the cross-slope components (rad, 1.43°): a slope roll estimate within it
 /// reads as none. Walking straight up 5° or 11° the estimate stays under 0.5°, so there
@@ -113,11 +131,21 @@ pub enum ObsLayout {
     /// fall-line walk has, and the x shifts' answer to them slows the turn. W is 12×21.
     #[serde(rename = "turn")]
     Turn,
+    /// The turn layout's 21 and two more, zero unless the slope is steeper than 8.48°
+    /// along the heading: with e = max(|slope pitch| − 0.148 rad, 0) / 0.03 rad,
+    /// `steep_t` = e, positive uphill and negative downhill, and `steep_x_pitch_t` =
+    /// `steep_t` × (pitch_t − slope pitch) / 0.05 rad. With them the gains can change
+    /// past 8.5°: a linear policy that must hold 2° up 5° and 3.5° up 11° with one W
+    /// trades one slope against the other, and these let a stage tune the steep slopes
+    /// alone while every walk up to 7° stays the same to the bit. W is 12×23.
+    #[serde(rename = "steep")]
+    Steep,
 }
 
 impl ObsLayout {
     /// Every layout.
-    pub const ALL: [ObsLayout; 4] = [ObsLayout::Paper, ObsLayout::CrossSlope, ObsLayout::Command, ObsLayout::Turn];
+    pub const ALL: [ObsLayout; 5] =
+        [ObsLayout::Paper, ObsLayout::CrossSlope, ObsLayout::Command, ObsLayout::Turn, ObsLayout::Steep];
 
     /// The name in configs (`ars.observation`) and in messages.
     pub fn key(self) -> &'static str {
@@ -126,6 +154,7 @@ impl ObsLayout {
             ObsLayout::CrossSlope => "cross-slope",
             ObsLayout::Command => "command",
             ObsLayout::Turn => "turn",
+            ObsLayout::Steep => "steep",
         }
     }
 
@@ -140,7 +169,8 @@ impl ObsLayout {
             ObsLayout::Paper => PAPER_DIM,
             ObsLayout::CrossSlope => CROSS_SLOPE_DIM,
             ObsLayout::Command => COMMAND_DIM,
-            ObsLayout::Turn => OBS_DIM,
+            ObsLayout::Turn => TURN_DIM,
+            ObsLayout::Steep => OBS_DIM,
         }
     }
 
@@ -179,6 +209,15 @@ pub fn command_turn(command: [f64; 2], slope_pitch_rad: f64) -> [f64; 2] {
     [turn, turn * (slope_pitch_rad / TURN_SLOPE_PITCH_SCALE_RAD)]
 }
 
+/// The steep layout's last two components from the slope pitch and the pitch at t (rad):
+/// `steep_t` (positive uphill, where the slope pitch is negative) and `steep_x_pitch_t`;
+/// both zero while |slope pitch| ≤ [`STEEP_FROM_RAD`].
+pub fn steep(slope_pitch_rad: f64, pitch_rad: f64) -> [f64; 2] {
+    let past = (slope_pitch_rad.abs() - STEEP_FROM_RAD).max(0.0) / STEEP_SCALE_RAD;
+    let steep = if slope_pitch_rad < 0.0 { past } else { -past };
+    [steep, steep * ((pitch_rad - slope_pitch_rad) / STEEP_PITCH_SCALE_RAD)]
+}
+
 /// The four cross-slope components from the slope roll and the attitude at t (rad).
 pub fn cross_slope(slope_roll_rad: f64, roll_rad: f64, yaw_rad: f64) -> [f64; CROSS_SLOPE_DIM - PAPER_DIM] {
     let across = (slope_roll_rad.abs() - CROSS_SLOPE_DEADBAND_RAD).max(0.0) / CROSS_SLOPE_SCALE_RAD;
@@ -208,8 +247,8 @@ mod tests {
         let history = [e(0.01, -0.02, 0.03), e(0.04, 0.05, -0.06), e(0.07, -0.08, 0.09)];
         let mirrored = history.map(|h| e(-h.roll_rad, h.pitch_rad, -h.yaw_rad));
         let command = command(Some((0.2, 0.4)), 0.34);
-        let obs = crate::onboard::observation_of(&history, (0.15, -0.1), command);
-        let back = crate::onboard::observation_of(&mirrored, (-0.15, -0.1), [command[0], -command[1]]);
+        let obs = crate::onboard::observation_of(&history, (0.15, -0.19), command);
+        let back = crate::onboard::observation_of(&mirrored, (-0.15, -0.19), [command[0], -command[1]]);
         for i in 0..OBS_DIM {
             assert_ne!(obs[i], 0.0, "{} reads zero here: the test would not see its sign", OBS_NAMES[i]);
             assert_eq!(back[i], OBS_MIRROR_SIGN[i] * obs[i], "{}", OBS_NAMES[i]);
@@ -242,6 +281,23 @@ mod tests {
         assert!((left[1] + 0.873).abs() < 1e-12, "{left:?}");
         // Downhill the slope pitch, and with it the product, changes sign.
         assert_eq!(command_turn(command(Some((0.15, 0.5)), own), 0.0873)[1], -left[1]);
+    }
+
+    #[test]
+    fn the_steepness_reads_zero_up_to_8_5_deg_and_changes_sign_downhill() {
+        // Up and down 5°, 7° and 8.4° (the slope pitch is negative uphill), whatever the pitch.
+        for deg in [0.0, 5.0, 7.0, 8.4] {
+            let sp = f64::to_radians(deg);
+            assert_eq!(steep(-sp, 0.1), [0.0, 0.0], "{deg}");
+            assert_eq!(steep(sp, -0.1), [0.0, 0.0], "{deg}");
+        }
+        // 11° uphill reads (0.192 - 0.148) / 0.03 = 1.47; pitched 1° nose-up off the slope.
+        let sp = -f64::to_radians(11.0);
+        let [up, up_pitch] = steep(sp, sp + f64::to_radians(1.0));
+        assert!((up - 1.466).abs() < 1e-3, "{up}");
+        assert!((up_pitch - up * 0.349).abs() < 1e-3, "{up_pitch}");
+        let [down, down_pitch] = steep(-sp, -sp + f64::to_radians(1.0));
+        assert_eq!((down, down_pitch), (-up, -up_pitch));
     }
 
     #[test]

@@ -311,7 +311,8 @@ impl ServoController for Onboard {
 /// The observation from the attitude at t−2, t−1, t, the slope (roll, pitch; rad) and the
 /// command components, in the order of [`crate::obs::OBS_NAMES`]: the paper's 11
 /// components, the cross-slope ones ([`crate::obs::cross_slope`]), then the command ones
-/// ([`crate::obs::command`], [`crate::obs::command_x_slope`], [`crate::obs::command_turn`]).
+/// ([`crate::obs::command`], [`crate::obs::command_x_slope`], [`crate::obs::command_turn`])
+/// and the steepness ones ([`crate::obs::steep`]).
 pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64), command: [f64; 2]) -> [f64; OBS_DIM] {
     let [a, b, c] = history;
     let (sr, sp) = slope_rad;
@@ -320,6 +321,7 @@ pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64), command: [f64
     let [command_speed, command_yaw_rate] = command;
     let [turn_across, turn_uphill] = crate::obs::command_x_slope(command, &cross);
     let [turn, turn_pitch] = crate::obs::command_turn(command, sp);
+    let [steep, steep_pitch] = crate::obs::steep(sp, c.pitch_rad);
     [
         a.roll_rad,
         a.pitch_rad,
@@ -342,6 +344,8 @@ pub fn observation_of(history: &[Euler; 3], slope_rad: (f64, f64), command: [f64
         turn_uphill,
         turn,
         turn_pitch,
+        steep,
+        steep_pitch,
     ]
 }
 

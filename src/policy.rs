@@ -21,7 +21,7 @@ const CROSS_SLOPE_ROLL_COLUMN: usize = PAPER_DIM;
 /// heading: `pitch_t-2`, `pitch_t-1`, `pitch_t` and `slope_pitch_t`.
 const STEADY_SLOPE_PITCH_COLUMNS: [usize; 4] = [1, 4, 7, 10];
 /// The column of `command_turn_x_slope_pitch_t` (the `turn` layout's last).
-const TURN_X_SLOPE_PITCH_COLUMN: usize = OBS_DIM - 1;
+const TURN_X_SLOPE_PITCH_COLUMN: usize = crate::obs::TURN_DIM - 1;
 
 /// Running mean and variance of the paper's observation components (Welford), for V2-t.
 /// The `cross-slope` components are scaled by constants instead ([`crate::obs`]).
@@ -166,10 +166,16 @@ impl LinearPolicy {
     /// The layout's column blocks (first column, one past the last), in parameter order.
     fn blocks(&self) -> impl Iterator<Item = (usize, usize)> + use<> {
         let dim = self.layout.dim();
-        use crate::obs::{COMMAND_DIM, CROSS_SLOPE_DIM};
-        [(0, PAPER_DIM), (PAPER_DIM, CROSS_SLOPE_DIM), (CROSS_SLOPE_DIM, COMMAND_DIM), (COMMAND_DIM, OBS_DIM)]
-            .into_iter()
-            .filter(move |&(from, _)| from < dim)
+        use crate::obs::{COMMAND_DIM, CROSS_SLOPE_DIM, TURN_DIM};
+        [
+            (0, PAPER_DIM),
+            (PAPER_DIM, CROSS_SLOPE_DIM),
+            (CROSS_SLOPE_DIM, COMMAND_DIM),
+            (COMMAND_DIM, TURN_DIM),
+            (TURN_DIM, OBS_DIM),
+        ]
+        .into_iter()
+        .filter(move |&(from, _)| from < dim)
     }
 
     /// For every parameter of [`Self::flat`], the parameter it must equal (times the sign)
@@ -191,10 +197,11 @@ impl LinearPolicy {
     }
 
     /// The policy as a walk that is not steered sees it: the command columns, which read
-    /// zero there, cleared, and so is the normaliser's total count once every component
-    /// keeps its own ([`Normalizer::push_only`]: then the total does not enter the
-    /// transform); `None` when a command weight is not finite (∞ · 0 is no zero). Two
-    /// policies with the same `unsteered()` walk every unsteered walk alike, to the bit.
+    /// zero there, cleared (the steepness columns, which read the slope, stay), and so is
+    /// the normaliser's total count once every component keeps its own
+    /// ([`Normalizer::push_only`]: then the total does not enter the transform); `None`
+    /// when a command weight is not finite (∞ · 0 is no zero). Two policies with the same
+    /// `unsteered()` walk every unsteered walk alike, to the bit.
     pub fn unsteered(&self) -> Option<Self> {
         self.reading_before(crate::obs::CROSS_SLOPE_DIM)
     }
@@ -202,15 +209,15 @@ impl LinearPolicy {
     /// The policy as an unsteered walk that reads no cross slope sees it (straight up a
     /// slope, [`crate::eval::Metrics::cross_slope_steps`] zero): [`Self::unsteered`] with
     /// the cross-slope columns cleared too. Two policies with the same `fall_line()` walk
-    /// such a walk alike, to the bit.
+    /// such a walk alike, to the bit. It keeps the paper's columns and the steepness ones.
     pub fn fall_line(&self) -> Option<Self> {
         self.reading_before(PAPER_DIM)
     }
 
-    /// The policy with the columns from `first` on cleared (they read zero), `None` when
-    /// one of their weights is not finite; see [`Self::unsteered`].
+    /// The policy with the columns from `first` up to the steepness ones cleared (they read
+    /// zero), `None` when one of their weights is not finite; see [`Self::unsteered`].
     fn reading_before(&self, first: usize) -> Option<Self> {
-        let zero = first..OBS_DIM;
+        let zero = first..crate::obs::TURN_DIM;
         if self.w.iter().any(|row| row[zero.clone()].iter().any(|v| !v.is_finite())) {
             return None;
         }
@@ -679,14 +686,15 @@ mod tests {
         assert_eq!(OBS_NAMES[TURN_X_SLOPE_PITCH_COLUMN], "command_turn_x_slope_pitch_t");
         // A mirror-symmetric W over the turn layout, the turn columns zero (as the stages
         // before a steered one leave them), and a normaliser that has seen some states.
-        let mut p = symmetric_with_stats(ObsLayout::Turn, 0.37, OBS_DIM - 2..OBS_DIM, |i, k| {
+        use crate::obs::TURN_DIM;
+        let mut p = symmetric_with_stats(ObsLayout::Turn, 0.37, TURN_DIM - 2..TURN_DIM, |i, k| {
             ((i * 5 + k * 3) as f64 * 0.7).sin() * 0.05 * (1 + i % 3) as f64 - 0.1
         });
         // Standing on a slope of pitch `sp` along the heading, commanded to turn at `rate`.
         let standing = |sp: f64, rate: f64| {
             let e = Euler { roll_rad: 0.0, pitch_rad: sp, yaw_rad: 0.0 };
             let s = crate::onboard::observation_of(&[e, e, e], (0.0, sp), command(Some((0.15, rate)), 0.34));
-            assert_eq!(s[OBS_DIM - 2..], command_turn(command(Some((0.15, rate)), 0.34), sp));
+            assert_eq!(s[TURN_DIM - 2..TURN_DIM], command_turn(command(Some((0.15, rate)), 0.34), sp));
             s
         };
         let before = p.clone();
@@ -730,6 +738,30 @@ mod tests {
         }
         // The layouts before it have no such column.
         assert!(!LinearPolicy::zeros_with(ObsLayout::Command, true).cancel_turn_slope_pitch());
+    }
+
+    #[test]
+    fn the_fall_line_view_keeps_the_steepness_columns_and_walks_a_steep_slope_alike() {
+        use crate::obs::{TURN_DIM, steep};
+        use crate::sim::Euler;
+        let p = symmetric_with_stats(ObsLayout::Steep, 0.41, 0..0, |i, k| ((i * 7 + k) as f64 * 0.3).cos() * 0.04);
+        let (fall, unsteered) = (p.fall_line().unwrap(), p.unsteered().unwrap());
+        for r in 0..ACTION_DIM {
+            assert!(fall.w[r][PAPER_DIM..TURN_DIM].iter().all(|v| *v == 0.0), "action {r}");
+            assert_eq!(fall.w[r][TURN_DIM..], p.w[r][TURN_DIM..], "action {r}");
+            assert_eq!(unsteered.w[r][TURN_DIM..], p.w[r][TURN_DIM..], "action {r}");
+        }
+        // Straight up 11°, unsteered, with no cross slope: the steepness columns read, and
+        // the fall-line view acts as the whole policy, to the bit.
+        let (sp, pitch) = (-0.192, -0.18);
+        let e = Euler { roll_rad: 0.0, pitch_rad: pitch, yaw_rad: 0.0 };
+        let s = crate::onboard::observation_of(&[e, e, e], (0.0, sp), [0.0, 0.0]);
+        assert_eq!(s[TURN_DIM..], steep(sp, pitch));
+        assert!(s[TURN_DIM] > 1.0);
+        assert_eq!(fall.act(&s), p.act(&s));
+        let mut cleared = fall.clone();
+        cleared.w.iter_mut().for_each(|row| row[TURN_DIM..].fill(0.0));
+        assert_ne!(cleared.act(&s), p.act(&s));
     }
 
     #[test]

@@ -465,12 +465,12 @@ fn exported_double_steers_to_the_bit() {
 }
 
 #[test]
-fn exported_double_steers_a_policy_that_reads_the_command_and_the_turn_to_the_bit() {
-    // The shipped policy read through the largest layout (the command components and the
-    // turn's), with made-up weights on all of them.
+fn exported_double_steers_a_policy_that_reads_every_component_to_the_bit() {
+    // The shipped policy read through the largest layout (the command components, the
+    // turn's and the steepness'), with made-up weights on all of them.
     let (setup, shipped, prov) = shipped();
     let mut policy = shipped.clone();
-    policy.layout = spotdog::obs::ObsLayout::Turn;
+    policy.layout = spotdog::obs::ObsLayout::Steep;
     for (a, row) in policy.w.iter_mut().enumerate() {
         row[15] = 0.04 * ((a * 5 % 7) as f64 - 3.0) / 3.0;
         row[16] = -0.03 * ((a * 3 % 5) as f64 - 2.0) / 2.0;
@@ -478,14 +478,20 @@ fn exported_double_steers_a_policy_that_reads_the_command_and_the_turn_to_the_bi
         row[18] = -0.02 * ((a * 2 % 5) as f64 - 2.0) / 2.0;
         row[19] = 0.03 * ((a * 3 % 7) as f64 - 3.0) / 3.0;
         row[20] = -0.05 * ((a * 5 % 3) as f64 - 1.0);
+        row[21] = 0.01 * ((a * 7 % 5) as f64 - 2.0) / 2.0;
+        row[22] = -0.01 * ((a * 3 % 4) as f64 - 1.5) / 1.5;
     }
+    let mut flat_only = policy.clone();
+    flat_only.w.iter_mut().for_each(|row| row[spotdog::obs::TURN_DIM..].fill(0.0));
     let dir = tempfile::tempdir().unwrap();
     let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
     let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
-    assert!(params.contains("#define SPOTDOG_OBS_DIM 21"), "{params}");
+    assert!(params.contains("#define SPOTDOG_OBS_DIM 23"), "{params}");
     let schedule = Schedule::parse(SCHEDULE).unwrap();
     let mut compared = 0;
-    for sc in steered_scenarios().into_iter().take(2) {
+    // Flat, across 11° and straight up 11° (where the steepness components read).
+    let walks = steered_scenarios().into_iter().take(2).chain([scenario(TerrainKind::Plane, 11.0, 0.0, 15)]);
+    for (n, sc) in walks.enumerate() {
         let rec = record_steered(&setup, &policy, sc, Some(&schedule));
         let input = inputs(&setup, &rec, Some(&schedule));
         let rust = rust_answers(&setup, &policy, &input, ContactSource::Switches);
@@ -502,8 +508,16 @@ fn exported_double_steers_a_policy_that_reads_the_command_and_the_turn_to_the_bi
         // The command columns do act: the same walk without them goes otherwise.
         let plain = rust_answers(&setup, &shipped, &input, ContactSource::Switches);
         assert!(plain.iter().zip(&rust).any(|(a, b)| angles(&a.targets) != angles(&b.targets)));
+        // Straight up 11° the steepness columns act too; on flat ground they read nothing.
+        let flat = rust_answers(&setup, &flat_only, &input, ContactSource::Switches);
+        let differs = flat.iter().zip(&rust).any(|(a, b)| angles(&a.targets) != angles(&b.targets));
+        match n {
+            0 => assert!(!differs, "{sc:?}"),
+            2 => assert!(differs, "{sc:?}"),
+            _ => {}
+        }
     }
-    assert!(compared > 2 * 2500, "{compared}");
+    assert!(compared > 3 * 2500, "{compared}");
 }
 
 #[test]

@@ -220,7 +220,7 @@ fn the_shipped_policys_command_columns_are_trained_and_leave_unsteered_walks_alo
     choice.set_flat(&zeroed);
     let mut cancelled = choice.clone();
     assert!(cancelled.cancel_turn_slope_pitch());
-    let turn = (spotdog::obs::OBS_DIM - 2, spotdog::obs::OBS_DIM - 1);
+    let turn = (spotdog::obs::TURN_DIM - 2, spotdog::obs::TURN_DIM - 1);
     for a in 0..12 {
         assert_eq!(shipped.w[a][turn.0], 0.0, "command_turn_t, action {a}");
         assert_eq!(shipped.w[a][turn.1].to_bits(), cancelled.w[a][turn.1].to_bits(), "the cancellation, action {a}");

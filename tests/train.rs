@@ -364,10 +364,54 @@ fn a_turn_run_is_the_command_run_to_the_bit_until_a_stage_names_the_turn() {
     let command_params = c.num_params();
     assert_eq!(t.flat()[..command_params], c.flat()[..], "every block of the command layout");
     assert!(t.flat()[command_params..].iter().all(|v| *v == 0.0), "the turn columns, never named");
-    let turn_columns = spotdog::obs::COMMAND_DIM..spotdog::obs::OBS_DIM;
+    let turn_columns = spotdog::obs::COMMAND_DIM..spotdog::obs::TURN_DIM;
     assert!(n.w.iter().any(|r| r[turn_columns.clone()].iter().any(|v| *v != 0.0)), "named, they move");
     let text = read(dn.path(), "policy_latest.toml");
     assert!(text.contains("\"command_turn_x_slope_pitch_t\"]"), "{text}");
+}
+
+#[test]
+fn a_steep_run_is_the_turn_run_to_the_bit_and_its_steepness_stage_leaves_5_deg_alone() {
+    // Read through the steep layout, a run whose stages never name the steepness columns
+    // is the turn run, iteration for iteration (their block is drawn last and stays zero).
+    // A second stage that trains only them on 9-11 deg moves them and walks 11 deg
+    // otherwise, while the evaluation's 5 deg walk stays the first stage's, to the bit
+    // (the steepness reads zero up to 8.5 deg).
+    let mut turn = paper_first(spotdog::obs::ObsLayout::Turn);
+    turn.stage[1].train_observations = turn.stage[0].train_observations.clone();
+    let mut steep = turn.clone();
+    steep.ars.observation = spotdog::obs::ObsLayout::Steep;
+    let mut named = steep.clone();
+    named.stage[1].train_observations = ["steep_t", "steep_x_pitch_t"].map(String::from).to_vec();
+    let (dt, ds, dn) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let (st, ss) = (train_in(&turn, dt.path(), 2, None), train_in(&steep, ds.path(), 2, None));
+    let sn = train_in(&named, dn.path(), 2, None);
+    let rewards = |s: &spotdog::train::TrainSummary| s.log.iter().map(|r| r.eval_mean.to_bits()).collect::<Vec<_>>();
+    assert_eq!(rewards(&st), rewards(&ss));
+    let (t, _) = policy::load(&dt.path().join("policy_latest.toml")).unwrap();
+    let (s, _) = policy::load(&ds.path().join("policy_latest.toml")).unwrap();
+    let (n, _) = policy::load(&dn.path().join("policy_latest.toml")).unwrap();
+    assert_eq!(s.layout, spotdog::obs::ObsLayout::Steep);
+    assert_eq!(s.flat()[..t.num_params()], t.flat()[..]);
+    assert!(s.flat()[t.num_params()..].iter().all(|v| *v == 0.0), "never named");
+    let steep_columns = spotdog::obs::TURN_DIM..spotdog::obs::OBS_DIM;
+    assert!(n.w.iter().any(|r| r[steep_columns.clone()].iter().any(|v| *v != 0.0)), "named, they move");
+    let first = named.stage[0].iterations;
+    let (start, _) = policy::load(&dn.path().join(format!("history/iteration_{first:04}.toml"))).unwrap();
+    for (a, (row, was)) in n.w.iter().zip(&start.w).enumerate() {
+        assert_eq!(
+            row[..spotdog::obs::TURN_DIM],
+            was[..spotdog::obs::TURN_DIM],
+            "action {a}: only the steepness trains"
+        );
+    }
+    let at = |s: &spotdog::train::TrainSummary, i: usize| s.log[i].eval_per_slope.clone();
+    let (five, eleven) = (0, named.eval.slopes_deg.len() - 1);
+    assert_eq!(named.eval.slopes_deg[five], 5.0);
+    for i in first + 1..=first + named.stage[1].iterations {
+        assert_eq!(at(&sn, i)[five].to_bits(), at(&sn, first)[five].to_bits(), "iteration {i}, 5 deg");
+    }
+    assert_ne!(at(&sn, first + named.stage[1].iterations)[eleven], at(&sn, first)[eleven]);
 }
 
 #[test]
@@ -542,7 +586,7 @@ fn a_steer_stage_that_chooses_ships_its_best_iteration_on_held_out_steered_walks
     // column is the one of the choice it started from); what ships is the best iteration
     // with it.
     let history = |i: usize| policy::load(&RunDir::new(dir.path()).history(i)).unwrap().0;
-    let product = spotdog::obs::OBS_DIM - 1;
+    let product = spotdog::obs::TURN_DIM - 1;
     let start = history(chosen);
     assert!([6, 7].iter().all(|&i| (0..12).all(|a| history(i).w[a][product] == start.w[a][product])));
     let mut cancelled = history(best);

@@ -758,14 +758,14 @@ impl StageConfig {
             check.fail(
                 &format!("stage[{i}].cancel_cross_slope"),
                 "true",
-                "needs the cross-slope components (ars.observation = \"cross-slope\" or \"command\")",
+                "needs the cross-slope components (ars.observation = \"cross-slope\" or a layout after it)",
             );
         }
-        if self.cancel_turn_slope_pitch != TurnCancel::None && observation.dim() < crate::obs::OBS_DIM {
+        if self.cancel_turn_slope_pitch != TurnCancel::None && observation.dim() < crate::obs::TURN_DIM {
             check.fail(
                 &format!("stage[{i}].cancel_turn_slope_pitch"),
                 format!("{:?}", self.cancel_turn_slope_pitch).to_lowercase(),
-                "needs the turn components (ars.observation = \"turn\")",
+                "needs the turn components (ars.observation = \"turn\" or \"steep\")",
             );
         }
         if self.cancel_turn_slope_pitch == TurnCancel::Candidates && !self.choose_steered {

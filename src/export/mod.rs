@@ -318,6 +318,21 @@ fn policy_section(p: &mut Params, policy: &LinearPolicy) -> Result<(), ExportErr
         TURN_SLOPE_PITCH_SCALE_RAD,
         "command_turn_x_slope_pitch_t = command_turn_t * slope_pitch_t / this",
     )?;
+    p.scalar(
+        "SPOTDOG_STEEP_FROM_RAD",
+        crate::obs::STEEP_FROM_RAD,
+        "a slope pitch of at most this reads as none in the steepness components",
+    )?;
+    p.scalar(
+        "SPOTDOG_STEEP_SCALE_RAD",
+        crate::obs::STEEP_SCALE_RAD,
+        "steep_t = max(|slope pitch| - steep from, 0) / this, positive uphill (slope pitch < 0)",
+    )?;
+    p.scalar(
+        "SPOTDOG_STEEP_PITCH_SCALE_RAD",
+        crate::obs::STEEP_PITCH_SCALE_RAD,
+        "steep_x_pitch_t = steep_t * (pitch_t - slope pitch) / this",
+    )?;
     p.int("SPOTDOG_NORMALIZED", usize::from(policy.normalizer.is_some()), "1: normalise the observation (V2-t)");
     // The normaliser covers the paper's components; mean 0 and std 1 leave the others as
     // they are, to the bit.

@@ -626,6 +626,15 @@ void spotdog_observation(const spotdog_state *s, spotdog_real obs[SPOTDOG_OBS_DI
     obs[19] = M(fabs)(obs[16]);
     obs[20] = obs[19] * (s->slope_pitch_rad / K(SPOTDOG_TURN_SLOPE_PITCH_SCALE_RAD));
 #endif
+#if SPOTDOG_OBS_DIM > 21
+    {
+        /* how steep the slope is past 8.5 deg, positive uphill, and that times the pitch
+           relative to the slope: zero on gentler slopes */
+        real past = M(fmax)(M(fabs)(s->slope_pitch_rad) - K(SPOTDOG_STEEP_FROM_RAD), K(0.0)) / K(SPOTDOG_STEEP_SCALE_RAD);
+        obs[21] = s->slope_pitch_rad < K(0.0) ? past : -past;
+        obs[22] = obs[21] * ((s->history[2][1] - s->slope_pitch_rad) / K(SPOTDOG_STEEP_PITCH_SCALE_RAD));
+    }
+#endif
 }
 
 void spotdog_attitude(const spotdog_state *s, spotdog_real rpy[3]) {

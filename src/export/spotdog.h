@@ -42,8 +42,8 @@ typedef double spotdog_real;
 #define SPOTDOG_LEGS 4
 #define SPOTDOG_SERVOS 8
 /* SPOTDOG_OBS_DIM (11: the paper's observation; 15: with the cross-slope components; 19:
-   and the steering command's; 21: and the turn's) comes from spotdog_params.h, with the
-   policy. */
+   and the steering command's; 21: and the turn's; 23: and the steepness past 8.5 deg)
+   comes from spotdog_params.h, with the policy. */
 #define SPOTDOG_ACTION_DIM 12
 
 /* What the sensors read once per tick. */
