@@ -228,6 +228,16 @@ fn bad_training_configs_are_refused_by_name() {
     let on_disk = Setup::load(Path::new("configs/train.toml")).unwrap();
     assert_eq!(on_disk, Setup::builtin());
     assert_eq!(on_disk.settings().total_iterations(), 95);
+    // The steep recipe is the default with the steepness read and one stage more.
+    let steep = Setup::load(Path::new("configs/train_steep.toml")).unwrap();
+    assert_eq!(steep.ars.observation, spotdog::obs::ObsLayout::Steep);
+    let names: Vec<&str> = steep.stage.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["gentle", "steep", "steep-tune", "across", "steer"]);
+    assert_eq!(steep.stage[2].train_observations, ["steep_t", "steep_x_pitch_t"]);
+    let mut back = steep.clone();
+    back.ars.observation = spotdog::obs::ObsLayout::Turn;
+    back.stage.remove(2);
+    assert_eq!(back, on_disk);
 }
 
 #[test]
