@@ -58,6 +58,9 @@ impl AttitudeClaim {
 }
 
 /// The paper's attitude claims: within 2° on 5°, within 3.5° on 11°.
+#[cfg(test)]
+const CLAIM_SLOPES: [f64; 2] = [ATTITUDE[0].slope_deg, ATTITUDE[1].slope_deg];
+
 pub const ATTITUDE: [AttitudeClaim; 2] = [
     AttitudeClaim { slope_deg: 5.0, limit_deg: 2.0, min_share_within: 0.95 },
     AttitudeClaim { slope_deg: 11.0, limit_deg: 3.5, min_share_within: 1.0 },
@@ -497,6 +500,22 @@ impl Judgement {
         self.policy.misses() + self.pid.as_ref().map_or(0, worse)
     }
 
+    /// [`Judgement::fall_line_misses`] on the claim slopes in `slopes_deg` alone: their
+    /// walks missed, every walk of the steepest claim slope when it is listed and too
+    /// slow, and one for each listed slope on which the policy is not better than the PID.
+    pub fn fall_line_misses_on(&self, slopes_deg: &[f64]) -> usize {
+        let listed = |s: &SlopeWalks| slopes_deg.contains(&s.claim.slope_deg);
+        let p = &self.policy;
+        let walks: usize =
+            p.slopes.iter().filter(|s| listed(s)).map(|s| s.walks - s.within + s.near_limit + s.drifting).sum();
+        let slow = p.slopes.last().filter(|s| listed(s) && !p.fast_enough()).map_or(0, |s| s.walks);
+        let worse = self
+            .pid
+            .as_ref()
+            .map_or(0, |q| p.slopes.iter().zip(&q.slopes).filter(|(a, b)| listed(a) && !a.better_than(b)).count());
+        walks + slow + worse
+    }
+
     /// What a choice among candidates minimises, in order: the claims missed straight up,
     /// the walks beyond not passed, the steadiness limits exceeded, then the score.
     pub fn rank_key(&self) -> (usize, usize, usize, f64) {
@@ -803,5 +822,34 @@ mod tests {
         // The claims themselves do not move with the choice's margin.
         assert_eq!(limit.limits_met(), margin.limits_met());
         assert_eq!(SlopeWalks::of(ATTITUDE[0], &five), limit.slopes[0]);
+    }
+
+    #[test]
+    fn misses_on_some_claim_slopes_count_only_their_walks_speed_and_pid() {
+        // Up 5°: one walk over 2°; up 11°: every walk within but too slow, and with less
+        // reward than the PID's (steadier, slower).
+        let five = [walk(5.0, 1.5), walk(5.0, 2.1)];
+        let slow = |d: f64| Metrics { speed_mps: 0.15, total_reward: 2400.0, ..walk(11.0, d) };
+        let eleven = [slow(3.0), slow(3.0)];
+        let policy =
+            FallLine { slopes: vec![SlopeWalks::of(ATTITUDE[0], &five), SlopeWalks::of(ATTITUDE[1], &eleven)] };
+        let pid = FallLine {
+            slopes: vec![
+                SlopeWalks::of(ATTITUDE[0], &vec![Metrics { total_reward: 2450.0, ..walk(5.0, 2.5) }; 2]),
+                SlopeWalks::of(ATTITUDE[1], &[walk(11.0, 4.0), walk(11.0, 4.0)]),
+            ],
+        };
+        let j = Judgement { policy, pid: Some(pid), beyond: None };
+        assert!(!j.policy.fast_enough());
+        // 5°: one walk, better than the PID there; 11°: two slow walks, and worse than the PID.
+        assert_eq!(j.fall_line_misses_on(&[5.0]), 1);
+        assert_eq!(j.fall_line_misses_on(&[11.0]), 3);
+        assert_eq!(j.fall_line_misses_on(&CLAIM_SLOPES), j.fall_line_misses());
+        assert_eq!(j.fall_line_misses_on(&[]), 0);
+    }
+
+    #[test]
+    fn the_config_knows_the_claim_slopes() {
+        assert_eq!(crate::config::CLAIM_SLOPES_DEG, CLAIM_SLOPES);
     }
 }

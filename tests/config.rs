@@ -556,4 +556,21 @@ fn a_stage_that_starts_from_an_earlier_one_must_name_one_it_can_start_from() {
         |t| chosen(t, "gentle"),
         &["stage[2].start_from", "\"gentle\"", "stage that judges its policies", ": steep"],
     );
+    // Its start ranked on some claim slopes alone: written when set, refused off the
+    // claim slopes or without start = "chosen".
+    let ranked = |t: &str, on: &str| {
+        chosen(t, "steep").replace("start_from", &format!("start_ranked_on_deg = {on}\nstart_from"))
+    };
+    let s = run_file_with(|t| ranked(t, "[5.0]")).unwrap();
+    assert_eq!(s.stage[2].start_ranked_on_deg, vec![5.0]);
+    assert!(s.to_toml().contains("start_ranked_on_deg = [5.0]"));
+    assert!(!run_file_with(|t| chosen(t, "steep")).unwrap().to_toml().contains("start_ranked_on_deg"));
+    refused_run_file(
+        |t| ranked(t, "[5.0, 7.0]"),
+        &["stage[2].start_ranked_on_deg", "7", "claim slopes", "[5.0, 11.0]"],
+    );
+    refused_run_file(
+        |t| ranked(t, "[5.0]").replace("start = \"chosen\"\n", ""),
+        &["stage[2].start_ranked_on_deg", "[5.0]", "start = \"chosen\""],
+    );
 }

@@ -735,6 +735,32 @@ fn a_second_attempt_from_a_stages_choice_starts_from_it_again_and_is_chosen_amon
 }
 
 #[test]
+fn a_start_ranked_on_some_claim_slopes_is_the_candidate_with_the_fewest_misses_there() {
+    // The third stage trains only the cross-slope columns, so its first iteration keeps
+    // the start's paper block: the second stage's candidate (iteration 2 or 3) best on
+    // the listed slope's held-out walks, the whole judgement breaking ties.
+    for on in [5.0, 11.0] {
+        let mut setup = choosing();
+        setup.stage[2].start_ranked_on_deg = vec![on];
+        let dir = tempfile::tempdir().unwrap();
+        train_in(&setup, dir.path(), 2, None);
+        let at = |i: usize| policy::load(&RunDir::new(dir.path()).history(i)).unwrap().0;
+        let plan = spotdog::claims::Plan {
+            seeds: vec![5],
+            limit_share: 1.0,
+            pid: Some(spotdog::pid::PidConfig::builtin()),
+            beyond: None,
+        };
+        let key = |i: usize| {
+            let j = spotdog::claims::judge(&setup, &at(i), &plan).unwrap();
+            (j.fall_line_misses_on(&[on]), j.rank_key())
+        };
+        let best = if key(3).partial_cmp(&key(2)) == Some(std::cmp::Ordering::Less) { 3 } else { 2 };
+        assert_eq!(at(4).flat()[..132], at(best).flat()[..132], "ranked on {on} deg");
+    }
+}
+
+#[test]
 fn a_stage_that_ranks_by_spread_trains_as_the_paper_until_it_and_its_run_file_says_so() {
     let mut paper = smoke();
     (paper.ars.directions, paper.ars.top_directions) = (4, 2);

@@ -114,6 +114,10 @@ pub struct TrainEvalConfig {
     pub seed: u64,
 }
 
+/// The slopes of the paper's attitude claims (deg), whose held-out walks straight up a
+/// choice judges: 5° within 2° and 11° within 3.5° (`claims::ATTITUDE`).
+pub const CLAIM_SLOPES_DEG: [f64; 2] = [5.0, 11.0];
+
 /// One stage of the curriculum.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -158,6 +162,14 @@ pub struct StageConfig {
     /// default): not written to the resolved config.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_from: Option<String>,
+    /// With `start = "chosen"`: rank the candidates by their misses on the held-out walks
+    /// up these claim slopes alone (deg, of [`CLAIM_SLOPES_DEG`]), the whole judgement
+    /// breaking ties, instead of by the whole judgement. For a stage whose trained
+    /// components read zero on those slopes: those walks stay as its start walks them, so
+    /// it starts from the candidate best on them, to tune the rest. Every candidate is
+    /// then walked to the end. Empty (the default): not written to the resolved config.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub start_ranked_on_deg: Vec<f64>,
     /// The ARS step size α of this stage (absent: `ars.step_size`). A smaller step late
     /// in a run lets the policy settle instead of hopping between iterations.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -829,6 +841,22 @@ impl TrainSettings {
                         ),
                     );
                 }
+            }
+            for &slope in &s.start_ranked_on_deg {
+                if !CLAIM_SLOPES_DEG.contains(&slope) {
+                    check.fail(
+                        &format!("stage[{i}].start_ranked_on_deg"),
+                        slope,
+                        format!("must list claim slopes: {CLAIM_SLOPES_DEG:?}"),
+                    );
+                }
+            }
+            if !s.start_ranked_on_deg.is_empty() && s.start != Start::Chosen {
+                check.fail(
+                    &format!("stage[{i}].start_ranked_on_deg"),
+                    format!("{:?}", s.start_ranked_on_deg),
+                    "ranks the candidates a stage starts from: needs start = \"chosen\"",
+                );
             }
             if s.start == Start::Chosen && !self.stage[..i].iter().any(|e| e.choose != Judge::None) {
                 check.fail(

@@ -72,16 +72,19 @@ pub(super) fn judged_with(setup: &Setup, si: usize) -> Vec<(usize, Judge)> {
 /// judged; see [`Judgement::rank_key`], a tie goes to the earlier), on every rank: rank 0
 /// walks them on the held-out walks of `[choose]` and writes every judgement to
 /// `choose.csv`. `known` keeps the walks straight up that later candidates can take as
-/// they are ([`claims::Known`]).
+/// they are ([`claims::Known`]). With `ranked_on` (claim slopes, deg), the best by the
+/// misses on those slopes' walks first ([`Judgement::fall_line_misses_on`]), every
+/// candidate walked to the end.
 pub(super) fn choose_on(
     setup: &Setup,
     dir: &Path,
     candidates: &[(usize, Judge)],
     cluster: &Cluster,
     known: &mut claims::Known,
+    ranked_on: &[f64],
 ) -> Result<(usize, LinearPolicy, Judgement), TrainError> {
     let root = cluster.is_root();
-    let mine = if root { Some(choose(setup, dir, candidates, cluster, known)) } else { None };
+    let mine = if root { Some(choose(setup, dir, candidates, cluster, known, ranked_on)) } else { None };
     let shared: Option<(usize, LinearPolicy)> =
         cluster.share(root.then(|| mine.as_ref().and_then(|r| r.as_ref().ok()).map(|(i, p, _)| (*i, p.clone()))));
     match (mine, shared) {
@@ -97,6 +100,7 @@ fn choose(
     candidates: &[(usize, Judge)],
     cluster: &Cluster,
     known: &mut claims::Known,
+    ranked_on: &[f64],
 ) -> Result<(usize, LinearPolicy, Judgement), TrainError> {
     let Some(c) = &setup.choose else {
         return Err(TrainError::RunDir("no [choose] section: nothing to choose with".into()));
@@ -124,7 +128,8 @@ fn choose(
         };
         let (judgement, stopped) =
             cluster.install(|| claims::judge_against(setup, &policy, &plan, known, &pid, beat))?;
-        if stopped.is_none() {
+        // (A bound on the whole judgement says nothing of the rank on some slopes alone.)
+        if stopped.is_none() && ranked_on.is_empty() {
             let (m, b, u, _) = judgement.rank_key();
             beat = Some(beat.map_or((m, b, u), |k| k.min((m, b, u))));
         }
@@ -132,13 +137,11 @@ fn choose(
     }
     judged.sort_by_key(|j| j.iteration);
     write_atomic(&run.choose_csv(), with_earlier_rows(&run.choose_csv(), &choose_csv(&judged)).as_bytes())?;
-    // The lowest rank key; a tie goes to the earlier iteration.
+    // The lowest rank key (after the misses on `ranked_on`); a tie goes to the earlier
+    // iteration.
+    let key = |j: &Judgement| (j.fall_line_misses_on(ranked_on), j.rank_key());
     let best = judged.into_iter().filter(|j| j.stopped.is_none()).reduce(|a, b| {
-        if b.judgement.rank_key().partial_cmp(&a.judgement.rank_key()) == Some(std::cmp::Ordering::Less) {
-            b
-        } else {
-            a
-        }
+        if key(&b.judgement).partial_cmp(&key(&a.judgement)) == Some(std::cmp::Ordering::Less) { b } else { a }
     });
     best.map(|j| (j.iteration, j.policy, j.judgement))
         .ok_or_else(|| TrainError::RunDir("no policy to choose from".into()))

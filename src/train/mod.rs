@@ -802,10 +802,14 @@ pub fn run_on(
             let named = stage.start_from.as_deref().and_then(|from| earlier_stage(setup, si, from));
             let candidates = named.map_or_else(|| judged_before(setup, si), |s| judged_with(setup, s));
             let its = candidates.iter().map(|c| c.0);
+            let on = &stage.start_ranked_on_deg;
             let chosen =
-                timed(&mut choice_times, its, false, || choose_on(setup, dir, &candidates, cluster, &mut known))?;
+                timed(&mut choice_times, its, false, || choose_on(setup, dir, &candidates, cluster, &mut known, on))?;
             st.policy = chosen.1.clone();
-            made_choice = Some((candidates, chosen));
+            // (Ranked on some slopes alone, it is not the choice the run would ship.)
+            if on.is_empty() {
+                made_choice = Some((candidates, chosen));
+            }
         }
         if let Some(from) =
             stage.start_from.as_deref().filter(|_| stage.start != Start::Chosen && it == stage_start(setup, si))
@@ -874,7 +878,7 @@ pub fn run_on(
             let (iteration, policy, judgement) = match made_choice.take() {
                 Some((judged, choice)) if judged == candidates => choice,
                 _ => timed(&mut choice_times, candidates.iter().map(|c| c.0), false, || {
-                    choose_on(setup, dir, &candidates, cluster, &mut known)
+                    choose_on(setup, dir, &candidates, cluster, &mut known, &[])
                 })?,
             };
             let carried = shipped_after(setup, si);
