@@ -761,6 +761,26 @@ fn a_start_ranked_on_some_claim_slopes_is_the_candidate_with_the_fewest_misses_t
 }
 
 #[test]
+fn a_stage_with_its_own_rollout_length_trains_as_before_until_it_and_rolls_out_longer() {
+    let paper = smoke();
+    let mut longer = paper.clone();
+    longer.stage[1].episode_steps = Some(80);
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let (sa, sb) = (train_in(&paper, a.path(), 1, None), train_in(&longer, b.path(), 2, None));
+    let w = |dir: &std::path::Path, i: usize| policy::load(&RunDir::new(dir).history(i)).unwrap().0.flat();
+    let first = paper.stage[0].iterations;
+    assert_eq!(w(a.path(), first), w(b.path(), first), "the first stage rolls out as before");
+    assert_ne!(w(a.path(), first + 1), w(b.path(), first + 1), "the second rolls out longer");
+    // Every rollout of the second stage walked 30 control steps more (none fell so soon),
+    // and the evaluations as many as before.
+    let more = |s: &train::TrainSummary| s.log.last().unwrap().env_steps - s.log[first].env_steps;
+    let rollouts = (2 * paper.ars.directions * paper.stage[1].iterations) as u64;
+    assert_eq!(more(&sb) - more(&sa), rollouts * 30);
+    assert_eq!(Setup::load_resolved(&b.path().join("config.toml")).unwrap().stage[1].episode_steps, Some(80));
+    assert!(!read(a.path(), "config.toml").contains("episode_steps = 80"));
+}
+
+#[test]
 fn a_stage_that_ranks_by_spread_trains_as_the_paper_until_it_and_its_run_file_says_so() {
     let mut paper = smoke();
     (paper.ars.directions, paper.ars.top_directions) = (4, 2);

@@ -180,6 +180,11 @@ pub struct StageConfig {
     /// small one, where its choice judges it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step_size_end: Option<f64>,
+    /// Control steps per training rollout of this stage (absent: `ars.episode_steps`). A
+    /// stage whose walks fail slowly (a traverse that turns downhill over seconds) can roll
+    /// out longer than the rest.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub episode_steps: Option<usize>,
     /// How this stage's iterations pick their top b directions (absent: `ars.rank`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rank: Option<Rank>,
@@ -743,6 +748,9 @@ impl StageConfig {
     fn validate(&self, i: usize, observation: ObsLayout, check: &mut Checker) {
         if self.iterations == 0 {
             check.fail(&format!("stage[{i}].iterations"), self.iterations, "must be at least 1");
+        }
+        if self.episode_steps == Some(0) {
+            check.fail(&format!("stage[{i}].episode_steps"), 0, "must be at least 1 (or left out: ars.episode_steps)");
         }
         check_slopes(check, &format!("stage[{i}].slopes_deg"), &self.slopes_deg);
         if self.headings_deg.is_empty() {

@@ -184,14 +184,14 @@ fn evaluate_policy(setup: &Setup, policy: &LinearPolicy, cluster: &Cluster) -> R
 /// rewards of one episode; with `states`, the paper's components of every observation it
 /// saw are appended (for V2-t).
 fn rollout(
-    (setup, stage): (&Setup, &str),
+    (setup, stage, steps): (&Setup, &str, usize),
     policy: &LinearPolicy,
     (robot, mut sim): (&RobotConfig, SimConfig),
     scenario: Scenario,
     plan: Option<SteerPlan>,
     states: Option<&mut Vec<[f64; PAPER_DIM]>>,
 ) -> Result<(f64, u64), TrainError> {
-    sim.episode.steps = setup.ars.episode_steps;
+    sim.episode.steps = steps;
     let mut env = Env::new(robot, &sim, scenario)?;
     let mut tracker = plan.map(|p| {
         env.set_steering(Some(crate::steer::Steering::new(&robot.steer, &robot.gait, p.first)));
@@ -1009,6 +1009,7 @@ fn explore(
         mirror: pairs.as_deref(),
     };
     let base: &LinearPolicy = policy;
+    let steps = stage.episode_steps.unwrap_or(setup.ars.episode_steps);
     let stage = stage.name.as_str();
     let result = ars::iterate(&mut theta, &step, cluster, |perturbed, k| {
         let mut p = base.clone();
@@ -1017,8 +1018,8 @@ fn explore(
         let (robot, sim) = direction_world(setup, it, k);
         let scenario = direction_scenario(setup, it, k);
         let plan = direction_commands(setup, it, k);
-        let (ret, steps) =
-            rollout((setup, stage), &p, (&robot, sim), scenario, plan, states.as_mut()).map_err(|e| e.to_string())?;
+        let (ret, steps) = rollout((setup, stage, steps), &p, (&robot, sim), scenario, plan, states.as_mut())
+            .map_err(|e| e.to_string())?;
         Ok((ret, (steps, states.unwrap_or_default())))
     })
     .map_err(TrainError::Walk)?;
@@ -1174,7 +1175,16 @@ mod tests {
         let ret = |share: f64| {
             let mut setup = steering_setup();
             setup.commands.as_mut().unwrap().shaping_share = share;
-            rollout((&setup, ""), &policy, (&setup.robot, setup.sim.clone()), sc, Some(plan), None).unwrap().0
+            rollout(
+                (&setup, "", setup.ars.episode_steps),
+                &policy,
+                (&setup.robot, setup.sim.clone()),
+                sc,
+                Some(plan),
+                None,
+            )
+            .unwrap()
+            .0
         };
         let (all, half, none) = (ret(1.0), ret(0.5), ret(0.0));
         // Turning across 11° rocks the trunk past the cost's threshold.
@@ -1190,8 +1200,9 @@ mod tests {
         let mut setup = Setup::builtin();
         let sc = Scenario { terrain: TerrainKind::Plane, slope_rad: 0.0, heading_rad: 0.0, seed: 1 };
         let policy = LinearPolicy::zeros_with(setup.ars.observation, true);
-        let ret =
-            |setup: &Setup, plan| rollout((setup, ""), &policy, (&setup.robot, setup.sim.clone()), sc, plan, None);
+        let ret = |setup: &Setup, plan| {
+            rollout((setup, "", setup.ars.episode_steps), &policy, (&setup.robot, setup.sim.clone()), sc, plan, None)
+        };
         let base = ret(&setup, None).unwrap().0;
         let shaping = setup.shaping.as_mut().unwrap();
         (shaping.slow_below_share, shaping.w_slow_per_mps2) = (Some(0.5), 1000.0);
@@ -1213,7 +1224,14 @@ mod tests {
         let shaping = setup.shaping.as_mut().unwrap();
         (shaping.slow_from_slope_deg, shaping.slow_stages) = (0.0, vec!["steep".into()]);
         assert_eq!(ret(&setup, None).unwrap().0, base);
-        let in_stage = rollout((&setup, "steep"), &policy, (&setup.robot, setup.sim.clone()), sc, None, None);
+        let in_stage = rollout(
+            (&setup, "steep", setup.ars.episode_steps),
+            &policy,
+            (&setup.robot, setup.sim.clone()),
+            sc,
+            None,
+            None,
+        );
         assert_eq!(in_stage.unwrap().0, slow);
         setup.shaping.as_mut().unwrap().slow_stages.clear();
         // A steered rollout is paid for following its own command, not this floor.
