@@ -58,13 +58,14 @@ impl AttitudeClaim {
 }
 
 /// The paper's attitude claims: within 2° on 5°, within 3.5° on 11°.
-#[cfg(test)]
-const CLAIM_SLOPES: [f64; 2] = [ATTITUDE[0].slope_deg, ATTITUDE[1].slope_deg];
-
 pub const ATTITUDE: [AttitudeClaim; 2] = [
     AttitudeClaim { slope_deg: 5.0, limit_deg: 2.0, min_share_within: 0.95 },
     AttitudeClaim { slope_deg: 11.0, limit_deg: 3.5, min_share_within: 1.0 },
 ];
+
+/// Their slopes (deg), as the config lists them ([`crate::config::CLAIM_SLOPES_DEG`]).
+#[cfg(test)]
+const CLAIM_SLOPES: [f64; 2] = [ATTITUDE[0].slope_deg, ATTITUDE[1].slope_deg];
 
 /// The attitude limit at any slope (deg): the paper's limits at its claim slopes, the
 /// first below them, the last above, linear in between. What "steady for this slope"
