@@ -237,6 +237,11 @@ impl SlopeWalks {
         self.all_completed && self.mean_speed_mps >= MIN_SPEED_MPS
     }
 
+    /// Walks over the limit (or past the choice's share of it), plus walks that drifted.
+    pub fn walk_misses(&self) -> usize {
+        self.walks - self.within + self.near_limit + self.drifting
+    }
+
     /// Lower mean largest deviation and higher mean reward than `other` (the PID's walks
     /// on the same seeds), every walk completed: what "ARS beats the PID" means.
     pub fn better_than(&self, other: &SlopeWalks) -> bool {
@@ -284,7 +289,7 @@ impl FallLine {
     /// [`FallLine::misses`] less the steepest slope's when too slow: the misses of single
     /// walks, which more walks of the same policy can only add to.
     pub fn walk_misses(&self) -> usize {
-        self.slopes.iter().map(|s| s.walks - s.within + s.near_limit + s.drifting).sum()
+        self.slopes.iter().map(SlopeWalks::walk_misses).sum()
     }
 
     /// Mean over the claim slopes of the mean largest deviation as a share of the slope's
@@ -507,8 +512,7 @@ impl Judgement {
     pub fn fall_line_misses_on(&self, slopes_deg: &[f64]) -> usize {
         let listed = |s: &SlopeWalks| slopes_deg.contains(&s.claim.slope_deg);
         let p = &self.policy;
-        let walks: usize =
-            p.slopes.iter().filter(|s| listed(s)).map(|s| s.walks - s.within + s.near_limit + s.drifting).sum();
+        let walks: usize = p.slopes.iter().filter(|s| listed(s)).map(SlopeWalks::walk_misses).sum();
         let slow = p.slopes.last().filter(|s| listed(s) && !p.fast_enough()).map_or(0, |s| s.walks);
         let worse = self
             .pid

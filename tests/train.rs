@@ -738,26 +738,35 @@ fn a_second_attempt_from_a_stages_choice_starts_from_it_again_and_is_chosen_amon
 fn a_start_ranked_on_some_claim_slopes_is_the_candidate_with_the_fewest_misses_there() {
     // The third stage trains only the cross-slope columns, so its first iteration keeps
     // the start's paper block: the second stage's candidate (iteration 2 or 3) best on
-    // the listed slope's held-out walks, the whole judgement breaking ties.
-    for on in [5.0, 11.0] {
-        let mut setup = choosing();
-        setup.stage[2].start_ranked_on_deg = vec![on];
+    // the listed slope's held-out walks, the whole judgement breaking ties. On held-out
+    // seed 7 with a 60% margin the two candidates tie on the whole count of misses
+    // (iteration 2 the steadier), and iteration 3 misses fewer walks up 11°.
+    let mut setup = choosing();
+    let c = setup.choose.as_mut().unwrap();
+    (c.seeds, c.limit_share) = ("7".into(), 0.6);
+    let plan = spotdog::claims::Plan {
+        seeds: vec![7],
+        limit_share: 0.6,
+        pid: Some(spotdog::pid::PidConfig::builtin()),
+        beyond: None,
+    };
+    let mut starts = Vec::new();
+    for on in [vec![], vec![5.0], vec![11.0]] {
+        let mut setup = setup.clone();
+        setup.stage[2].start_ranked_on_deg = on.clone();
         let dir = tempfile::tempdir().unwrap();
         train_in(&setup, dir.path(), 2, None);
         let at = |i: usize| policy::load(&RunDir::new(dir.path()).history(i)).unwrap().0;
-        let plan = spotdog::claims::Plan {
-            seeds: vec![5],
-            limit_share: 1.0,
-            pid: Some(spotdog::pid::PidConfig::builtin()),
-            beyond: None,
-        };
         let key = |i: usize| {
             let j = spotdog::claims::judge(&setup, &at(i), &plan).unwrap();
-            (j.fall_line_misses_on(&[on]), j.rank_key())
+            (j.fall_line_misses_on(&on), j.rank_key())
         };
         let best = if key(3).partial_cmp(&key(2)) == Some(std::cmp::Ordering::Less) { 3 } else { 2 };
-        assert_eq!(at(4).flat()[..132], at(best).flat()[..132], "ranked on {on} deg");
+        assert_eq!(at(4).flat()[..132], at(best).flat()[..132], "ranked on {on:?} deg");
+        starts.push(best);
     }
+    // The whole judgement and the 5° walks start from iteration 2, the 11° walks from 3.
+    assert_eq!(starts, [2, 2, 3]);
 }
 
 #[test]
