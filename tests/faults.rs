@@ -395,7 +395,8 @@ fn a_sweep_killed_or_out_of_space_is_run_again_to_the_same_summary() {
                 assert_says_no_space(&r.stderr, &out, &format!("sweep @{k}"));
                 rows.0 += 1;
             }
-            assert!(spotdog(&argv, None).ok, "the sweep run again after write {k}");
+            let again = spotdog(&argv, None);
+            assert!(again.ok, "the sweep run again after write {k}: {}", again.stderr);
             let files = snapshot(&out);
             assert!(leftovers(&files).is_empty(), "{:?}", leftovers(&files));
             assert_eq!(

@@ -185,6 +185,13 @@ pub struct StageConfig {
     /// out longer than the rest.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub episode_steps: Option<usize>,
+    /// The most one control step's `[shaping]` attitude cost takes from this stage's
+    /// rollouts (absent: no bound). Past the claim limits' excess the cost grows with the
+    /// square of the deviation, so a rollout that rocks far on a steep traverse can cost
+    /// tens to hundreds of times what a walk earns, and then a fall, which ends its cost, pays
+    /// better than walking on; its few such rollouts then decide the update.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shaping_cap: Option<f64>,
     /// How this stage's iterations pick their top b directions (absent: `ars.rank`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rank: Option<Rank>,
@@ -751,6 +758,9 @@ impl StageConfig {
         }
         if self.episode_steps == Some(0) {
             check.fail(&format!("stage[{i}].episode_steps"), 0, "must be at least 1 (or left out: ars.episode_steps)");
+        }
+        if let Some(cap) = self.shaping_cap {
+            check.within(&format!("stage[{i}].shaping_cap"), cap, 0.0, 1e6);
         }
         check_slopes(check, &format!("stage[{i}].slopes_deg"), &self.slopes_deg);
         if self.headings_deg.is_empty() {

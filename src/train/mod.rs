@@ -184,7 +184,7 @@ fn evaluate_policy(setup: &Setup, policy: &LinearPolicy, cluster: &Cluster) -> R
 /// rewards of one episode; with `states`, the paper's components of every observation it
 /// saw are appended (for V2-t).
 fn rollout(
-    (setup, stage, steps): (&Setup, &str, usize),
+    (setup, stage, steps, cap): (&Setup, &str, usize, Option<f64>),
     policy: &LinearPolicy,
     (robot, mut sim): (&RobotConfig, SimConfig),
     scenario: Scenario,
@@ -221,6 +221,7 @@ fn rollout(
         // (a steered rollout pays its `[commands] shaping_share` of it).
         if let Some(s) = setup.shaping.as_ref().filter(|_| step.info.time_s > eval::WARMUP_S) {
             let cost = s.cost(limit_deg, step.info.roll_dev_rad, step.info.pitch_dev_rad);
+            let cost = cap.map_or(cost, |c| cost.min(c));
             total -= match (&tracker, setup.commands.as_ref()) {
                 (Some(_), Some(c)) => c.shaping_share * cost,
                 _ => cost,
@@ -1009,7 +1010,7 @@ fn explore(
         mirror: pairs.as_deref(),
     };
     let base: &LinearPolicy = policy;
-    let steps = stage.episode_steps.unwrap_or(setup.ars.episode_steps);
+    let (steps, cap) = (stage.episode_steps.unwrap_or(setup.ars.episode_steps), stage.shaping_cap);
     let stage = stage.name.as_str();
     let result = ars::iterate(&mut theta, &step, cluster, |perturbed, k| {
         let mut p = base.clone();
@@ -1018,7 +1019,7 @@ fn explore(
         let (robot, sim) = direction_world(setup, it, k);
         let scenario = direction_scenario(setup, it, k);
         let plan = direction_commands(setup, it, k);
-        let (ret, steps) = rollout((setup, stage, steps), &p, (&robot, sim), scenario, plan, states.as_mut())
+        let (ret, steps) = rollout((setup, stage, steps, cap), &p, (&robot, sim), scenario, plan, states.as_mut())
             .map_err(|e| e.to_string())?;
         Ok((ret, (steps, states.unwrap_or_default())))
     })
@@ -1176,7 +1177,7 @@ mod tests {
             let mut setup = steering_setup();
             setup.commands.as_mut().unwrap().shaping_share = share;
             rollout(
-                (&setup, "", setup.ars.episode_steps),
+                (&setup, "", setup.ars.episode_steps, None),
                 &policy,
                 (&setup.robot, setup.sim.clone()),
                 sc,
@@ -1193,6 +1194,26 @@ mod tests {
     }
 
     #[test]
+    fn a_stage_s_shaping_cap_bounds_what_each_step_of_its_rollouts_pays() {
+        // The open-loop trot across 11° rocks past the cost's threshold (2.6°).
+        let setup = Setup::builtin();
+        let sc = Scenario { terrain: TerrainKind::Plane, slope_rad: 11f64.to_radians(), heading_rad: 1.5, seed: 1 };
+        let policy = LinearPolicy::zeros_with(setup.ars.observation, true);
+        let steps = setup.ars.episode_steps;
+        let ret = |setup: &Setup, cap| {
+            rollout((setup, "", steps, cap), &policy, (&setup.robot, setup.sim.clone()), sc, None, None).unwrap().0
+        };
+        let unshaped = Setup { shaping: None, ..setup.clone() };
+        let (free, capped, zero, bare) =
+            (ret(&setup, None), ret(&setup, Some(5.0)), ret(&setup, Some(0.0)), ret(&unshaped, None));
+        assert_eq!(zero, bare, "a cap of 0 is no attitude cost");
+        assert!(free < capped && capped < bare, "{free} {capped} {bare}");
+        // At most the cap per control step after the first second.
+        let paying = steps - (eval::WARMUP_S / setup.sim.control_dt_s()).round() as usize;
+        assert!(bare - capped <= 5.0 * paying as f64 + 1e-9, "{} over {paying} steps", bare - capped);
+    }
+
+    #[test]
     fn a_rollout_slower_than_the_floor_pays_for_its_shortfall_and_a_steered_one_does_not() {
         // The open-loop trot walks about the gait's own speed (0.3 m/s) on the flat: a
         // floor of half of it costs nothing, one of 1.5 x costs the squared shortfall times
@@ -1201,7 +1222,14 @@ mod tests {
         let sc = Scenario { terrain: TerrainKind::Plane, slope_rad: 0.0, heading_rad: 0.0, seed: 1 };
         let policy = LinearPolicy::zeros_with(setup.ars.observation, true);
         let ret = |setup: &Setup, plan| {
-            rollout((setup, "", setup.ars.episode_steps), &policy, (&setup.robot, setup.sim.clone()), sc, plan, None)
+            rollout(
+                (setup, "", setup.ars.episode_steps, None),
+                &policy,
+                (&setup.robot, setup.sim.clone()),
+                sc,
+                plan,
+                None,
+            )
         };
         let base = ret(&setup, None).unwrap().0;
         let shaping = setup.shaping.as_mut().unwrap();
@@ -1225,7 +1253,7 @@ mod tests {
         (shaping.slow_from_slope_deg, shaping.slow_stages) = (0.0, vec!["steep".into()]);
         assert_eq!(ret(&setup, None).unwrap().0, base);
         let in_stage = rollout(
-            (&setup, "steep", setup.ars.episode_steps),
+            (&setup, "steep", setup.ars.episode_steps, None),
             &policy,
             (&setup.robot, setup.sim.clone()),
             sc,
