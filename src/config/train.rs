@@ -192,6 +192,13 @@ pub struct StageConfig {
     /// better than walking on; its few such rollouts then decide the update.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shaping_cap: Option<f64>,
+    /// Directions N of this stage's iterations (absent: `ars.directions`): more directions
+    /// average an update over more of the stage's scenarios.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub directions: Option<usize>,
+    /// Top directions b of this stage's iterations (absent: `ars.top_directions`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub top_directions: Option<usize>,
     /// How this stage's iterations pick their top b directions (absent: `ars.rank`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rank: Option<Rank>,
@@ -762,6 +769,13 @@ impl StageConfig {
         if let Some(cap) = self.shaping_cap {
             check.within(&format!("stage[{i}].shaping_cap"), cap, 0.0, 1e6);
         }
+        if self.directions == Some(0) {
+            check.fail(
+                &format!("stage[{i}].directions"),
+                0,
+                "needs at least 1 direction (or left out: ars.directions)",
+            );
+        }
         check_slopes(check, &format!("stage[{i}].slopes_deg"), &self.slopes_deg);
         if self.headings_deg.is_empty() {
             check.fail(&format!("stage[{i}].headings_deg"), "[]", "needs at least one heading (e.g. [0.0])");
@@ -900,6 +914,15 @@ impl Validate for TrainSettings {
         }
         for (i, s) in self.stage.iter().enumerate() {
             s.validate(i, self.ars.observation, check);
+            let n = s.directions.unwrap_or(self.ars.directions);
+            let top = s.top_directions.unwrap_or(self.ars.top_directions);
+            if n > 0 && (top == 0 || top > n) {
+                check.fail(
+                    &format!("stage[{i}].top_directions"),
+                    top,
+                    format!("must be between 1 and the stage's directions = {n}"),
+                );
+            }
         }
         if let Some(r) = &self.randomize {
             r.validate(check);

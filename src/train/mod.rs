@@ -1001,8 +1001,8 @@ fn explore(
     let step = ars::Step {
         seed: setup.seed,
         iteration: it as u64,
-        directions: setup.ars.directions,
-        top: setup.ars.top_directions,
+        directions: stage.directions.unwrap_or(setup.ars.directions),
+        top: stage.top_directions.unwrap_or(setup.ars.top_directions),
         rank: stage.rank.unwrap_or(setup.ars.rank),
         step_size: crate::config::step_size_of(&setup.stage, setup.ars.step_size, it),
         noise: setup.ars.noise,
@@ -1191,6 +1191,23 @@ mod tests {
         // Turning across 11° rocks the trunk past the cost's threshold.
         assert!(none - all > 100.0, "{none} {all}");
         assert!((half - 0.5 * (all + none)).abs() < 1e-6 * none.abs(), "{all} {half} {none}");
+    }
+
+    #[test]
+    fn a_stage_s_own_directions_set_how_many_pairs_its_iterations_walk() {
+        let mut setup = Setup::builtin();
+        setup.ars.episode_steps = 5;
+        (setup.stage[1].directions, setup.stage[1].top_directions) = (Some(3), Some(2));
+        let first_of = |s: usize| setup.stage[..s].iter().map(|st| st.iterations).sum::<usize>();
+        let walked = |it: usize| {
+            let mut policy = LinearPolicy::zeros_with(setup.ars.observation, true);
+            let (stats, seen) = explore(&setup, &mut policy, it, None, &Cluster::local()).unwrap();
+            assert_eq!(stats.returns_minus.len(), stats.returns_plus.len());
+            (stats.returns_plus.len(), seen.len())
+        };
+        assert_eq!(walked(0), (setup.ars.directions, setup.ars.directions));
+        assert_eq!(walked(first_of(1)), (3, 3));
+        assert_eq!(walked(first_of(2)), (setup.ars.directions, setup.ars.directions));
     }
 
     #[test]
