@@ -244,7 +244,8 @@ fn bad_training_configs_are_refused_by_name() {
     let on_disk = Setup::load(Path::new("configs/train.toml")).unwrap();
     assert_eq!(on_disk, Setup::builtin());
     assert_eq!(on_disk.settings().total_iterations(), 95);
-    // The steep recipe is the default with the steepness read and one stage more.
+    // The steep recipe is the default with the steepness read, one stage more and a
+    // longer search across.
     let steep = Setup::load(Path::new("configs/train_steep.toml")).unwrap();
     assert_eq!(steep.ars.observation, spotdog::obs::ObsLayout::Steep);
     let names: Vec<&str> = steep.stage.iter().map(|s| s.name.as_str()).collect();
@@ -253,6 +254,10 @@ fn bad_training_configs_are_refused_by_name() {
     let mut back = steep.clone();
     back.ars.observation = spotdog::obs::ObsLayout::Turn;
     back.stage.remove(2);
+    // Its across stage walks twice the directions, each for 10 s.
+    let across = &mut back.stage[2];
+    assert_eq!((across.directions, across.top_directions, across.episode_steps), (Some(32), Some(16), Some(500)));
+    (across.directions, across.top_directions, across.episode_steps) = (None, None, None);
     assert_eq!(back, on_disk);
 }
 
