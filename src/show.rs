@@ -164,11 +164,26 @@ pub fn threads(cluster: &Cluster) -> String {
     format!("{t} thread{}{ranks}", if t == 1 { "" } else { "s" })
 }
 
-/// The first line of `spotdog train`: what trains where, and how.
+/// The first line of `spotdog train`: what trains where, and how (a stage that walks its
+/// own N, b or rollout length named with them).
 pub fn train_header(source: String, p: &Prepared, cluster: &Cluster) -> String {
     let s = &p.setup;
+    let own: String = s
+        .stage
+        .iter()
+        .filter(|st| st.directions.is_some() || st.top_directions.is_some() || st.episode_steps.is_some())
+        .map(|st| {
+            format!(
+                "; {}: N = {}, b = {}, {} steps",
+                st.name,
+                st.directions.unwrap_or(s.ars.directions),
+                st.top_directions.unwrap_or(s.ars.top_directions),
+                st.episode_steps.unwrap_or(s.ars.episode_steps)
+            )
+        })
+        .collect();
     format!(
-        "spotdog train: {source} -> {} ({} iterations, N = {}, b = {}, {} steps, {}, seed {}{})",
+        "spotdog train: {source} -> {} ({} iterations, N = {}, b = {}, {} steps{own}, {}, seed {}{})",
         p.dir.display(),
         s.settings().total_iterations(),
         s.ars.directions,
@@ -256,4 +271,26 @@ pub fn grid_repeats(slopes: &[f64], headings: &[f64]) -> Option<String> {
             cells - repeats
         )
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_train_header_names_a_stage_that_walks_its_own_directions_or_rollouts() {
+        let mut setup = spotdog::config::Setup::builtin();
+        let prepared = |setup: &spotdog::config::Setup| Prepared {
+            setup: setup.clone(),
+            dir: std::path::PathBuf::from("runs/x"),
+            extended_from: None,
+        };
+        let plain = train_header("t.toml".into(), &prepared(&setup), &Cluster::local());
+        assert!(plain.contains("N = 16, b = 8, 250 steps, "), "{plain}");
+        assert!(!plain.contains("; "), "{plain}");
+        let name = setup.stage[2].name.clone();
+        (setup.stage[2].directions, setup.stage[2].episode_steps) = (Some(32), Some(500));
+        let own = train_header("t.toml".into(), &prepared(&setup), &Cluster::local());
+        assert!(own.contains(&format!("N = 16, b = 8, 250 steps; {name}: N = 32, b = 8, 500 steps, ")), "{own}");
+    }
 }
