@@ -173,13 +173,8 @@ pub fn train_header(source: String, p: &Prepared, cluster: &Cluster) -> String {
         .iter()
         .filter(|st| st.directions.is_some() || st.top_directions.is_some() || st.episode_steps.is_some())
         .map(|st| {
-            format!(
-                "; {}: N = {}, b = {}, {} steps",
-                st.name,
-                st.directions.unwrap_or(s.ars.directions),
-                st.top_directions.unwrap_or(s.ars.top_directions),
-                st.episode_steps.unwrap_or(s.ars.episode_steps)
-            )
+            let (n, b, steps) = st.search(&s.ars);
+            format!("; {}: N = {n}, b = {b}, {steps} steps", st.name)
         })
         .collect();
     format!(

@@ -190,22 +190,14 @@ fn bad_training_configs_are_refused_by_name() {
         |t| t.replacen("slopes_deg = [5.0, 6.0, 7.0]", "slopes_deg = []", 1),
         &["stage[0].slopes_deg", "at least one slope"],
     );
-    refused_run_file(
-        |t| t.replacen("slopes_deg = [5.0, 6.0, 7.0]", "slopes_deg = [5.0, 6.0, 7.0]\nepisode_steps = 0", 1),
-        &["stage[0].episode_steps", "0", "at least 1"],
-    );
-    refused_run_file(
-        |t| t.replacen("slopes_deg = [5.0, 6.0, 7.0]", "slopes_deg = [5.0, 6.0, 7.0]\nshaping_cap = -1.0", 1),
-        &["stage[0].shaping_cap", "-1"],
-    );
-    refused_run_file(
-        |t| t.replacen("slopes_deg = [5.0, 6.0, 7.0]", "slopes_deg = [5.0, 6.0, 7.0]\ndirections = 4", 1),
-        &["stage[0].top_directions", "8", "the stage's directions = 4"],
-    );
-    refused_run_file(
-        |t| t.replacen("slopes_deg = [5.0, 6.0, 7.0]", "slopes_deg = [5.0, 6.0, 7.0]\ndirections = 0", 1),
-        &["stage[0].directions", "0", "at least 1"],
-    );
+    // A key added to the first stage.
+    let in_stage_0 = |line: &'static str| {
+        move |t: &str| t.replacen("slopes_deg = [5.0, 6.0, 7.0]", &format!("slopes_deg = [5.0, 6.0, 7.0]\n{line}"), 1)
+    };
+    refused_run_file(in_stage_0("episode_steps = 0"), &["stage[0].episode_steps", "0", "at least 1"]);
+    refused_run_file(in_stage_0("shaping_cap = -1.0"), &["stage[0].shaping_cap", "-1"]);
+    refused_run_file(in_stage_0("directions = 4"), &["stage[0].top_directions", "8", "the stage's directions = 4"]);
+    refused_run_file(in_stage_0("directions = 0"), &["stage[0].directions", "0", "at least 1"]);
     refused_run_file(|t| t.replace("robot = \"robot.toml\"", "robot = \"nowhere.toml\""), &["nowhere.toml"]);
     refused_run_file(|t| t.replace("algorithm = \"v2-t\"", "algorithm = \"v3\""), &["algorithm", "v3"]);
     refused_run_file(

@@ -758,6 +758,16 @@ fn frozen_cells(entry: &str, observation: ObsLayout) -> Result<Vec<(usize, usize
 }
 
 impl StageConfig {
+    /// The directions N, the top directions b and the control steps per rollout of this
+    /// stage's iterations: its own where it sets them, `ars`'s otherwise.
+    pub fn search(&self, ars: &ArsConfig) -> (usize, usize, usize) {
+        (
+            self.directions.unwrap_or(ars.directions),
+            self.top_directions.unwrap_or(ars.top_directions),
+            self.episode_steps.unwrap_or(ars.episode_steps),
+        )
+    }
+
     /// Checks stage `i` of a run whose policy reads `observation`.
     fn validate(&self, i: usize, observation: ObsLayout, check: &mut Checker) {
         if self.iterations == 0 {
@@ -914,8 +924,7 @@ impl Validate for TrainSettings {
         }
         for (i, s) in self.stage.iter().enumerate() {
             s.validate(i, self.ars.observation, check);
-            let n = s.directions.unwrap_or(self.ars.directions);
-            let top = s.top_directions.unwrap_or(self.ars.top_directions);
+            let (n, top, _) = s.search(&self.ars);
             if n > 0 && (top == 0 || top > n) {
                 check.fail(
                     &format!("stage[{i}].top_directions"),

@@ -998,11 +998,12 @@ fn explore(
     let mask: Option<Vec<bool>> =
         (trained.is_some() || !frozen.is_empty()).then(|| (0..theta.len()).map(searched).collect());
     let stage = &setup.stage[stage_of(&setup.stage, it)];
+    let (directions, top, steps) = stage.search(&setup.ars);
     let step = ars::Step {
         seed: setup.seed,
         iteration: it as u64,
-        directions: stage.directions.unwrap_or(setup.ars.directions),
-        top: stage.top_directions.unwrap_or(setup.ars.top_directions),
+        directions,
+        top,
         rank: stage.rank.unwrap_or(setup.ars.rank),
         step_size: crate::config::step_size_of(&setup.stage, setup.ars.step_size, it),
         noise: setup.ars.noise,
@@ -1010,7 +1011,7 @@ fn explore(
         mirror: pairs.as_deref(),
     };
     let base: &LinearPolicy = policy;
-    let (steps, cap) = (stage.episode_steps.unwrap_or(setup.ars.episode_steps), stage.shaping_cap);
+    let cap = stage.shaping_cap;
     let stage = stage.name.as_str();
     let result = ars::iterate(&mut theta, &step, cluster, |perturbed, k| {
         let mut p = base.clone();
