@@ -72,9 +72,22 @@ test('key presses change the speed, bad requests get an error status, closing th
     const state = () => page.evaluate(() => window.spotdogDrive.state());
     await sleep(2500);
     const own = await state();
-    // Four presses of ↓: 0.05 m/s each, from the gait's own 0.3 m/s to 0.1 m/s.
-    for (let k = 0; k < 4; k++) await page.keyboard.press('ArrowDown');
-    await page.waitForFunction(() => Math.abs(window.spotdogDrive.state().commands.speed_mps - 0.1) < 1e-9);
+    // Six presses of ↓ and two of ↑, as fast as the keyboard goes: 0.05 m/s each, from the
+    // gait's own 0.3 m/s to 0 and back up to 0.1 m/s. The first command request is held
+    // back half a second on its way, so that any sent after it would reach the server
+    // first: the robot must still end at the last key's command.
+    let held = false;
+    await page.route('**/command', async (route) => {
+      if (!held) { held = true; await sleep(500); }
+      await route.continue();
+    });
+    for (let k = 0; k < 6; k++) await page.keyboard.press('ArrowDown');
+    for (let k = 0; k < 2; k++) await page.keyboard.press('ArrowUp');
+    await sleep(1500);
+    await page.unroute('**/command');
+    assert.ok(held, 'the page sent its command through the held route');
+    const sent = await page.evaluate(() => window.spotdogDrive.state().commands.speed_mps);
+    assert.ok(Math.abs(sent - 0.1) < 1e-9, `the last key asked for 0.1 m/s, the robot was given ${sent} m/s`);
     await sleep(3000);
     const slow = await state();
     // Three presses of ←: turn left at 30°/s.
