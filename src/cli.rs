@@ -306,6 +306,11 @@ pub struct EvalArgs {
     /// policies/spotdog.toml, built in).
     #[arg(long, value_name = "FILE")]
     pub policy: Option<PathBuf>,
+    /// Walk the policy with this `turn_attenuation` instead of its file's (0 to 1): while
+    /// it turns, its answer to everything but the command is scaled by max(0, 1 − this ×
+    /// |yaw rate| / 0.5 rad/s). Walks that do not turn are the same.
+    #[arg(long, value_name = "K", conflicts_with = "onboard")]
+    pub turn_attenuation: Option<f64>,
     /// Walk with an exported controller instead: PROGRAM is the example program built
     /// from `spotdog export` (`make` in the export folder), driven over its line protocol
     /// at the physics rate; --speed, --turn-rate, --heading-hold and --commands steer it
@@ -495,7 +500,12 @@ impl EvalArgs {
     /// The controller of one walk (`--controller`, default the policy: `--policy` or the
     /// shipped one).
     pub fn controller(&self) -> anyhow::Result<Box<dyn Controller>> {
-        Ok(match self.controller.unwrap_or(ControllerArg::Policy) {
+        let controller = self.controller.unwrap_or(ControllerArg::Policy);
+        if self.turn_attenuation.is_some() && controller != ControllerArg::Policy {
+            let name = controller.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
+            anyhow::bail!("--turn-attenuation is the policy's: it cannot go with --controller {name}");
+        }
+        Ok(match controller {
             ControllerArg::OpenLoop => Box::new(OpenLoop),
             ControllerArg::Policy => Box::new(PolicyController { policy: self.policy()? }),
             ControllerArg::Pid => Box::new(spotdog::pid::Pid::new(self.pid()?)),
@@ -503,7 +513,11 @@ impl EvalArgs {
     }
 
     fn policy(&self) -> anyhow::Result<spotdog::policy::LinearPolicy> {
-        Ok(spotdog::policy::load_or_shipped(self.policy.as_deref())?.0)
+        let mut policy = spotdog::policy::load_or_shipped(self.policy.as_deref())?.0;
+        if let Some(k) = self.turn_attenuation {
+            policy.set_turn_attenuation(k).map_err(|e| anyhow::anyhow!("--turn-attenuation {e}"))?;
+        }
+        Ok(policy)
     }
 
     fn pid(&self) -> anyhow::Result<spotdog::pid::PidConfig> {

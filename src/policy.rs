@@ -114,7 +114,17 @@ pub struct LinearPolicy {
     pub w: [[f64; OBS_DIM]; ACTION_DIM],
     /// The state normaliser (V2-t); `None` for V1-t.
     pub normalizer: Option<Normalizer>,
+    /// How much of its answer to the walk the policy gives up while it turns (0 = none,
+    /// at most 1): every component but the four command ones (attitude, slope, cross
+    /// slope, turn, steepness) is scaled by max(0, 1 − `turn_attenuation` ×
+    /// |`command_yaw_rate_t`|) before W, `command_yaw_rate_t` being the commanded yaw rate
+    /// over 0.5 rad/s (28.6°/s). A walk that does not turn reads that component as zero
+    /// and walks as with 0, to the bit. Only layouts that read the command have it.
+    pub turn_attenuation: f64,
 }
+
+/// Index of `command_yaw_rate_t` among the observation components.
+const COMMAND_YAW_RATE: usize = crate::obs::CROSS_SLOPE_DIM + 1;
 
 impl LinearPolicy {
     /// W = 0 (the open-loop gait) over the paper's observation.
@@ -124,7 +134,12 @@ impl LinearPolicy {
 
     /// W = 0 over `layout`.
     pub fn zeros_with(layout: ObsLayout, normalized: bool) -> Self {
-        Self { layout, w: [[0.0; OBS_DIM]; ACTION_DIM], normalizer: normalized.then(Normalizer::new) }
+        Self {
+            layout,
+            w: [[0.0; OBS_DIM]; ACTION_DIM],
+            normalizer: normalized.then(Normalizer::new),
+            turn_attenuation: 0.0,
+        }
     }
 
     /// Number of parameters: 12 × the layout's dimension.
@@ -225,6 +240,8 @@ impl LinearPolicy {
         for row in &mut p.w {
             row[zero.clone()].fill(0.0);
         }
+        // Unsteered, the yaw-rate component reads zero and nothing is attenuated.
+        p.turn_attenuation = 0.0;
         if let Some(n) = p.normalizer.as_mut().filter(|n| n.counts.len() == n.mean.len()) {
             n.count = 0;
         }
@@ -292,12 +309,46 @@ impl LinearPolicy {
         true
     }
 
-    /// a = W · normalise(s), over the layout's components.
+    /// Sets [`Self::turn_attenuation`]: a number from 0 to 1, and not 0 only for a layout
+    /// that reads the command. The error says which, after the value.
+    pub fn set_turn_attenuation(&mut self, k: f64) -> Result<(), String> {
+        if !(0.0..=1.0).contains(&k) {
+            return Err(format!("{k}: expected a number from 0 to 1"));
+        }
+        if k != 0.0 && self.layout.dim() < crate::obs::COMMAND_DIM {
+            return Err(format!(
+                "{k}: the layout {} does not read the commanded yaw rate it scales by \
+                 (a layout with the command components does: command, turn or steep)",
+                self.layout.key()
+            ));
+        }
+        self.turn_attenuation = k;
+        Ok(())
+    }
+
+    /// The factor [`Self::turn_attenuation`] scales the non-command components by, for
+    /// the raw observation `s` (1 when the walk does not turn or the policy has none).
+    pub fn turn_scale(&self, s: &[f64; OBS_DIM]) -> f64 {
+        if self.turn_attenuation == 0.0 {
+            return 1.0;
+        }
+        (1.0 - self.turn_attenuation * s[COMMAND_YAW_RATE].abs()).max(0.0)
+    }
+
+    /// a = W · normalise(s), over the layout's components, the non-command ones scaled by
+    /// [`Self::turn_scale`] while the walk turns.
     pub fn act(&self, s: &[f64; OBS_DIM]) -> [f64; ACTION_DIM] {
-        let s = match &self.normalizer {
+        let scale = self.turn_scale(s);
+        let mut s = match &self.normalizer {
             Some(n) => n.apply(s),
             None => *s,
         };
+        if scale != 1.0 {
+            let command = crate::obs::CROSS_SLOPE_DIM..crate::obs::COMMAND_DIM;
+            for (_, x) in s.iter_mut().enumerate().filter(|(i, _)| !command.contains(i)) {
+                *x *= scale;
+            }
+        }
         let dim = self.layout.dim();
         std::array::from_fn(|a| self.w[a][..dim].iter().zip(&s).map(|(w, x)| w * x).sum())
     }
@@ -307,6 +358,7 @@ impl crate::cluster::Wire for LinearPolicy {
     fn put(&self, out: &mut Vec<u8>) {
         self.flat().put(out);
         self.normalizer.as_ref().map(|n| (n.count, (n.mean.clone(), (n.m2.clone(), n.counts.clone())))).put(out);
+        self.turn_attenuation.put(out);
     }
     fn take(input: &mut &[u8]) -> Option<Self> {
         let w = Vec::<f64>::take(input)?;
@@ -326,6 +378,7 @@ impl crate::cluster::Wire for LinearPolicy {
                 Some(Normalizer { count, mean, m2, counts })
             }
         };
+        p.turn_attenuation = f64::take(input)?;
         Some(p)
     }
 }
@@ -362,6 +415,13 @@ struct PolicyFile {
     w: Vec<Vec<f64>>,
     /// Normaliser; absent for V1-t.
     normalizer: Option<Normalizer>,
+    /// [`LinearPolicy::turn_attenuation`]; absent for 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    turn_attenuation: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// A policy file that cannot be used.
@@ -394,6 +454,7 @@ pub fn to_toml(policy: &LinearPolicy, provenance: &Provenance) -> String {
         action: action_names().to_vec(),
         w: policy.w.iter().map(|r| r[..policy.layout.dim()].to_vec()).collect(),
         normalizer: policy.normalizer.clone(),
+        turn_attenuation: policy.turn_attenuation,
     };
     // Written by hand so W reads as a matrix, one commented row per action component.
     let list = |v: &[String]| v.iter().map(|s| format!("{s:?}")).collect::<Vec<_>>().join(", ");
@@ -409,7 +470,16 @@ pub fn to_toml(policy: &LinearPolicy, provenance: &Provenance) -> String {
         let cells: Vec<String> = row.iter().map(|v| format!("{v:?}")).collect();
         out += &format!("    [{}],  # {name}\n", cells.join(", "));
     }
-    out += "]\n\n";
+    out += "]\n";
+    if file.turn_attenuation != 0.0 {
+        out += &format!(
+            "# while turning, the answer to every component but the command ones is scaled by\n\
+             # max(0, 1 - turn_attenuation * |command_yaw_rate_t|)\n\
+             turn_attenuation = {:?}\n",
+            file.turn_attenuation
+        );
+    }
+    out += "\n";
     let prov = toml::to_string(&file.provenance).unwrap_or_default();
     out += &format!("[provenance]\n{prov}");
     if let Some(n) = &file.normalizer {
@@ -480,7 +550,9 @@ pub fn from_toml(text: &str, path: &str) -> Result<(LinearPolicy, Provenance), P
             )));
         }
     }
-    Ok((LinearPolicy { layout, w, normalizer: file.normalizer }, file.provenance))
+    let mut policy = LinearPolicy { layout, w, normalizer: file.normalizer, turn_attenuation: 0.0 };
+    policy.set_turn_attenuation(file.turn_attenuation).map_err(|e| bad(format!("`turn_attenuation` = {e}")))?;
+    Ok((policy, file.provenance))
 }
 
 /// Reads a policy file.
@@ -520,6 +592,9 @@ pub fn fingerprint(policy: &LinearPolicy) -> String {
         words.push(n.count);
         words.extend(n.mean.iter().chain(&n.m2).map(|v| v.to_bits()));
         words.extend(&n.counts);
+    }
+    if policy.turn_attenuation != 0.0 {
+        words.push(policy.turn_attenuation.to_bits());
     }
     crate::io::fnv1a_hex(words.iter().flat_map(|w| w.to_le_bytes()))
 }
@@ -589,6 +664,78 @@ mod tests {
         let mut paper = LinearPolicy::zeros(true);
         paper.set_flat(&theta[..132]);
         assert!((0..ACTION_DIM).all(|r| paper.w[r][..PAPER_DIM] == p.w[r][..PAPER_DIM]));
+    }
+
+    #[test]
+    fn a_turn_attenuated_policy_gives_up_its_answer_to_the_walk_while_turning_and_only_then() {
+        use crate::obs::{COMMAND_DIM, CROSS_SLOPE_DIM, OBS_NAMES};
+        assert_eq!(OBS_NAMES[COMMAND_YAW_RATE], "command_yaw_rate_t");
+        let mut p = LinearPolicy::zeros_with(ObsLayout::Steep, true);
+        let theta: Vec<f64> = (0..p.num_params()).map(|k| (k as f64 * 0.41).cos() * 0.1).collect();
+        p.set_flat(&theta);
+        let n = p.normalizer.as_mut().unwrap();
+        for k in 0..7 {
+            n.push(&std::array::from_fn(|i| ((i + 3 * k) as f64 * 0.7).sin() * 0.05));
+        }
+        let mut half = p.clone();
+        half.turn_attenuation = 0.5;
+        let state = |yaw_rate: f64| -> [f64; OBS_DIM] {
+            let mut s: [f64; OBS_DIM] = std::array::from_fn(|i| ((i * 5) as f64 * 0.3).sin() * 0.04);
+            s[COMMAND_YAW_RATE] = yaw_rate;
+            s
+        };
+        // Not turning: the same actions to the bit.
+        let straight = state(0.0);
+        assert_eq!(half.turn_scale(&straight), 1.0);
+        assert_eq!(half.act(&straight).map(f64::to_bits), p.act(&straight).map(f64::to_bits));
+        // Turning at 0.5 rad/s the answer to every non-command component is halved, at
+        // 1 rad/s (0.5 per 0.5 rad/s taken off twice) it is gone, and no further.
+        let command = CROSS_SLOPE_DIM..COMMAND_DIM;
+        let with_columns = |k: f64| {
+            let mut q = p.clone();
+            for row in &mut q.w {
+                row.iter_mut().enumerate().filter(|(i, _)| !command.contains(i)).for_each(|(_, v)| *v *= k);
+            }
+            q
+        };
+        for (yaw_rate, k) in [(1.0, 0.5), (-1.0, 0.5), (2.0, 0.0), (3.5, 0.0), (0.4, 0.8)] {
+            let s = state(yaw_rate);
+            assert!((half.turn_scale(&s) - k).abs() < 1e-15, "{yaw_rate}");
+            let (a, b) = (half.act(&s), with_columns(k).act(&s));
+            assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-12), "{yaw_rate}: {a:?} against {b:?}");
+            assert_ne!(a, p.act(&s), "{yaw_rate}");
+        }
+        // Written only when set, read back as it was; unsteered and fall-line views drop it.
+        let text = to_toml(&half, &prov());
+        assert!(text.contains("\nturn_attenuation = 0.5\n"), "{text}");
+        assert!(!to_toml(&p, &prov()).contains("turn_attenuation"));
+        let (back, _) = from_toml(&text, "mem").unwrap();
+        assert_eq!(back, half);
+        assert_ne!(fingerprint(&back), fingerprint(&p));
+        assert_eq!(half.unsteered(), p.unsteered());
+        assert_eq!(half.fall_line(), p.fall_line());
+        // And carried over MPI.
+        let mut wire = Vec::new();
+        crate::cluster::Wire::put(&half, &mut wire);
+        let got = <LinearPolicy as crate::cluster::Wire>::take(&mut wire.as_slice());
+        assert_eq!(got.as_ref(), Some(&half));
+    }
+
+    #[test]
+    fn a_turn_attenuation_out_of_range_or_without_the_command_is_refused_by_name() {
+        let mut p = LinearPolicy::zeros_with(ObsLayout::Turn, true);
+        p.turn_attenuation = 0.5;
+        let text = to_toml(&p, &prov());
+        for bad in ["1.5", "-0.1", "nan"] {
+            let e = from_toml(&text.replace("turn_attenuation = 0.5", &format!("turn_attenuation = {bad}")), "p.toml")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("p.toml") && e.contains("`turn_attenuation`") && e.contains("from 0 to 1"), "{e}");
+        }
+        let mut paper = LinearPolicy::zeros_with(ObsLayout::CrossSlope, true);
+        paper.turn_attenuation = 0.5;
+        let e = from_toml(&to_toml(&paper, &prov()), "p.toml").unwrap_err().to_string();
+        assert!(e.contains("`turn_attenuation` = 0.5") && e.contains("cross-slope") && e.contains("command"), "{e}");
     }
 
     /// A mirror-symmetric W over `layout` (weights sin(k · `step`) · 0.2, mirror images

@@ -197,6 +197,8 @@ fn bad_flags_are_refused_with_a_message() {
         (vec!["report", "--out", "never-written", "--seeds", "1,2,2"], "seed 2 is given twice"),
         (vec!["report", "--out", "never-written", "--seeds", "1-x"], "`x` is not a seed"),
         (vec!["select", "--run", "never-read", "--seeds", ""], "is not a seed"),
+        (vec!["eval", "--turn-attenuation", "1.5"], "--turn-attenuation 1.5: expected a number from 0 to 1"),
+        (vec!["eval", "--controller", "pid", "--turn-attenuation", "0.5"], "cannot go with --controller pid"),
     ] {
         let (ok, out, err) = spotdog(&args);
         assert!(!ok, "{args:?} was accepted: {out}");

@@ -521,6 +521,43 @@ fn exported_double_steers_a_policy_that_reads_every_component_to_the_bit() {
 }
 
 #[test]
+fn exported_double_steers_a_turn_attenuated_policy_to_the_bit() {
+    // The shipped policy giving up half its answer to the walk per 0.5 rad/s of turn.
+    let (setup, shipped, prov) = shipped();
+    let mut policy = shipped.clone();
+    policy.turn_attenuation = 0.5;
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
+    let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
+    assert!(params.contains("#define SPOTDOG_TURN_ATTENUATION_ON 1"), "{params}");
+    let schedule = Schedule::parse(SCHEDULE).unwrap();
+    let first_turn = (2.0 / setup.sim.dt_s()).round() as usize;
+    let mut compared = 0;
+    for sc in steered_scenarios().into_iter().take(2) {
+        let rec = record_steered(&setup, &policy, sc, Some(&schedule));
+        let input = inputs(&setup, &rec, Some(&schedule));
+        let rust = rust_answers(&setup, &policy, &input, ContactSource::Switches);
+        for (k, (targets, _)) in rec.ticks.iter().enumerate() {
+            assert_eq!(angles(targets), angles(&rust[k].targets), "{sc:?}, tick {k}");
+        }
+        let c = c_answers(&exe, &input);
+        assert_eq!(rust.len(), c.len());
+        for (k, (r, c)) in rust.iter().zip(&c).enumerate() {
+            assert!(same_bits(&pair(r), &pair(c)), "{sc:?}, tick {k}: Rust {r:?}, C {c:?}");
+        }
+        compared += c.len();
+        // Walking straight (the schedule's first 2 s) it is the shipped policy to the bit;
+        // once it turns it walks otherwise.
+        let plain = rust_answers(&setup, &shipped, &input, ContactSource::Switches);
+        let same = |k: usize| angles(&plain[k].targets) == angles(&rust[k].targets);
+        assert!((0..first_turn).all(same), "{sc:?}");
+        assert!(!(first_turn..rust.len()).all(same), "{sc:?}");
+    }
+    eprintln!("double, turn-attenuated: {compared} commands bit-identical");
+    assert!(compared > 2 * 2500, "{compared}");
+}
+
+#[test]
 fn eval_onboard_steers_the_exported_program_as_the_steered_policy() {
     let (setup, policy, prov) = shipped();
     let dir = tempfile::tempdir().unwrap();

@@ -344,6 +344,14 @@ fn policy_section(p: &mut Params, policy: &LinearPolicy) -> Result<(), ExportErr
         .unzip();
     p.array("SPOTDOG_OBS_MEAN", &mean, "observation mean")?;
     p.array("SPOTDOG_OBS_STD", &std, "observation standard deviation")?;
+    // Only a layout that reads the command can have it (checked when the file is read).
+    let attenuated = policy.turn_attenuation != 0.0 && dim >= crate::obs::COMMAND_DIM;
+    p.int("SPOTDOG_TURN_ATTENUATION_ON", usize::from(attenuated), "1: scale the answer to the walk while turning");
+    p.scalar(
+        "SPOTDOG_TURN_ATTENUATION",
+        if attenuated { policy.turn_attenuation } else { 0.0 },
+        "components 0-14 and 19- scaled by max(0, 1 - this * |command_yaw_rate_t|)",
+    )?;
     let w: Vec<Vec<f64>> = policy.w.iter().map(|r| r[..dim].to_vec()).collect();
     p.rows("SPOTDOG_W", &w, "W: one row per action component, one column per observation component")?;
     Ok(())

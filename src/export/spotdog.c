@@ -391,6 +391,15 @@ static void policy_update(spotdog_state *s) {
         x[i] = obs[i];
 #endif
     }
+#if SPOTDOG_TURN_ATTENUATION_ON
+    {
+        /* while turning, every component but the four command ones (15-18) is scaled */
+        real scale = M(fmax)(K(1.0) - K(SPOTDOG_TURN_ATTENUATION) * M(fabs)(obs[16]), K(0.0));
+        if (scale != K(1.0))
+            for (i = 0; i < SPOTDOG_OBS_DIM; i++)
+                if (i < 15 || i > 18) x[i] *= scale;
+    }
+#endif
     for (a = 0; a < SPOTDOG_ACTION_DIM; a++) {
         act[a] = K(-0.0);
         for (i = 0; i < SPOTDOG_OBS_DIM; i++) act[a] += W[a][i] * x[i];
