@@ -464,6 +464,32 @@ fn exported_double_steers_to_the_bit() {
     assert!(steered > 4 * 2400, "{steered} steered ticks");
 }
 
+/// Walks `policy` steered by `schedule` on `sc`, checks that the Rust controller is the
+/// simulator's and the program `exe` the Rust controller, to the bit, and hands the walk's
+/// inputs and the Rust controller's answers to `then`; the number of answers compared.
+fn steer_alike(
+    setup: &Setup,
+    policy: &LinearPolicy,
+    exe: &Path,
+    sc: Scenario,
+    schedule: &Schedule,
+    then: impl FnOnce(&[Input], &[CommandLine]),
+) -> usize {
+    let rec = record_steered(setup, policy, sc, Some(schedule));
+    let input = inputs(setup, &rec, Some(schedule));
+    let rust = rust_answers(setup, policy, &input, ContactSource::Switches);
+    for (k, (targets, _)) in rec.ticks.iter().enumerate() {
+        assert_eq!(angles(targets), angles(&rust[k].targets), "{sc:?}, tick {k}");
+    }
+    let c = c_answers(exe, &input);
+    assert_eq!(rust.len(), c.len());
+    for (k, (r, c)) in rust.iter().zip(&c).enumerate() {
+        assert!(same_bits(&pair(r), &pair(c)), "{sc:?}, tick {k}: Rust {r:?}, C {c:?}");
+    }
+    then(&input, &rust);
+    rust.len()
+}
+
 #[test]
 fn exported_double_steers_a_policy_that_reads_every_component_to_the_bit() {
     // The shipped policy read through the largest layout (the command components, the
@@ -492,30 +518,19 @@ fn exported_double_steers_a_policy_that_reads_every_component_to_the_bit() {
     // Flat, across 11° and straight up 11° (where the steepness components read).
     let walks = steered_scenarios().into_iter().take(2).chain([scenario(TerrainKind::Plane, 11.0, 0.0, 15)]);
     for (n, sc) in walks.enumerate() {
-        let rec = record_steered(&setup, &policy, sc, Some(&schedule));
-        let input = inputs(&setup, &rec, Some(&schedule));
-        let rust = rust_answers(&setup, &policy, &input, ContactSource::Switches);
-        // The Rust controller is the simulator's, the C is the Rust controller.
-        for (k, (targets, _)) in rec.ticks.iter().enumerate() {
-            assert_eq!(angles(targets), angles(&rust[k].targets), "{sc:?}, tick {k}");
-        }
-        let c = c_answers(&exe, &input);
-        assert_eq!(rust.len(), c.len());
-        for (k, (r, c)) in rust.iter().zip(&c).enumerate() {
-            assert!(same_bits(&pair(r), &pair(c)), "{sc:?}, tick {k}: Rust {r:?}, C {c:?}");
-        }
-        compared += c.len();
-        // The command columns do act: the same walk without them goes otherwise.
-        let plain = rust_answers(&setup, &shipped, &input, ContactSource::Switches);
-        assert!(plain.iter().zip(&rust).any(|(a, b)| angles(&a.targets) != angles(&b.targets)));
-        // Straight up 11° the steepness columns act too; on flat ground they read nothing.
-        let flat = rust_answers(&setup, &flat_only, &input, ContactSource::Switches);
-        let differs = flat.iter().zip(&rust).any(|(a, b)| angles(&a.targets) != angles(&b.targets));
-        match n {
-            0 => assert!(!differs, "{sc:?}"),
-            2 => assert!(differs, "{sc:?}"),
-            _ => {}
-        }
+        compared += steer_alike(&setup, &policy, &exe, sc, &schedule, |input, rust| {
+            // The command columns do act: the same walk without them goes otherwise.
+            let plain = rust_answers(&setup, &shipped, input, ContactSource::Switches);
+            assert!(plain.iter().zip(rust).any(|(a, b)| angles(&a.targets) != angles(&b.targets)));
+            // Straight up 11° the steepness columns act too; on flat ground they read nothing.
+            let flat = rust_answers(&setup, &flat_only, input, ContactSource::Switches);
+            let differs = flat.iter().zip(rust).any(|(a, b)| angles(&a.targets) != angles(&b.targets));
+            match n {
+                0 => assert!(!differs, "{sc:?}"),
+                2 => assert!(differs, "{sc:?}"),
+                _ => {}
+            }
+        });
     }
     assert!(compared > 3 * 2500, "{compared}");
 }
@@ -534,24 +549,14 @@ fn exported_double_steers_a_turn_attenuated_policy_to_the_bit() {
     let first_turn = (2.0 / setup.sim.dt_s()).round() as usize;
     let mut compared = 0;
     for sc in steered_scenarios().into_iter().take(2) {
-        let rec = record_steered(&setup, &policy, sc, Some(&schedule));
-        let input = inputs(&setup, &rec, Some(&schedule));
-        let rust = rust_answers(&setup, &policy, &input, ContactSource::Switches);
-        for (k, (targets, _)) in rec.ticks.iter().enumerate() {
-            assert_eq!(angles(targets), angles(&rust[k].targets), "{sc:?}, tick {k}");
-        }
-        let c = c_answers(&exe, &input);
-        assert_eq!(rust.len(), c.len());
-        for (k, (r, c)) in rust.iter().zip(&c).enumerate() {
-            assert!(same_bits(&pair(r), &pair(c)), "{sc:?}, tick {k}: Rust {r:?}, C {c:?}");
-        }
-        compared += c.len();
-        // Walking straight (the schedule's first 2 s) it is the shipped policy to the bit;
-        // once it turns it walks otherwise.
-        let plain = rust_answers(&setup, &shipped, &input, ContactSource::Switches);
-        let same = |k: usize| angles(&plain[k].targets) == angles(&rust[k].targets);
-        assert!((0..first_turn).all(same), "{sc:?}");
-        assert!(!(first_turn..rust.len()).all(same), "{sc:?}");
+        compared += steer_alike(&setup, &policy, &exe, sc, &schedule, |input, rust| {
+            // Walking straight (the schedule's first 2 s) it is the shipped policy to the
+            // bit; once it turns it walks otherwise.
+            let plain = rust_answers(&setup, &shipped, input, ContactSource::Switches);
+            let same = |k: usize| angles(&plain[k].targets) == angles(&rust[k].targets);
+            assert!((0..first_turn).all(same), "{sc:?}");
+            assert!(!(first_turn..rust.len()).all(same), "{sc:?}");
+        });
     }
     eprintln!("double, turn-attenuated: {compared} commands bit-identical");
     assert!(compared > 2 * 2500, "{compared}");
