@@ -312,16 +312,7 @@ impl LinearPolicy {
     /// Sets [`Self::turn_attenuation`]: a number from 0 to 1, and not 0 only for a layout
     /// that reads the command. The error says which, after the value.
     pub fn set_turn_attenuation(&mut self, k: f64) -> Result<(), String> {
-        if !(0.0..=1.0).contains(&k) {
-            return Err(format!("{k}: expected a number from 0 to 1"));
-        }
-        if k != 0.0 && self.layout.dim() < crate::obs::COMMAND_DIM {
-            return Err(format!(
-                "{k}: the layout {} does not read the commanded yaw rate it scales by \
-                 (a layout with the command components does: command, turn or steep)",
-                self.layout.key()
-            ));
-        }
+        self.layout.check_turn_attenuation(k)?;
         self.turn_attenuation = k;
         Ok(())
     }

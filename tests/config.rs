@@ -357,6 +357,25 @@ fn cancelling_the_cross_slope_needs_the_cross_slope_components() {
 }
 
 #[test]
+fn a_stage_s_turn_attenuation_is_a_number_from_0_to_1_for_a_layout_that_reads_the_command() {
+    let attenuate = |k: &'static str| {
+        move |t: &str| {
+            t.replace(
+                "slopes_deg = [9.0, 10.0, 11.0]",
+                &format!("slopes_deg = [9.0, 10.0, 11.0]\nturn_attenuation = {k}"),
+            )
+        }
+    };
+    let command = |t: String| t.replace("init_std = 0.0", "init_std = 0.0\nobservation = \"command\"");
+    refused_run_file(attenuate("0.5"), &["stage[1].turn_attenuation", "0.5", "layout paper", "command"]);
+    refused_run_file(|t| command(attenuate("1.5")(t)), &["stage[1].turn_attenuation", "1.5", "from 0 to 1"]);
+    let ok = run_file_with(|t| command(attenuate("0.5")(t))).unwrap();
+    assert_eq!((ok.stage[0].turn_attenuation, ok.stage[1].turn_attenuation), (None, Some(0.5)));
+    assert!(ok.to_toml().contains("turn_attenuation = 0.5"));
+    assert!(!run_file_with(|t| t.to_string()).unwrap().to_toml().contains("turn_attenuation"));
+}
+
+#[test]
 fn cancelling_the_turns_slope_pitch_needs_the_turn_components_and_for_candidates_a_steered_choice() {
     let cancel = |when: &'static str| {
         move |t: &str| {

@@ -277,6 +277,27 @@ fn a_stage_that_cancels_the_turns_slope_pitch_starts_from_its_start_with_that_co
 }
 
 #[test]
+fn a_stage_that_sets_the_turn_attenuation_trains_and_writes_its_policies_with_it() {
+    // Stage 2 starts by setting the turn attenuation and trains the two command columns
+    // with steered rollouts: its policies carry it (the one it starts from does not), the
+    // unsteered evaluation walks alike, and the same stage without it trains otherwise.
+    let mut setup = paper_first(spotdog::obs::ObsLayout::Command);
+    setup.stage[1].turn_attenuation = Some(0.5);
+    setup.stage[1].commands = true;
+    setup.commands = Some(spotdog::config::CommandsConfig { change_s: [0.5, 1.0], ..Default::default() });
+    setup.stage[1].train_observations = ["command_speed_t", "command_yaw_rate_t"].map(String::from).to_vec();
+    let (summary, before, after) = the_second_stage(&setup);
+    let first = setup.stage[0].iterations;
+    assert_eq!((before.turn_attenuation, after.turn_attenuation), (0.0, 0.5));
+    assert!(summary.log[first + 1..].iter().all(|r| r.eval_mean == summary.log[first].eval_mean));
+    let mut plain = setup.clone();
+    plain.stage[1].turn_attenuation = None;
+    let (_, _, without) = the_second_stage(&plain);
+    assert_eq!(without.turn_attenuation, 0.0);
+    assert_ne!(without.w, after.w, "the steered rollouts walked with the attenuation");
+}
+
+#[test]
 fn frozen_weights_stay_at_zero_with_their_mirror_images_and_the_rest_is_searched() {
     // The x shifts' answer to the slope pitch held at W = 0's zero in a mirrored search,
     // and one leg's step length to the roll, whose mirror image is held with it.

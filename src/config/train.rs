@@ -224,6 +224,13 @@ pub struct StageConfig {
     /// left out of written configs. Needs the `turn` observation.
     #[serde(default, skip_serializing_if = "TurnCancel::is_none")]
     pub cancel_turn_slope_pitch: TurnCancel,
+    /// Before its first iteration, set the policy's `turn_attenuation` to this (0 to 1;
+    /// [`crate::policy::LinearPolicy::turn_attenuation`]): while it turns, its answer to
+    /// everything but the command is scaled down, which no walk that does not turn sees;
+    /// the stage and those after it train, judge and ship it so. Absent (the default): the
+    /// policy's as it comes. Needs an observation with the command components.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_attenuation: Option<f64>,
     /// Ship the best of this stage's policies on held-out steered walks (turns in place
     /// on 5°, turns at ±30°/s on 5° and 11°, a heading held across 11°, the square on
     /// hills; on `[choose] seeds` and `hills_seeds`), judged every `choose_every`
@@ -821,6 +828,11 @@ impl StageConfig {
                 format!("{:?}", self.cancel_turn_slope_pitch).to_lowercase(),
                 "needs the turn components (ars.observation = \"turn\" or \"steep\")",
             );
+        }
+        if let Some(k) = self.turn_attenuation
+            && let Err(e) = observation.check_turn_attenuation(k)
+        {
+            check.fail(&format!("stage[{i}].turn_attenuation"), k, e.split_once(": ").map_or(e.as_str(), |p| p.1));
         }
         if self.cancel_turn_slope_pitch == TurnCancel::Candidates && !self.choose_steered {
             check.fail(

@@ -839,6 +839,12 @@ pub fn run_on(
             if stage.cancel_turn_slope_pitch == crate::config::TurnCancel::Start {
                 st.policy.cancel_turn_slope_pitch();
             }
+            if let Some(k) = stage.turn_attenuation {
+                // Checked with the config (a number from 0 to 1, a layout with the command).
+                st.policy
+                    .set_turn_attenuation(k)
+                    .map_err(|e| TrainError::RunDir(format!("stage {:?}: turn_attenuation = {e}", stage.name)))?;
+            }
         }
         trained = true;
         let trained = trained_components(stage);
