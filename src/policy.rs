@@ -336,8 +336,10 @@ impl LinearPolicy {
         };
         if scale != 1.0 {
             let command = crate::obs::CROSS_SLOPE_DIM..crate::obs::COMMAND_DIM;
-            for (_, x) in s.iter_mut().enumerate().filter(|(i, _)| !command.contains(i)) {
-                *x *= scale;
+            for (i, x) in s.iter_mut().enumerate() {
+                if !command.contains(&i) {
+                    *x *= scale;
+                }
             }
         }
         let dim = self.layout.dim();
