@@ -149,14 +149,14 @@ impl ObsLayout {
 
     /// Whether a policy reading this layout can have `turn_attenuation` `k`
     /// ([`crate::policy::LinearPolicy::turn_attenuation`]): a number from 0 to 1, and not
-    /// 0 only when the layout reads the command. The error starts with the value.
+    /// 0 only when the layout reads the command. The error says what is allowed.
     pub fn check_turn_attenuation(self, k: f64) -> Result<(), String> {
         if !(0.0..=1.0).contains(&k) {
-            return Err(format!("{k}: expected a number from 0 to 1"));
+            return Err("expected a number from 0 to 1".into());
         }
         if k != 0.0 && self.dim() < COMMAND_DIM {
             return Err(format!(
-                "{k}: the layout {} does not read the commanded yaw rate it scales by \
+                "the layout {} does not read the commanded yaw rate it scales by \
                  (a layout with the command components does: command, turn or steep)",
                 self.key()
             ));

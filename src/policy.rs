@@ -312,7 +312,7 @@ impl LinearPolicy {
     /// Sets [`Self::turn_attenuation`]: a number from 0 to 1, and not 0 only for a layout
     /// that reads the command. The error says which, after the value.
     pub fn set_turn_attenuation(&mut self, k: f64) -> Result<(), String> {
-        self.layout.check_turn_attenuation(k)?;
+        self.layout.check_turn_attenuation(k).map_err(|allowed| format!("{k}: {allowed}"))?;
         self.turn_attenuation = k;
         Ok(())
     }

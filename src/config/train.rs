@@ -832,7 +832,7 @@ impl StageConfig {
         if let Some(k) = self.turn_attenuation
             && let Err(e) = observation.check_turn_attenuation(k)
         {
-            check.fail(&format!("stage[{i}].turn_attenuation"), k, e.split_once(": ").map_or(e.as_str(), |p| p.1));
+            check.fail(&format!("stage[{i}].turn_attenuation"), k, e);
         }
         if self.cancel_turn_slope_pitch == TurnCancel::Candidates && !self.choose_steered {
             check.fail(
