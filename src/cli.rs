@@ -311,6 +311,11 @@ pub struct EvalArgs {
     /// |yaw rate| / 0.5 rad/s). Walks that do not turn are the same.
     #[arg(long, value_name = "K", conflicts_with = "onboard")]
     pub turn_attenuation: Option<f64>,
+    /// Fade the policy's `turn_attenuation` with the estimated slope, to none on this
+    /// slope (degrees, 0 to 90; 0 = no fade), instead of its file's
+    /// `turn_attenuation_fade_rad`.
+    #[arg(long = "turn-attenuation-fade", value_name = "DEG", conflicts_with = "onboard")]
+    pub turn_attenuation_fade_deg: Option<f64>,
     /// Walk with an exported controller instead: PROGRAM is the example program built
     /// from `spotdog export` (`make` in the export folder), driven over its line protocol
     /// at the physics rate; --speed, --turn-rate, --heading-hold and --commands steer it
@@ -501,9 +506,16 @@ impl EvalArgs {
     /// shipped one).
     pub fn controller(&self) -> anyhow::Result<Box<dyn Controller>> {
         let controller = self.controller.unwrap_or(ControllerArg::Policy);
-        if self.turn_attenuation.is_some() && controller != ControllerArg::Policy {
+        if controller != ControllerArg::Policy {
             let name = controller.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
-            anyhow::bail!("--turn-attenuation is the policy's: it cannot go with --controller {name}");
+            for (given, flag) in [
+                (self.turn_attenuation.is_some(), "--turn-attenuation"),
+                (self.turn_attenuation_fade_deg.is_some(), "--turn-attenuation-fade"),
+            ] {
+                if given {
+                    anyhow::bail!("{flag} is the policy's: it cannot go with --controller {name}");
+                }
+            }
         }
         Ok(match controller {
             ControllerArg::OpenLoop => Box::new(OpenLoop),
@@ -516,6 +528,16 @@ impl EvalArgs {
         let mut policy = spotdog::policy::load_or_shipped(self.policy.as_deref())?.0;
         if let Some(k) = self.turn_attenuation {
             policy.set_turn_attenuation(k).map_err(|e| anyhow::anyhow!("--turn-attenuation {e}"))?;
+        }
+        if let Some(fade_deg) = self.turn_attenuation_fade_deg {
+            if !(0.0..=90.0).contains(&fade_deg) {
+                anyhow::bail!(
+                    "--turn-attenuation-fade {fade_deg}: expected 0 (no fade) or the slope in degrees it fades \
+                     to none on, up to 90"
+                );
+            }
+            let fade_rad = fade_deg.to_radians().min(std::f64::consts::FRAC_PI_2);
+            policy.set_turn_attenuation_fade(fade_rad).map_err(|e| anyhow::anyhow!("--turn-attenuation-fade {e}"))?;
         }
         Ok(policy)
     }

@@ -142,6 +142,16 @@ pub enum ObsLayout {
     Steep,
 }
 
+/// Whether `fade_rad` can be a policy's `turn_attenuation_fade_rad`
+/// ([`crate::policy::LinearPolicy::turn_attenuation_fade_rad`]): 0 (no fade) or a slope
+/// up to π/2. The error says what is allowed.
+pub fn check_turn_attenuation_fade(fade_rad: f64) -> Result<(), String> {
+    if !(0.0..=std::f64::consts::FRAC_PI_2).contains(&fade_rad) {
+        return Err("expected 0 (no fade) or the slope it fades to none on, up to pi/2 rad (90 deg)".into());
+    }
+    Ok(())
+}
+
 impl ObsLayout {
     /// Every layout.
     pub const ALL: [ObsLayout; 5] =

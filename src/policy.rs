@@ -121,10 +121,18 @@ pub struct LinearPolicy {
     /// over 0.5 rad/s (28.6°/s). A walk that does not turn reads that component as zero
     /// and walks as with 0, to the bit. Only layouts that read the command have it.
     pub turn_attenuation: f64,
+    /// The estimated slope (rad: √(`slope_roll_t`² + `slope_pitch_t`²)) at which
+    /// [`Self::turn_attenuation`] has faded to nothing: on an estimated slope σ the
+    /// attenuation is `turn_attenuation` × max(0, 1 − σ / this). 0 = it does not fade (0 to
+    /// π/2).
+    pub turn_attenuation_fade_rad: f64,
 }
 
 /// Index of `command_yaw_rate_t` among the observation components.
 const COMMAND_YAW_RATE: usize = crate::obs::CROSS_SLOPE_DIM + 1;
+
+/// Index of `slope_roll_t` among the observation components (`slope_pitch_t` follows).
+const SLOPE_ROLL: usize = 9;
 
 impl LinearPolicy {
     /// W = 0 (the open-loop gait) over the paper's observation.
@@ -139,6 +147,7 @@ impl LinearPolicy {
             w: [[0.0; OBS_DIM]; ACTION_DIM],
             normalizer: normalized.then(Normalizer::new),
             turn_attenuation: 0.0,
+            turn_attenuation_fade_rad: 0.0,
         }
     }
 
@@ -242,6 +251,7 @@ impl LinearPolicy {
         }
         // Unsteered, the yaw-rate component reads zero and nothing is attenuated.
         p.turn_attenuation = 0.0;
+        p.turn_attenuation_fade_rad = 0.0;
         if let Some(n) = p.normalizer.as_mut().filter(|n| n.counts.len() == n.mean.len()) {
             n.count = 0;
         }
@@ -317,13 +327,29 @@ impl LinearPolicy {
         Ok(())
     }
 
+    /// Sets [`Self::turn_attenuation_fade_rad`] (0 to π/2). The error says what is
+    /// allowed, after the value.
+    pub fn set_turn_attenuation_fade(&mut self, fade_rad: f64) -> Result<(), String> {
+        crate::obs::check_turn_attenuation_fade(fade_rad).map_err(|allowed| format!("{fade_rad}: {allowed}"))?;
+        self.turn_attenuation_fade_rad = fade_rad;
+        Ok(())
+    }
+
     /// The factor [`Self::turn_attenuation`] scales the non-command components by, for
     /// the raw observation `s` (1 when the walk does not turn or the policy has none).
     pub fn turn_scale(&self, s: &[f64; OBS_DIM]) -> f64 {
         if self.turn_attenuation == 0.0 {
             return 1.0;
         }
-        (1.0 - self.turn_attenuation * s[COMMAND_YAW_RATE].abs()).max(0.0)
+        let k = if self.turn_attenuation_fade_rad > 0.0 {
+            // sqrt of the sum, not hypot: the C controller computes the same to the bit.
+            let (roll_rad, pitch_rad) = (s[SLOPE_ROLL], s[SLOPE_ROLL + 1]);
+            let slope_rad = (roll_rad * roll_rad + pitch_rad * pitch_rad).sqrt();
+            self.turn_attenuation * (1.0 - slope_rad / self.turn_attenuation_fade_rad).max(0.0)
+        } else {
+            self.turn_attenuation
+        };
+        (1.0 - k * s[COMMAND_YAW_RATE].abs()).max(0.0)
     }
 
     /// a = W · normalise(s), over the layout's components, the non-command ones scaled by
@@ -352,6 +378,7 @@ impl crate::cluster::Wire for LinearPolicy {
         self.flat().put(out);
         self.normalizer.as_ref().map(|n| (n.count, (n.mean.clone(), (n.m2.clone(), n.counts.clone())))).put(out);
         self.turn_attenuation.put(out);
+        self.turn_attenuation_fade_rad.put(out);
     }
     fn take(input: &mut &[u8]) -> Option<Self> {
         let w = Vec::<f64>::take(input)?;
@@ -372,6 +399,7 @@ impl crate::cluster::Wire for LinearPolicy {
             }
         };
         p.turn_attenuation = f64::take(input)?;
+        p.turn_attenuation_fade_rad = f64::take(input)?;
         Some(p)
     }
 }
@@ -411,6 +439,9 @@ struct PolicyFile {
     /// [`LinearPolicy::turn_attenuation`]; absent for 0.
     #[serde(default, skip_serializing_if = "is_zero")]
     turn_attenuation: f64,
+    /// [`LinearPolicy::turn_attenuation_fade_rad`]; absent for 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    turn_attenuation_fade_rad: f64,
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -448,6 +479,7 @@ pub fn to_toml(policy: &LinearPolicy, provenance: &Provenance) -> String {
         w: policy.w.iter().map(|r| r[..policy.layout.dim()].to_vec()).collect(),
         normalizer: policy.normalizer.clone(),
         turn_attenuation: policy.turn_attenuation,
+        turn_attenuation_fade_rad: policy.turn_attenuation_fade_rad,
     };
     // Written by hand so W reads as a matrix, one commented row per action component.
     let list = |v: &[String]| v.iter().map(|s| format!("{s:?}")).collect::<Vec<_>>().join(", ");
@@ -470,6 +502,15 @@ pub fn to_toml(policy: &LinearPolicy, provenance: &Provenance) -> String {
              # max(0, 1 - turn_attenuation * |command_yaw_rate_t|)\n\
              turn_attenuation = {:?}\n",
             file.turn_attenuation
+        );
+    }
+    if file.turn_attenuation_fade_rad != 0.0 {
+        out += &format!(
+            "# the attenuation fades with the estimated slope, to none on {:.1} deg:\n\
+             # turn_attenuation * max(0, 1 - slope / turn_attenuation_fade_rad)\n\
+             turn_attenuation_fade_rad = {:?}\n",
+            file.turn_attenuation_fade_rad.to_degrees(),
+            file.turn_attenuation_fade_rad
         );
     }
     out += "\n";
@@ -543,8 +584,12 @@ pub fn from_toml(text: &str, path: &str) -> Result<(LinearPolicy, Provenance), P
             )));
         }
     }
-    let mut policy = LinearPolicy { layout, w, normalizer: file.normalizer, turn_attenuation: 0.0 };
+    let mut policy =
+        LinearPolicy { layout, w, normalizer: file.normalizer, turn_attenuation: 0.0, turn_attenuation_fade_rad: 0.0 };
     policy.set_turn_attenuation(file.turn_attenuation).map_err(|e| bad(format!("`turn_attenuation` = {e}")))?;
+    policy
+        .set_turn_attenuation_fade(file.turn_attenuation_fade_rad)
+        .map_err(|e| bad(format!("`turn_attenuation_fade_rad` = {e}")))?;
     Ok((policy, file.provenance))
 }
 
@@ -588,6 +633,9 @@ pub fn fingerprint(policy: &LinearPolicy) -> String {
     }
     if policy.turn_attenuation != 0.0 {
         words.push(policy.turn_attenuation.to_bits());
+    }
+    if policy.turn_attenuation_fade_rad != 0.0 {
+        words.push(policy.turn_attenuation_fade_rad.to_bits());
     }
     crate::io::fnv1a_hex(words.iter().flat_map(|w| w.to_le_bytes()))
 }
@@ -712,6 +760,58 @@ mod tests {
         crate::cluster::Wire::put(&half, &mut wire);
         let got = <LinearPolicy as crate::cluster::Wire>::take(&mut wire.as_slice());
         assert_eq!(got.as_ref(), Some(&half));
+    }
+
+    #[test]
+    fn a_faded_turn_attenuation_shrinks_with_the_estimated_slope_to_none() {
+        use crate::obs::OBS_NAMES;
+        assert_eq!((OBS_NAMES[SLOPE_ROLL], OBS_NAMES[SLOPE_ROLL + 1]), ("slope_roll_t", "slope_pitch_t"));
+        let mut p = LinearPolicy::zeros_with(ObsLayout::Turn, true);
+        let theta: Vec<f64> = (0..p.num_params()).map(|k| (k as f64 * 0.29).sin() * 0.1).collect();
+        p.set_flat(&theta);
+        p.set_turn_attenuation(1.0).unwrap();
+        let mut faded = p.clone();
+        faded.set_turn_attenuation_fade(0.2).unwrap();
+        let state = |slope_roll_rad: f64, slope_pitch_rad: f64, yaw_rate: f64| -> [f64; OBS_DIM] {
+            let mut s: [f64; OBS_DIM] = std::array::from_fn(|i| ((i * 3) as f64 * 0.5).cos() * 0.03);
+            (s[SLOPE_ROLL], s[SLOPE_ROLL + 1], s[COMMAND_YAW_RATE]) = (slope_roll_rad, slope_pitch_rad, yaw_rate);
+            s
+        };
+        // Flat: the whole attenuation; on a slope of 0.1 rad (0.06 across, 0.08 along) half
+        // of it; on 0.2 rad and steeper none, so the policy walks as without it.
+        for (s, scale) in [(state(0.0, 0.0, 0.6), 0.4), (state(0.06, -0.08, 0.6), 0.7), (state(0.0, 0.2, 0.6), 1.0)] {
+            assert!((faded.turn_scale(&s) - scale).abs() < 1e-12, "{s:?}: {}", faded.turn_scale(&s));
+        }
+        let (steep, mut off) = (state(-0.12, 0.19, 0.9), p.clone());
+        off.turn_attenuation = 0.0;
+        assert_eq!(faded.act(&steep).map(f64::to_bits), off.act(&steep).map(f64::to_bits));
+        // Not turning, it changes nothing.
+        let straight = state(0.03, 0.04, 0.0);
+        assert_eq!(faded.act(&straight).map(f64::to_bits), p.act(&straight).map(f64::to_bits));
+        // Written, read back, fingerprinted and carried over MPI; the unsteered view drops it.
+        let text = to_toml(&faded, &prov());
+        assert!(text.contains("\nturn_attenuation_fade_rad = 0.2\n") && text.contains("11.5 deg"), "{text}");
+        assert!(!to_toml(&p, &prov()).contains("turn_attenuation_fade_rad"));
+        let (back, _) = from_toml(&text, "mem").unwrap();
+        assert_eq!(back, faded);
+        assert_ne!(fingerprint(&faded), fingerprint(&p));
+        assert_eq!(faded.unsteered(), p.unsteered());
+        let mut wire = Vec::new();
+        crate::cluster::Wire::put(&faded, &mut wire);
+        assert_eq!(<LinearPolicy as crate::cluster::Wire>::take(&mut wire.as_slice()).as_ref(), Some(&faded));
+        // Out of range: refused by name, with what is allowed.
+        for bad in ["-0.1", "1.6", "nan"] {
+            let e = from_toml(
+                &text.replace("turn_attenuation_fade_rad = 0.2", &format!("turn_attenuation_fade_rad = {bad}")),
+                "p.toml",
+            )
+            .unwrap_err()
+            .to_string();
+            assert!(
+                e.contains("p.toml") && e.contains("`turn_attenuation_fade_rad` =") && e.contains("up to pi/2"),
+                "{e}"
+            );
+        }
     }
 
     #[test]

@@ -199,6 +199,11 @@ fn bad_flags_are_refused_with_a_message() {
         (vec!["select", "--run", "never-read", "--seeds", ""], "is not a seed"),
         (vec!["eval", "--turn-attenuation", "1.5"], "--turn-attenuation 1.5: expected a number from 0 to 1"),
         (vec!["eval", "--controller", "pid", "--turn-attenuation", "0.5"], "cannot go with --controller pid"),
+        (vec!["eval", "--turn-attenuation-fade", "120"], "--turn-attenuation-fade 120: expected 0 (no fade)"),
+        (
+            vec!["eval", "--controller", "open-loop", "--turn-attenuation-fade", "20"],
+            "cannot go with --controller open-loop",
+        ),
     ] {
         let (ok, out, err) = spotdog(&args);
         assert!(!ok, "{args:?} was accepted: {out}");

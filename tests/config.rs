@@ -376,6 +376,27 @@ fn a_stage_s_turn_attenuation_is_a_number_from_0_to_1_for_a_layout_that_reads_th
 }
 
 #[test]
+fn a_stage_s_turn_attenuation_fade_is_a_slope_from_0_to_90_degrees_for_a_layout_that_reads_the_command() {
+    let fade = |deg: &'static str| {
+        move |t: &str| {
+            t.replace(
+                "slopes_deg = [9.0, 10.0, 11.0]",
+                &format!("slopes_deg = [9.0, 10.0, 11.0]\nturn_attenuation = 0.5\nturn_attenuation_fade_deg = {deg}"),
+            )
+        }
+    };
+    let command = |t: String| t.replace("init_std = 0.0", "init_std = 0.0\nobservation = \"command\"");
+    refused_run_file(fade("20.0"), &["stage[1].turn_attenuation_fade_deg", "20", "layout paper", "command"]);
+    for bad in ["-1.5", "95.5"] {
+        refused_run_file(|t| command(fade(bad)(t)), &["stage[1].turn_attenuation_fade_deg", bad, "up to 90"]);
+    }
+    let ok = run_file_with(|t| command(fade("20.0")(t))).unwrap();
+    assert_eq!(ok.stage[1].turn_attenuation_fade_deg, Some(20.0));
+    assert!(ok.to_toml().contains("turn_attenuation_fade_deg = 20.0"));
+    assert!(!run_file_with(|t| t.to_string()).unwrap().to_toml().contains("turn_attenuation_fade"));
+}
+
+#[test]
 fn cancelling_the_turns_slope_pitch_needs_the_turn_components_and_for_candidates_a_steered_choice() {
     let cancel = |when: &'static str| {
         move |t: &str| {

@@ -563,6 +563,34 @@ fn exported_double_steers_a_turn_attenuated_policy_to_the_bit() {
 }
 
 #[test]
+fn exported_double_steers_a_policy_whose_turn_attenuation_fades_with_the_slope_to_the_bit() {
+    // The whole answer given up per 0.5 rad/s of turn on flat ground, fading to none on an
+    // estimated slope of 0.2 rad (11.5°), on flat ground and across 11°.
+    let (setup, shipped, prov) = shipped();
+    let mut unfaded = shipped.clone();
+    unfaded.set_turn_attenuation(1.0).unwrap();
+    let mut policy = unfaded.clone();
+    policy.set_turn_attenuation_fade(0.2).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build(&setup, &policy, &prov, dir.path(), &[], "double");
+    let params = std::fs::read_to_string(dir.path().join("spotdog_params.h")).unwrap();
+    assert!(params.contains("#define SPOTDOG_TURN_ATTENUATION_FADE_RAD"), "{params}");
+    let schedule = Schedule::parse(SCHEDULE).unwrap();
+    let mut compared = 0;
+    for sc in steered_scenarios().into_iter().take(2) {
+        compared += steer_alike(&setup, &policy, &exe, sc, &schedule, |input, rust| {
+            // It walks neither as the unfaded policy nor as the shipped one.
+            for other in [&unfaded, &shipped] {
+                let theirs = rust_answers(&setup, other, input, ContactSource::Switches);
+                assert!(theirs.iter().zip(rust).any(|(a, b)| angles(&a.targets) != angles(&b.targets)), "{sc:?}");
+            }
+        });
+    }
+    eprintln!("double, turn attenuation fading with the slope: {compared} commands bit-identical");
+    assert!(compared > 2 * 2500, "{compared}");
+}
+
+#[test]
 fn eval_onboard_steers_the_exported_program_as_the_steered_policy() {
     let (setup, policy, prov) = shipped();
     let dir = tempfile::tempdir().unwrap();

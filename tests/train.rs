@@ -295,6 +295,13 @@ fn a_stage_that_sets_the_turn_attenuation_trains_and_writes_its_policies_with_it
     let (_, _, without) = the_second_stage(&plain);
     assert_eq!(without.turn_attenuation, 0.0);
     assert_ne!(without.w, after.w, "the steered rollouts walked with the attenuation");
+    // Faded with the slope (to none on 20°; the stage walks 9° and 11°, where about half
+    // of it is left), it is set too and trains otherwise again.
+    let mut faded = setup.clone();
+    faded.stage[1].turn_attenuation_fade_deg = Some(20.0);
+    let (_, before, with_fade) = the_second_stage(&faded);
+    assert_eq!((before.turn_attenuation_fade_rad, with_fade.turn_attenuation_fade_rad), (0.0, 20f64.to_radians()));
+    assert_ne!(with_fade.w, after.w, "the steered rollouts walked with the faded attenuation");
 }
 
 #[test]

@@ -231,6 +231,12 @@ pub struct StageConfig {
     /// policy's as it comes. Needs an observation with the command components.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub turn_attenuation: Option<f64>,
+    /// Before its first iteration, set the policy's attenuation to fade with the estimated
+    /// slope, to none on this slope (degrees, 0 to 90; 0 = no fade;
+    /// [`crate::policy::LinearPolicy::turn_attenuation_fade_rad`]). Absent (the default):
+    /// the policy's as it comes. Needs an observation with the command components.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_attenuation_fade_deg: Option<f64>,
     /// Ship the best of this stage's policies on held-out steered walks (turns in place
     /// on 5°, turns at ±30°/s on 5° and 11°, a heading held across 11°, the square on
     /// hills; on `[choose] seeds` and `hills_seeds`), judged every `choose_every`
@@ -833,6 +839,17 @@ impl StageConfig {
             && let Err(e) = observation.check_turn_attenuation(k)
         {
             check.fail(&format!("stage[{i}].turn_attenuation"), k, e);
+        }
+        if let Some(fade_deg) = self.turn_attenuation_fade_deg {
+            if !(0.0..=90.0).contains(&fade_deg) {
+                check.fail(
+                    &format!("stage[{i}].turn_attenuation_fade_deg"),
+                    fade_deg,
+                    "expected 0 (no fade) or the slope in degrees it fades to none on, up to 90",
+                );
+            } else if let Err(e) = observation.check_turn_attenuation(if fade_deg > 0.0 { 1.0 } else { 0.0 }) {
+                check.fail(&format!("stage[{i}].turn_attenuation_fade_deg"), fade_deg, e);
+            }
         }
         if self.cancel_turn_slope_pitch == TurnCancel::Candidates && !self.choose_steered {
             check.fail(

@@ -352,6 +352,11 @@ fn policy_section(p: &mut Params, policy: &LinearPolicy) -> Result<(), ExportErr
         if attenuated { policy.turn_attenuation } else { 0.0 },
         "components 0-14 and 19- scaled by max(0, 1 - this * |command_yaw_rate_t|)",
     )?;
+    p.scalar(
+        "SPOTDOG_TURN_ATTENUATION_FADE_RAD",
+        if attenuated { policy.turn_attenuation_fade_rad } else { 0.0 },
+        "if not 0: the attenuation times max(0, 1 - sqrt(obs[9]^2 + obs[10]^2) / this)",
+    )?;
     let w: Vec<Vec<f64>> = policy.w.iter().map(|r| r[..dim].to_vec()).collect();
     p.rows("SPOTDOG_W", &w, "W: one row per action component, one column per observation component")?;
     Ok(())

@@ -393,8 +393,14 @@ static void policy_update(spotdog_state *s) {
     }
 #if SPOTDOG_TURN_ATTENUATION_ON
     {
-        /* while turning, every component but the four command ones (15-18) is scaled */
-        real scale = M(fmax)(K(1.0) - K(SPOTDOG_TURN_ATTENUATION) * M(fabs)(obs[16]), K(0.0));
+        /* while turning, every component but the four command ones (15-18) is scaled,
+           by less on a steeper estimated slope when the attenuation fades */
+        real k = K(SPOTDOG_TURN_ATTENUATION), scale;
+        if (K(SPOTDOG_TURN_ATTENUATION_FADE_RAD) > K(0.0)) {
+            real slope = M(sqrt)(obs[9] * obs[9] + obs[10] * obs[10]);
+            k = k * M(fmax)(K(1.0) - slope / K(SPOTDOG_TURN_ATTENUATION_FADE_RAD), K(0.0));
+        }
+        scale = M(fmax)(K(1.0) - k * M(fabs)(obs[16]), K(0.0));
         if (scale != K(1.0))
             for (i = 0; i < SPOTDOG_OBS_DIM; i++)
                 if (i < 15 || i > 18) x[i] *= scale;

@@ -845,6 +845,13 @@ pub fn run_on(
                     .set_turn_attenuation(k)
                     .map_err(|e| TrainError::RunDir(format!("stage {:?}: turn_attenuation = {e}", stage.name)))?;
             }
+            if let Some(fade_deg) = stage.turn_attenuation_fade_deg {
+                // Checked with the config (0 to 90°).
+                let fade_rad = fade_deg.to_radians().min(std::f64::consts::FRAC_PI_2);
+                st.policy.set_turn_attenuation_fade(fade_rad).map_err(|e| {
+                    TrainError::RunDir(format!("stage {:?}: turn_attenuation_fade_deg = {e}", stage.name))
+                })?;
+            }
         }
         trained = true;
         let trained = trained_components(stage);
