@@ -530,13 +530,8 @@ impl EvalArgs {
             policy.set_turn_attenuation(k).map_err(|e| anyhow::anyhow!("--turn-attenuation {e}"))?;
         }
         if let Some(fade_deg) = self.turn_attenuation_fade_deg {
-            if !(0.0..=90.0).contains(&fade_deg) {
-                anyhow::bail!(
-                    "--turn-attenuation-fade {fade_deg}: expected 0 (no fade) or the slope in degrees it fades \
-                     to none on, up to 90"
-                );
-            }
-            let fade_rad = fade_deg.to_radians().min(std::f64::consts::FRAC_PI_2);
+            let fade_rad = spotdog::obs::turn_attenuation_fade_rad_of_deg(fade_deg)
+                .map_err(|allowed| anyhow::anyhow!("--turn-attenuation-fade {fade_deg}: {allowed}"))?;
             policy.set_turn_attenuation_fade(fade_rad).map_err(|e| anyhow::anyhow!("--turn-attenuation-fade {e}"))?;
         }
         Ok(policy)

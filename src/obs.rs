@@ -152,6 +152,15 @@ pub fn check_turn_attenuation_fade(fade_rad: f64) -> Result<(), String> {
     Ok(())
 }
 
+/// The `turn_attenuation_fade_rad` of a fade given in degrees (the CLI's and a stage's): 0
+/// (no fade) to 90. The error says what is allowed.
+pub fn turn_attenuation_fade_rad_of_deg(fade_deg: f64) -> Result<f64, String> {
+    if !(0.0..=90.0).contains(&fade_deg) {
+        return Err("expected 0 (no fade) or the slope in degrees it fades to none on, up to 90".into());
+    }
+    Ok(fade_deg.to_radians().min(std::f64::consts::FRAC_PI_2))
+}
+
 impl ObsLayout {
     /// Every layout.
     pub const ALL: [ObsLayout; 5] =

@@ -841,12 +841,8 @@ impl StageConfig {
             check.fail(&format!("stage[{i}].turn_attenuation"), k, e);
         }
         if let Some(fade_deg) = self.turn_attenuation_fade_deg {
-            if !(0.0..=90.0).contains(&fade_deg) {
-                check.fail(
-                    &format!("stage[{i}].turn_attenuation_fade_deg"),
-                    fade_deg,
-                    "expected 0 (no fade) or the slope in degrees it fades to none on, up to 90",
-                );
+            if let Err(allowed) = crate::obs::turn_attenuation_fade_rad_of_deg(fade_deg) {
+                check.fail(&format!("stage[{i}].turn_attenuation_fade_deg"), fade_deg, allowed);
             } else if let Err(e) = observation.check_turn_attenuation(if fade_deg > 0.0 { 1.0 } else { 0.0 }) {
                 check.fail(&format!("stage[{i}].turn_attenuation_fade_deg"), fade_deg, e);
             }

@@ -847,10 +847,11 @@ pub fn run_on(
             }
             if let Some(fade_deg) = stage.turn_attenuation_fade_deg {
                 // Checked with the config (0 to 90°).
-                let fade_rad = fade_deg.to_radians().min(std::f64::consts::FRAC_PI_2);
-                st.policy.set_turn_attenuation_fade(fade_rad).map_err(|e| {
-                    TrainError::RunDir(format!("stage {:?}: turn_attenuation_fade_deg = {e}", stage.name))
-                })?;
+                let bad = |e: String| {
+                    TrainError::RunDir(format!("stage {:?}: turn_attenuation_fade_deg = {fade_deg}: {e}", stage.name))
+                };
+                let fade_rad = crate::obs::turn_attenuation_fade_rad_of_deg(fade_deg).map_err(bad)?;
+                st.policy.set_turn_attenuation_fade(fade_rad).map_err(bad)?;
             }
         }
         trained = true;
